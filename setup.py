@@ -1,0 +1,41 @@
+"""ament_python build of vistamp_ros (also a plain pip package: `pip install -e .`)."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = "vistamp_ros"
+
+
+def data_tree(src: str, dest_root: str):
+    """(install dir, [files]) pairs for every file below `src`, keeping the layout."""
+    out = []
+    for root, _dirs, files in os.walk(src):
+        if files:
+            out.append((os.path.join(dest_root, root), [os.path.join(root, f) for f in files]))
+    return out
+
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+        *data_tree("config", f"share/{PACKAGE}"),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="vistamp developers",
+    maintainer_email="dev@vistamp.invalid",
+    description="Sampling-based visibility task planning for a UR5 with a flashlight (ROS 2 Jazzy).",
+    license="BSD-3-Clause",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+        ],
+    },
+)

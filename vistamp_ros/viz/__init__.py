@@ -1,0 +1,1 @@
+"""vistamp_ros."""
