@@ -1,0 +1,31 @@
+"""Result codes, shared by the planners, the service (`vistamp_msgs/srv/PlanToIlluminate`) and the CLI.
+
+Modelled on MoveIt's `moveit_msgs/MoveItErrorCodes`: 1 is success, negative values are failures; the values that
+MoveIt also defines carry MoveIt's number.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Status(IntEnum):
+    SUCCESS = 1
+    PLANNING_FAILED = -1
+    INVALID_MOTION_PLAN = -2  # a candidate plan failed the independent verification
+    TIMED_OUT = -6
+    START_STATE_IN_COLLISION = -10
+    START_STATE_OUT_OF_BOUNDS = -11
+    UNKNOWN_PLANNER = -15
+    INVALID_TARGET = -16  # NaN/inf centre, radius <= 0 or absurd
+    TARGET_OUTSIDE_WORKSPACE = -17
+    TARGET_IN_COLLISION = -18  # the target's centre lies inside an obstacle
+    FRAME_MISMATCH = -21
+    NO_IK_SOLUTION = -31
+    INVALID_ALPHA = -40
+    INVALID_TIME_LIMIT = -41
+    NO_START_STATE = -42
+    INVALID_JOINT_STATE = -43  # missing joints, mismatched array lengths, non-finite values
+    INVALID_POINT_CLOUD = -44  # empty, all-NaN, or without float x/y/z fields
+    NO_USABLE_OBJECT = -45  # a detection message with no object passing the filters
+    INTERNAL_ERROR = -99
