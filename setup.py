@@ -36,6 +36,12 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
+            "vistamp-render = vistamp_ros.viz.cli:main",
+            "vistamp-selftest = vistamp_ros.ros.selftest:main",
+            "perception_node = vistamp_ros.ros.perception_node:main",
+            "vistamp-make-bag = vistamp_ros.ros.bags.generate:main",
+            "vistamp-replay = vistamp_ros.ros.bags.replay:main",
+            "vistamp-record = vistamp_ros.ros.bags.record:main",
         ],
     },
 )

@@ -1,0 +1,161 @@
+"""Roadmap: k-NN vs brute force, union-find vs scipy components, Dijkstra vs scipy.sparse.csgraph, persistence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
+
+from vistamp_ros.planning.roadmap import Roadmap
+from vistamp_ros.planning.vi_tree import CorruptCacheError, StaleCacheError
+
+W9 = np.array([9.0, 9.0, 9.0, 9.0, 8.0, 7.0, 6.0, 5.0, 4.0])  # the reference's weights (base 9, arm joint i 9-i)
+
+
+def _random_roadmap(rng, n=600, dof=9, batches=7, **kw):
+    rm = Roadmap(dof, W9[:dof], capacity=16, min_tail=32, **kw)
+    for chunk in np.array_split(rng.uniform(-3, 3, size=(n, dof)), batches):
+        rm.add_nodes(chunk)
+    return rm
+
+
+def test_knn_equals_brute_force():
+    rng = np.random.default_rng(0)
+    rm = _random_roadmap(rng, n=500)
+    rm.nearest(np.zeros(9), 1)  # indexes the first 500 nodes
+    rm.add_nodes(rng.uniform(-3, 3, size=(100, 9)))  # a tail below the rebuild threshold
+    Q = rng.uniform(-3, 3, size=(50, 9))
+    ids, d = rm.nearest(Q, 10)
+    assert rm.n_kd_rebuilds >= 1 and rm._kd_n < rm.n_nodes  # both the tree and the tail were searched
+    brute = np.linalg.norm((rm.nodes[None] - Q[:, None]) * W9, axis=2)
+    order = np.argsort(brute, axis=1)[:, :10]
+    assert np.array_equal(ids, order)
+    assert np.allclose(d, np.take_along_axis(brute, order, 1), rtol=1e-12)
+    i1, d1 = rm.nearest(Q[0], 3)
+    assert i1.shape == (3,) and np.array_equal(i1, order[0, :3])
+    # more neighbours than nodes: padded
+    small = Roadmap(2, [1.0, 2.0])
+    small.add_nodes([[0, 0], [1, 0]])
+    ids, d = small.nearest([0.1, 0.0], 4)
+    assert ids.tolist() == [0, 1, -1, -1] and np.isinf(d[2:]).all()
+    assert d[1] == pytest.approx(0.9)
+
+
+def test_knn_stays_correct_while_growing():
+    rng = np.random.default_rng(1)
+    rm = Roadmap(3, [1.0, 2.0, 0.5], capacity=4, min_tail=8)
+    for _ in range(40):
+        rm.add_nodes(rng.normal(size=(int(rng.integers(1, 30)), 3)))
+        q = rng.normal(size=3)
+        ids, _ = rm.nearest(q, 5)
+        brute = np.argsort(np.linalg.norm((rm.nodes - q) * [1.0, 2.0, 0.5], axis=1))[:5]
+        assert np.array_equal(ids[: min(5, rm.n_nodes)], brute)
+
+
+def _random_edges(rm, rng, m):
+    for _ in range(m):
+        i, j = rng.integers(0, rm.n_nodes, 2)
+        rm.add_edge(int(i), int(j))
+
+
+def test_components_equal_scipy():
+    rng = np.random.default_rng(2)
+    rm = _random_roadmap(rng, n=400)
+    _random_edges(rm, rng, 330)  # sparse: many components
+    u, v, w = rm.edges
+    graph = coo_matrix((np.ones(len(u)), (u, v)), shape=(rm.n_nodes, rm.n_nodes))
+    n_comp, labels = connected_components(graph, directed=False)
+    ours = rm.component_labels()
+    assert len(np.unique(ours)) == n_comp > 1
+    # same partition: the pair (ours, scipy) labels map one-to-one
+    pairs = np.unique(np.stack([ours, labels]), axis=1)
+    assert pairs.shape[1] == n_comp
+    for _ in range(200):
+        a, b = rng.integers(0, rm.n_nodes, 2)
+        assert rm.connected(a, b) == (labels[a] == labels[b])
+
+
+def test_dijkstra_equals_scipy():
+    rng = np.random.default_rng(3)
+    rm = _random_roadmap(rng, n=300)
+    _random_edges(rm, rng, 700)
+    u, v, w = rm.edges
+    graph = coo_matrix((w, (u, v)), shape=(rm.n_nodes, rm.n_nodes)).tocsr()
+    for start in rng.integers(0, rm.n_nodes, 5):
+        ref = dijkstra(graph, directed=False, indices=int(start))
+        assert np.allclose(rm.distances_from(int(start)), ref, rtol=1e-12)
+        goals = rng.integers(0, rm.n_nodes, 6)
+        result = rm.shortest_path(int(start), goals)
+        best = np.min(ref[goals])
+        if not np.isfinite(best):
+            assert result is None
+            continue
+        path, cost = result
+        assert path[0] == start and path[-1] in goals
+        assert cost == pytest.approx(best, rel=1e-12)
+        assert sum(rm._adj[a][b] for a, b in zip(path, path[1:])) == pytest.approx(cost, rel=1e-12)
+
+
+def test_shortest_path_unreachable_and_trivial():
+    rm = Roadmap(2, [1.0, 1.0])
+    rm.add_nodes([[0, 0], [1, 0], [2, 0], [5, 5]])
+    rm.add_edge(0, 1)
+    rm.add_edge(1, 2)
+    assert rm.shortest_path(0, [3]) is None
+    assert rm.shortest_path(0, []) is None
+    assert rm.shortest_path(0, [0]) == ([0], 0.0)
+    path, cost = rm.shortest_path(0, [2, 3])
+    assert path == [0, 1, 2] and cost == pytest.approx(2.0)
+
+
+def test_edges_weights_and_duplicates():
+    rm = Roadmap(2, [3.0, 1.0])
+    rm.add_nodes([[0, 0], [1, 1]])
+    assert rm.add_edge(0, 1)
+    assert not rm.add_edge(1, 0) and not rm.add_edge(0, 0)
+    assert rm.n_edges == 1 and rm.has_edge(1, 0)
+    ids, w = rm.neighbors(0)
+    assert ids.tolist() == [1] and w[0] == pytest.approx(np.hypot(3.0, 1.0))
+    with pytest.raises(IndexError):
+        rm.add_edge(0, 5)
+    with pytest.raises(ValueError):
+        Roadmap(2, [1.0, 0.0])
+    with pytest.raises(ValueError):
+        rm.add_nodes([[np.nan, 0.0]])
+
+
+def test_flashlight_and_target_caches_grow_with_nodes():
+    rm = Roadmap(2, capacity=2)
+    rm.add_nodes([[0, 0], [1, 1]], apex=[[0, 0, 1], [1, 1, 1]], axis=[[0, 0, 1], [1, 0, 0]])
+    seen = rm.target_cache("t1")
+    seen[0] = 0.9
+    rm.add_nodes(np.zeros((5, 2)))  # reallocation
+    assert rm.apex.shape == (7, 3) and np.isnan(rm.apex[2:]).all() and rm.apex[1].tolist() == [1, 1, 1]
+    cache = rm.target_cache("t1")
+    assert cache.shape == (7,) and cache[0] == 0.9 and np.isnan(cache[1:]).all()
+    rm.drop_target_caches()
+    assert np.isnan(rm.target_cache("t1")).all()
+
+
+def test_save_load_round_trip(tmp_path):
+    rng = np.random.default_rng(4)
+    rm = _random_roadmap(rng, n=120, key="abc")
+    _random_edges(rm, rng, 200)
+    rm.set_flashlight([0, 5], rng.normal(size=(2, 3)), rng.normal(size=(2, 3)))
+    rm.target_cache("target-x")[:10] = np.linspace(0, 1, 10)
+    path = tmp_path / "rm.npz"
+    rm.save(path)
+    back = Roadmap.load(path, "abc")
+    assert np.array_equal(back.nodes, rm.nodes)
+    assert np.array_equal(back.apex, rm.apex, equal_nan=True)
+    assert [np.array_equal(a, b) for a, b in zip(back.edges, rm.edges)] == [True] * 3
+    assert np.array_equal(back.target_cache("target-x"), rm.target_cache("target-x"), equal_nan=True)
+    assert np.array_equal(back.distances_from(0), rm.distances_from(0))
+    assert np.array_equal(back.nearest(rm.nodes[:5] + 0.01, 4)[0], rm.nearest(rm.nodes[:5] + 0.01, 4)[0])
+    with pytest.raises(StaleCacheError):
+        Roadmap.load(path, "other")
+    data = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[:-40])
+    with pytest.raises(CorruptCacheError):
+        Roadmap.load(tmp_path / "cut.npz", "abc")

@@ -1,0 +1,158 @@
+import numpy as np
+import pytest
+import yaml
+
+from vistamp_ros.paths import config_dir
+from vistamp_ros.robot import OutOfBounds, RobotError, load_robot
+
+UR = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+
+
+def test_mobile_contract(mobile):
+    assert mobile.name == "ur5_mobile" and mobile.dof == 9 and mobile.n_base == 3
+    assert mobile.joint_names == ("base_x", "base_y", "base_yaw") + UR
+    assert mobile.arm_joint_names == UR
+    assert np.allclose(mobile.lower[:3], [-5, -5, -np.pi]) and np.allclose(mobile.upper[:3], [5, 5, np.pi])
+    assert np.allclose(mobile.lower[3:], [-2 * np.pi, -2 * np.pi, -np.pi, -2 * np.pi, -2 * np.pi, -2 * np.pi])
+    assert np.allclose(mobile.velocity_limits, [1, 1, 1] + [3.15] * 6)
+    assert np.allclose(mobile.acceleration_limits, [1, 1, 1] + [3.14] * 6)
+    assert np.isclose(mobile.fov.half_angle, np.deg2rad(15)) and mobile.fov.range == 3.0
+    assert np.allclose(mobile.flashlight_offset[:3, 3], [0, 0, 0.12]) and np.allclose(mobile.flashlight_offset[:3, :3], np.eye(3))
+    assert np.allclose(mobile.joint_weights, np.array([9, 9, 9, 8, 7, 6, 5, 4, 3]) / 9)
+    assert mobile.link_names[0] == "base_box" and mobile.link_names[-1] == "flashlight" and len(mobile.link_names) == 9
+
+
+def test_fixed_contract(fixed):
+    assert fixed.dof == 6 and fixed.n_base == 0 and fixed.joint_names == UR
+    assert np.isclose(fixed.fov.half_angle, np.deg2rad(5))
+    assert "base_box" not in fixed.link_names and len(fixed.link_names) == 8
+
+
+def test_arrays_are_read_only(mobile):
+    with pytest.raises(ValueError):
+        mobile.lower[0] = 0.0
+
+
+def test_clamp(mobile):
+    q = np.zeros(9)
+    q[2] = np.pi + 5e-4  # a hair outside: clamped
+    q[5] = -np.pi - 1e-4
+    out = mobile.clamp(q)
+    assert out[2] == np.pi and out[5] == -np.pi and np.array_equal(out[[0, 1, 3, 4, 6, 7, 8]], q[[0, 1, 3, 4, 6, 7, 8]])
+    assert q[2] == np.pi + 5e-4  # input not modified
+    q[5] = -np.pi - 0.01
+    with pytest.raises(OutOfBounds, match="elbow_joint") as exc:
+        mobile.clamp(q)
+    assert exc.value.joint == "elbow_joint"
+    Q = np.zeros((3, 9))
+    Q[1, 0] = 5.0009
+    assert mobile.clamp(Q)[1, 0] == 5.0
+    Q[2, 0] = np.nan
+    with pytest.raises(OutOfBounds, match="base_x"):
+        mobile.clamp(Q)
+    with pytest.raises(ValueError, match="shape"):
+        mobile.clamp(np.zeros(6))
+    assert mobile.clamp(np.full(9, 0.1), tol=0.0)[0] == 0.1
+
+
+def test_distance(mobile, rng):
+    q0, q1 = mobile.sample(rng), mobile.sample(rng)
+    w = mobile.joint_weights
+    assert np.isclose(mobile.distance(q0, q1), np.sqrt(np.sum((w * (q1 - q0)) ** 2)))
+    assert mobile.distance(q0, q0) == 0.0
+    Q = mobile.sample(rng, 5)
+    d = mobile.distance(q0, Q)
+    assert d.shape == (5,) and np.allclose(d, [mobile.distance(q0, q) for q in Q])
+    step = np.zeros(9)
+    step[0] = 0.01
+    assert np.isclose(mobile.distance(np.zeros(9), step), 0.01)  # 1 cm of base = 0.01
+
+
+def test_unknown_name():
+    with pytest.raises(RobotError, match="unknown robot 'ur7'.*ur5_fixed"):
+        load_robot("ur7")
+
+
+def _write(tmp_path, mutate, base="ur5_mobile"):
+    doc = yaml.safe_load((config_dir() / "robots" / f"{base}.yaml").read_text())
+    mutate(doc)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def _set(path, value):
+    def f(doc):
+        d = doc
+        for k in path[:-1]:
+            d = d[k]
+        if value is KeyError:
+            del d[path[-1]]
+        else:
+            d[path[-1]] = value
+
+    return f
+
+
+BAD = [
+    (("arm", "urdf"), KeyError, r"arm\.urdf: missing required entry"),
+    (("arm", "urdf"), "package://no-such-package/robot.urdf", r"arm\.urdf: .*no ROS package or Python distribution named 'no-such-package'"),
+    (("arm", "urdf"), "/nonexistent/robot.urdf", r"arm\.urdf: URDF file not found"),
+    (("arm", "tip_link"), "tool9", r"arm\.root_link/arm\.tip_link: .*no link named 'tool9'"),
+    (("base", "joints", "base_x", "lower"), 6.0, r"base\.joints\.base_x: lower limit 6\.0 > upper limit 5\.0"),
+    (("base", "joints", "base_y", "velocity"), 0.0, r"base\.joints\.base_y\.velocity: must be positive"),
+    (("base", "joints", "base_yaw"), KeyError, r"base\.joints\.base_yaw: missing required entry"),
+    (("arm", "velocity_limit"), -3.0, r"arm\.velocity_limit: must be positive"),
+    (("arm", "acceleration_limit"), "fast", r"arm\.acceleration_limit: expected a finite number"),
+    (("arm", "position_limits", "elbow_joint"), [1.0, -1.0], r"arm\.position_limits\.elbow_joint: lower limit 1\.0 > upper limit -1\.0"),
+    (("arm", "position_limits", "elbow_joint"), [-4.0, 4.0], r"arm\.position_limits\.elbow_joint: .*widens the URDF limits"),
+    (("arm", "position_limits", "elbo_joint"), [-1.0, 1.0], r"arm\.position_limits: unknown arm joints \['elbo_joint'\]"),
+    (("base", "type"), "legged", r"base\.type: expected 'planar' or 'fixed'"),
+    (("base", "box", "size"), [0.6, 0.6], r"base\.box\.size: expected a list of 3 finite numbers"),
+    (("base", "mount", "xyz"), KeyError, r"base\.mount\.xyz: missing required entry"),
+    (("flashlight", "fov", "aperture_deg"), 200.0, r"flashlight\.fov\.aperture_deg: must be below 180"),
+    (("flashlight", "radius"), KeyError, r"flashlight\.radius: missing required entry"),
+    (("joint_weights", "wrist_3_joint"), KeyError, r"joint_weights: missing weights for \['wrist_3_joint'\]"),
+    (("collision", "spheres", "forearm_link"), 0, r"collision\.spheres\.forearm_link: expected a positive integer"),
+    (("arm", "collision_links"), ["base_link", "tool9_link"], r"collision\.spheres\.tool9_link: missing required entry"),
+]
+
+
+@pytest.mark.parametrize("keys,value,message", BAD, ids=[".".join(b[0]) + f"={b[1]!r}"[:30] for b in BAD])
+def test_bad_files_name_file_entry_problem(tmp_path, keys, value, message):
+    path = _write(tmp_path, _set(keys, value))
+    with pytest.raises(RobotError, match=message) as exc:
+        load_robot(path)
+    assert str(path) in str(exc.value)
+
+
+def test_not_yaml_and_not_mapping(tmp_path):
+    p = tmp_path / "x.yaml"
+    p.write_text("name: [unclosed")
+    with pytest.raises(RobotError, match="not valid YAML"):
+        load_robot(p)
+    p.write_text("- a\n- b\n")
+    with pytest.raises(RobotError, match=r"<top level>: expected a mapping"):
+        load_robot(p)
+    with pytest.raises(RobotError, match="robot file not found"):
+        load_robot(tmp_path / "missing.yaml")
+
+
+def test_collision_link_not_on_chain(tmp_path):
+    def mutate(doc):
+        doc["arm"]["collision_links"].append("ee_link")
+        doc["collision"]["spheres"]["ee_link"] = 1
+
+    with pytest.raises(RobotError, match=r"arm\.collision_links: 'ee_link' is not on the chain"):
+        load_robot(_write(tmp_path, mutate))
+
+
+def test_relative_urdf_path(tmp_path):
+    from vistamp_ros.robot.urdf import package_share
+
+    urdf = package_share("example-robot-data") / "robots/ur_description/urdf/ur5_robot.urdf"
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "ur5.urdf").write_text(urdf.read_text())
+    # package:// mesh URIs inside a copied URDF still resolve through the installed wheel
+    robot = load_robot(_write(tmp_path, _set(("arm", "urdf"), "sub/ur5.urdf"), base="ur5_fixed"))
+    assert robot.dof == 6 and robot.urdf_path == tmp_path / "sub" / "ur5.urdf"

@@ -1,0 +1,194 @@
+"""The alpha-relaxed visibility test against a per-point brute force, and its properties."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vistamp_ros.geometry.cone import sphere_in_cone
+from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
+from vistamp_ros.scene.model import Scene
+from vistamp_ros.visibility.fov import (ball_samples, exact_samples, required_count, sees, sees_many,
+                                        visible_count, visible_fraction, visible_fraction_exact,
+                                        visible_fractions)
+from vistamp_ros.visibility.raycast import Occluder
+
+from .vis_reference import numpy_segments_clear, random_scene
+
+WS = dict(workspace_lo=np.full(3, -10.0), workspace_hi=np.full(3, 10.0))
+EMPTY = Scene(name="empty", **WS)
+
+
+def brute_count(cone: Cone, sphere: Sphere, scene: Scene, unit) -> tuple[int, int]:
+    """(visible count, number of near-ties) by a per-point loop: angle by arccos, segment by numpy brute force."""
+    count, ties = 0, 0
+    for s in unit:
+        p = sphere.center + sphere.radius * s
+        d = p - cone.apex
+        dist = np.linalg.norm(d)
+        if dist == 0.0:
+            continue
+        ang = np.arccos(np.clip(d @ cone.axis / dist, -1.0, 1.0))
+        ties += abs(ang - cone.fov.half_angle) < 1e-10 or abs(dist - cone.fov.range) < 1e-10
+        if ang <= cone.fov.half_angle and dist <= cone.fov.range:
+            count += bool(numpy_segments_clear(scene, [cone.apex], [p])[0])
+    return count, ties
+
+
+def aimed_cones(rng, sphere: Sphere, n: int, fov: FieldOfView, spread=0.15, dist=(0.5, 3.5)):
+    dirs = rng.normal(size=(n, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    apexes = sphere.center + dirs * rng.uniform(*dist, (n, 1))
+    axes = sphere.center - apexes
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    axes += rng.normal(scale=spread, size=axes.shape)
+    return [Cone(a, u, fov) for a, u in zip(apexes, axes)]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_visible_fraction_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, n_boxes=40, extent=2.5)
+    occ = Occluder(scene)
+    unit = ball_samples(100, rng)
+    fractions = []
+    for _ in range(4):
+        sphere = Sphere(rng.uniform(-2, 2, 3), rng.uniform(0.1, 0.5))
+        fov = FieldOfView(rng.uniform(0.1, 0.5), rng.uniform(1.5, 3.5))
+        for cone in aimed_cones(rng, sphere, 6, fov):
+            ref, ties = brute_count(cone, sphere, scene, unit)
+            assert ties == 0
+            assert visible_count(cone, sphere, occ, unit) == ref
+            assert visible_fraction(cone, sphere, occ, unit) == ref / 100
+            fractions.append(ref / 100)
+    fractions = np.array(fractions)
+    assert (fractions == 0).any() and (fractions > 0.5).any() and ((fractions > 0) & (fractions < 1)).any()
+
+
+def test_batched_matches_single_and_sees():
+    rng = np.random.default_rng(5)
+    scene = random_scene(rng, n_boxes=40, extent=2.5)
+    occ = Occluder(scene)
+    unit = ball_samples(100, rng)
+    sphere = Sphere([0.3, -0.2, 0.1], 0.3)
+    fov = FieldOfView(0.3, 3.0)
+    cones = aimed_cones(rng, sphere, 300, fov)
+    apexes = np.array([c.apex for c in cones])
+    axes = np.array([c.axis for c in cones]) * rng.uniform(0.5, 2.0, (300, 1))  # non-unit axes are fine
+    single = np.array([visible_fraction(c, sphere, occ, unit) for c in cones])
+    np.testing.assert_array_equal(visible_fractions(apexes, axes, fov, sphere, occ, unit, parallel=False), single)
+    np.testing.assert_array_equal(visible_fractions(apexes, axes, fov, sphere, occ, unit, parallel=True), single)
+    assert len(np.unique(single)) > 10
+    for alpha in (0.0, 0.01, 0.3, 0.5, 0.75, 0.99, 1.0):
+        expect = single >= alpha
+        got = np.array([sees(c, sphere, occ, alpha, unit) for c in cones])
+        np.testing.assert_array_equal(got, expect)
+        np.testing.assert_array_equal(sees_many(apexes, axes, fov, sphere, occ, alpha, unit), expect)
+
+
+def test_inside_cone_without_obstacles_is_fully_visible():
+    rng = np.random.default_rng(2)
+    occ = Occluder(EMPTY)
+    unit = ball_samples(100, rng)
+    n_checked = 0
+    for _ in range(300):
+        sphere = Sphere(rng.normal(size=3), rng.uniform(0.05, 0.5))
+        cone = aimed_cones(rng, sphere, 1, FieldOfView(rng.uniform(0.2, 0.6), 3.0), spread=0.1)[0]
+        if sphere_in_cone(cone, sphere):
+            n_checked += 1
+            assert visible_fraction(cone, sphere, occ, unit) == 1.0
+            assert visible_fraction_exact(cone, sphere, occ) == 1.0
+    assert n_checked > 30
+
+
+def test_wall_between_apex_and_sphere_hides_everything():
+    wall = Scene(name="wall", boxes=np.array([[[0.9, -5.0, -5.0], [1.0, 5.0, 5.0]]]), **WS)
+    occ = Occluder(wall)
+    sphere = Sphere([2.0, 0.0, 0.0], 0.3)
+    cone = Cone([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], FieldOfView(0.3, 3.0))
+    assert sphere_in_cone(cone, sphere)
+    unit = ball_samples(100, 0)
+    assert visible_fraction(cone, sphere, occ, unit) == 0.0
+    assert visible_fraction_exact(cone, sphere, occ) == 0.0
+    assert not sees(cone, sphere, occ, 0.01, unit)
+    # the same beam from the sphere's side of the wall sees it all
+    cone2 = Cone([1.1, 0.0, 0.0], [1.0, 0.0, 0.0], FieldOfView(0.5, 3.0))
+    assert sphere_in_cone(cone2, sphere) and visible_fraction(cone2, sphere, occ, unit) == 1.0
+
+
+def test_target_resting_on_a_board_is_visible():
+    """Sample points on the board's top face (z = 1 exactly) are not hidden by that face."""
+    board = Scene(name="board", boxes=np.array([[[-1.0, -1.0, 0.8], [1.0, 1.0, 1.0]]]), **WS)
+    occ = Occluder(board)
+    sphere = Sphere([0.0, 0.0, 1.2], 0.2)  # touches the board at (0, 0, 1)
+    cone = Cone([0.0, -1.0, 2.5], np.array([0.0, 1.0, -1.3]), FieldOfView(0.35, 3.0))
+    unit = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]])
+    assert visible_count(cone, sphere, occ, unit) == 3
+
+
+def test_exact_half_occlusion_and_range_lens():
+    # a half-plane blocker between apex and ball: rays to points with x < 0 cross it
+    blocker = Scene(name="half", boxes=np.array([[[-10.0, -10.0, -1.5], [0.0, 10.0, -1.0]]]), **WS)
+    sphere = Sphere([0.0, 0.0, 0.0], 0.5)
+    cone = Cone([0.0, 0.0, -2.0], [0.0, 0.0, 1.0], FieldOfView(np.deg2rad(20), 3.0))
+    assert sphere_in_cone(cone, sphere)
+    assert visible_fraction_exact(Cone(cone.apex, cone.axis, cone.fov), sphere, Occluder(blocker)) == \
+        pytest.approx(0.5, abs=0.01)
+    # range cut: ball centre exactly at the range, no obstacles: fraction = lens volume / ball volume
+    R, r, d = 3.0, 0.5, 3.0
+    lens = np.pi * (R + r - d) ** 2 * (d**2 + 2 * d * r - 3 * r**2 + 2 * d * R + 6 * r * R - 3 * R**2) / (12 * d)
+    cone = Cone([0.0, 0.0, -3.0], [0.0, 0.0, 1.0], FieldOfView(np.deg2rad(40), R))
+    got = visible_fraction_exact(cone, sphere, Occluder(EMPTY))
+    assert got == pytest.approx(lens / sphere.volume(), abs=0.01)
+
+
+def test_required_count():
+    for n in (1, 7, 100, 4096):
+        for alpha in np.concatenate([np.linspace(0, 1, 101), [0.7, 0.07, 0.75, 1 / 3]]):
+            k = required_count(alpha, n)
+            assert k / n >= alpha and (k == 0 or (k - 1) / n < alpha)
+    assert required_count(0.75, 100) == 75
+    with pytest.raises(ValueError):
+        required_count(1.5, 100)
+
+
+def test_ball_samples():
+    a = ball_samples(100_000, 3)
+    np.testing.assert_array_equal(a, ball_samples(100_000, np.random.default_rng(3)))
+    assert not np.array_equal(a, ball_samples(100_000, 4))
+    rho = np.linalg.norm(a, axis=1)
+    assert rho.max() <= 1.0
+    assert abs(np.mean(rho < 0.5) - 0.125) < 0.005  # volume fraction of the inner half-radius ball
+    assert abs(np.mean(rho**3) - 0.5) < 0.005  # rho^3 is uniform on [0, 1]
+    np.testing.assert_allclose(a.mean(axis=0), 0, atol=0.01)
+    with pytest.raises(ValueError):
+        ball_samples(0, 1)
+
+
+def test_exact_samples_are_fixed_and_uniform():
+    p = exact_samples(4096)
+    assert p is exact_samples(4096) and not p.flags.writeable
+    rho = np.linalg.norm(p, axis=1)
+    assert rho.max() <= 1.0
+    assert abs(np.mean(rho < 0.5) - 0.125) < 0.01
+    octants = np.bincount((p > 0).astype(int) @ [1, 2, 4], minlength=8) / len(p)
+    np.testing.assert_allclose(octants, 1 / 8, atol=0.01)
+    with pytest.raises(ValueError, match="2000"):
+        visible_fraction_exact(Cone([0, 0, 0], [0, 0, 1]), Sphere([0, 0, 1], 0.1), Occluder(EMPTY), n=100)
+
+
+def test_input_errors():
+    occ = Occluder(EMPTY)
+    cone = Cone([0, 0, 0], [0, 0, 1])
+    with pytest.raises(ValueError, match="unit_samples"):
+        visible_fraction(cone, Sphere([0, 0, 1], 0.1), occ, np.zeros((10, 2)))
+    with pytest.raises(ValueError, match="radius"):
+        visible_fraction(cone, Sphere([0, 0, 1], -0.1), occ, ball_samples(10, 0))
+    with pytest.raises(ValueError, match="differ"):
+        visible_fractions(np.zeros((3, 3)), np.ones((2, 3)), cone.fov, Sphere([0, 0, 1], 0.1), occ,
+                          ball_samples(10, 0))
+    with pytest.raises(ValueError, match="non-zero"):
+        visible_fractions(np.zeros((1, 3)), np.zeros((1, 3)), cone.fov, Sphere([0, 0, 1], 0.1), occ,
+                          ball_samples(10, 0))
+    assert visible_fractions(np.zeros((0, 3)), np.zeros((0, 3)), cone.fov, Sphere([0, 0, 1], 0.1), occ,
+                             ball_samples(10, 0)).shape == (0,)

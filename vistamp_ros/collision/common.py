@@ -1,0 +1,93 @@
+"""Edge discretisation shared by both collision tiers (pure numpy; no collision logic here).
+
+An edge q0 -> q1 is the straight joint-space segment q(t) = q0 + t (q1 - q0), t in [0, 1] (no angle wrapping:
+the planners interpolate linearly too).  It is checked at n + 1 states t = i / n with
+
+    n = max(1, ceil(d(q0, q1) / max_step)),  d = max( |dq_j| over revolute joints,  |(dx, dy)| of the base ),
+
+so between consecutive checked states no revolute joint turns more than ``max_step`` rad and the base
+translates at most ``max_step`` m.  This is the paper's 0.01 resolution "in joint-space units" read as an
+L-infinity bound (base x/y taken together as one translation); the planners' joint weights are a
+nearest-neighbour metric and are deliberately not used to coarsen the check.
+
+Also ``base_fixed_links``, the links exempt from the floor bound in both tiers.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+
+def check_state_array(robot, Q, what: str = "Q") -> np.ndarray:
+    """``Q`` as a C-contiguous float64 (N, dof) array; raises ValueError naming the problem."""
+    arr = np.asarray(Q, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != robot.dof:
+        raise ValueError(f"{what}: expected shape (N, {robot.dof}) for robot {robot.name!r}, got {np.shape(Q)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what}: non-finite joint values")
+    return np.ascontiguousarray(arr)
+
+
+def edge_distance(robot, dq: np.ndarray) -> np.ndarray:
+    """(E,) L-infinity step metric of joint differences ``dq (E, dof)`` (see module docstring)."""
+    dq = np.abs(np.atleast_2d(dq))
+    nb = int(getattr(robot, "n_base", 0))
+    if nb >= 2:  # base_x, base_y (prismatic) first, then base_yaw and the arm (revolute)
+        trans = np.hypot(dq[:, 0], dq[:, 1])
+        rest = dq[:, 2:].max(axis=1) if dq.shape[1] > 2 else np.zeros(len(dq))
+        return np.maximum(trans, rest)
+    return dq.max(axis=1)
+
+
+def edge_steps(robot, q0, q1, max_step: float) -> np.ndarray:
+    """(E,) number of segments n per edge for ``q0, q1 (E, dof)``."""
+    if not (max_step > 0 and np.isfinite(max_step)):
+        raise ValueError(f"max_step must be positive and finite, got {max_step}")
+    d = edge_distance(robot, np.asarray(q1) - np.asarray(q0))
+    return np.maximum(1, np.ceil(d / max_step - 1e-12)).astype(np.int64)
+
+
+@lru_cache(maxsize=4096)
+def _bisection_order(n: int) -> tuple[int, ...]:
+    order = [n, 0]
+    queue = [(0, n)]
+    head = 0
+    while head < len(queue):  # breadth-first halving: the van der Corput order on the grid i / n
+        a, b = queue[head]
+        head += 1
+        if b - a < 2:
+            continue
+        m = (a + b) // 2
+        order.append(m)
+        queue.append((a, m))
+        queue.append((m, b))
+    return tuple(order)
+
+
+def bisection_order(n: int) -> np.ndarray:
+    """Indices 0..n, each once: the end state n, the start 0, then midpoints level by level (coarse first)."""
+    return np.asarray(_bisection_order(int(n)), dtype=np.int64)
+
+
+def interpolate(q0: np.ndarray, q1: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """States q0 + (idx / n) (q1 - q0), shape (len(idx), dof); idx = n gives q1 exactly."""
+    t = (np.asarray(idx, dtype=np.float64) / n)[:, None]
+    out = q0[None, :] + t * (q1 - q0)[None, :]
+    out[np.asarray(idx) == n] = q1
+    return out
+
+
+def base_fixed_links(robot, fk, n_samples: int = 8, seed: int = 0) -> np.ndarray:
+    """(L,) bool: links whose world pose does not change when only the arm joints move."""
+    rng = np.random.default_rng(seed)
+    nb = int(getattr(robot, "n_base", 0))
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    Q = rng.uniform(lo, hi, (n_samples, robot.dof))
+    Q[:, :nb] = Q[0, :nb]
+    P = np.asarray(fk(robot, Q))
+    return np.all(np.abs(P - P[:1]) < 1e-9, axis=(0, 2, 3))

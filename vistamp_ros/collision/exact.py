@@ -1,0 +1,198 @@
+"""Exact collision tier: coal on the robot's real link meshes; the reference the fast tier is tested against.
+
+Same notion of validity as ``fast.py`` (workspace box with the floor exemption for base-fixed links, scene
+obstacles, listed self pairs), evaluated on the real geometry and independent of the fast tier's kernels:
+
+* every link mesh is a coal ``BVHModelOBBRSS`` in its link frame; scene boxes are ``coal.Box`` (solid),
+  scene spheres ``coal.Sphere`` (solid), each scene mesh one ``BVHModelOBBRSS`` (triangles: a surface);
+* broadphase = an AABB prefilter in numpy, vectorised over states: a link's world AABB is
+  ``centre = R c + t``, ``half = |R| h`` for its local AABB (c, h); only (state, link, object) triples whose
+  AABBs overlap reach ``coal.collide`` (called with explicit transforms, so no stale-AABB pitfall of
+  ``CollisionObject.setTransform``);
+* workspace: the convex-hull vertices of each link mesh in the world must lie inside the workspace box (a
+  mesh is inside a box iff its hull is), lower z skipped for base-fixed links;
+* self: ``coal.collide`` of the two link meshes for each pair in ``robot.self_collision_pairs``.
+"""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import trimesh
+
+from vistamp_ros.collision.common import base_fixed_links, check_state_array, edge_steps, interpolate
+
+
+def _default_fk():
+    from vistamp_ros.robot.kinematics import link_poses_batch
+
+    return link_poses_batch
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(faces), len(vertices))
+    model.addVertices(np.ascontiguousarray(vertices, dtype=np.float64))
+    model.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    model.endModel()
+    return model
+
+
+def _tf(T: np.ndarray) -> coal.Transform3s:
+    return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+class ExactChecker:
+    """coal on real meshes; ``state_valid``, ``states_valid``, ``edge_valid``, ``edges_valid``, ``min_distance``."""
+
+    def __init__(self, robot, scene, fk=None, chunk: int = 2048):
+        self.robot = robot
+        self.scene = scene
+        self._fk = fk if fk is not None else _default_fk()
+        self.chunk = int(chunk)
+        self.n_state_checks = 0
+        self._req = coal.CollisionRequest()
+        self._req.enable_contact = False
+        self._req.num_max_contacts = 1
+        self._res = coal.CollisionResult()
+
+        self.link_geoms: list = []
+        lo, hi, hulls = [], [], []
+        for lk, mesh in enumerate(robot.link_meshes):
+            if mesh is None or len(mesh[1]) == 0:
+                self.link_geoms.append(None)
+                lo.append(np.full(3, np.inf)), hi.append(np.full(3, -np.inf)), hulls.append(np.zeros((0, 3)))
+                continue
+            v, f = np.asarray(mesh[0], dtype=np.float64), np.asarray(mesh[1], dtype=np.int64)
+            self.link_geoms.append(_bvh(v, f))
+            lo.append(v.min(0)), hi.append(v.max(0))
+            try:
+                hulls.append(np.asarray(trimesh.convex.convex_hull(v).vertices, dtype=np.float64))
+            except Exception:  # degenerate (flat) mesh: all its vertices
+                hulls.append(v)
+        self._has_geom = np.array([g is not None for g in self.link_geoms])
+        lo, hi = np.array(lo), np.array(hi)
+        self._lc = np.where(self._has_geom[:, None], 0.5 * (lo + hi), 0.0)
+        self._lh = np.where(self._has_geom[:, None], 0.5 * (hi - lo), -np.inf)
+        self._hulls = hulls
+        self.base_fixed = base_fixed_links(robot, self._fk)
+        self._pairs = np.asarray(getattr(robot, "self_collision_pairs", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
+
+        self.obj_geoms, self.obj_tfs, olo, ohi, self.obj_names = [], [], [], [], []
+        for i, (blo, bhi) in enumerate(np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)):
+            self.obj_geoms.append(coal.Box(*(bhi - blo)))
+            self.obj_tfs.append(coal.Transform3s(np.eye(3), 0.5 * (blo + bhi)))
+            olo.append(blo), ohi.append(bhi), self.obj_names.append(f"box {i}")
+        for i, s in enumerate(np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)):
+            self.obj_geoms.append(coal.Sphere(s[3]))
+            self.obj_tfs.append(coal.Transform3s(np.eye(3), s[:3].copy()))
+            olo.append(s[:3] - s[3]), ohi.append(s[:3] + s[3]), self.obj_names.append(f"sphere {i}")
+        for m in scene.meshes:
+            if len(m.faces) == 0:
+                continue
+            self.obj_geoms.append(_bvh(m.vertices, m.faces))
+            self.obj_tfs.append(coal.Transform3s())
+            olo.append(m.bounds[0]), ohi.append(m.bounds[1]), self.obj_names.append(f"mesh {m.name}")
+        self._olo = np.array(olo).reshape(-1, 3)
+        self._ohi = np.array(ohi).reshape(-1, 3)
+        self._ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64).reshape(3)
+        self._ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64).reshape(3)
+
+    @property
+    def n_checks(self) -> int:
+        return self.n_state_checks
+
+    def _collide(self, g1, T1, g2, tf2) -> bool:
+        self._res.clear()
+        return coal.collide(g1, _tf(T1), g2, tf2, self._req, self._res) > 0
+
+    def _link_aabbs(self, P: np.ndarray):
+        """World AABBs (N,L,3) lo, hi of the link meshes for poses P (N,L,4,4)."""
+        R = P[:, :, :3, :3]
+        c = np.einsum("nlij,lj->nli", R, self._lc) + P[:, :, :3, 3]
+        h = np.einsum("nlij,lj->nli", np.abs(R), np.where(np.isfinite(self._lh), self._lh, 0.0))
+        return c - h, c + h
+
+    def _in_workspace(self, P: np.ndarray) -> np.ndarray:
+        ok = np.ones(len(P), dtype=bool)
+        for lk, hull in enumerate(self._hulls):
+            if not len(hull):
+                continue
+            w = np.einsum("nij,vj->nvi", P[:, lk, :3, :3], hull) + P[:, lk, None, :3, 3]
+            lo = self._ws_lo.copy()
+            if self.base_fixed[lk]:
+                lo[2] = -np.inf
+            ok &= np.all((w >= lo) & (w <= self._ws_hi), axis=(1, 2))
+        return ok
+
+    def _valid_poses(self, P: np.ndarray) -> np.ndarray:
+        ok = self._in_workspace(P)
+        lo, hi = self._link_aabbs(P)
+        if len(self._olo):
+            for n in np.flatnonzero(ok):
+                cand = np.all((lo[n, :, None] <= self._ohi[None]) & (hi[n, :, None] >= self._olo[None]), axis=2)
+                cand &= self._has_geom[:, None]
+                for lk, o in zip(*np.nonzero(cand)):
+                    if self._collide(self.link_geoms[lk], P[n, lk], self.obj_geoms[o], self.obj_tfs[o]):
+                        ok[n] = False
+                        break
+        if len(self._pairs):
+            a, b = self._pairs[:, 0], self._pairs[:, 1]
+            near = np.all((lo[:, a] <= hi[:, b]) & (hi[:, a] >= lo[:, b]), axis=2)
+            near &= (self._has_geom[a] & self._has_geom[b])[None]
+            for n in np.flatnonzero(ok):
+                for p in np.flatnonzero(near[n]):
+                    if self._collide(self.link_geoms[a[p]], P[n, a[p]], self.link_geoms[b[p]], _tf(P[n, b[p]])):
+                        ok[n] = False
+                        break
+        return ok
+
+    def states_valid(self, Q) -> np.ndarray:
+        Q = check_state_array(self.robot, Q)
+        out = np.zeros(len(Q), dtype=bool)
+        for s in range(0, len(Q), self.chunk):
+            P = np.asarray(self._fk(self.robot, Q[s:s + self.chunk]), dtype=np.float64)
+            out[s:s + self.chunk] = self._valid_poses(P)
+        self.n_state_checks += len(Q)
+        return out
+
+    def state_valid(self, q) -> bool:
+        Q = check_state_array(self.robot, q, "q")
+        if len(Q) != 1:
+            raise ValueError(f"q: expected one state of shape ({self.robot.dof},), got {np.shape(q)}")
+        return bool(self.states_valid(Q)[0])
+
+    def edge_valid(self, q0, q1, max_step: float = 0.005, batch: int = 32) -> bool:
+        """Every state q0 + (i/n)(q1 - q0), i = 0..n (``common.edge_steps``) is checked, from q0 on, in
+        batches of ``batch``; stops at the first batch holding an invalid state."""
+        q0 = check_state_array(self.robot, q0, "q0")[0]
+        q1 = check_state_array(self.robot, q1, "q1")[0]
+        n = int(edge_steps(self.robot, q0[None], q1[None], max_step)[0])
+        for s in range(0, n + 1, batch):
+            if not self.states_valid(interpolate(q0, q1, np.arange(s, min(s + batch, n + 1)), n)).all():
+                return False
+        return True
+
+    def edges_valid(self, Q0, Q1, max_step: float = 0.005) -> np.ndarray:
+        Q0 = check_state_array(self.robot, Q0, "Q0")
+        Q1 = check_state_array(self.robot, Q1, "Q1")
+        return np.array([self.edge_valid(a, b, max_step) for a, b in zip(Q0, Q1)], dtype=bool)
+
+    def min_distance(self, q) -> float:
+        """Smallest coal distance between any link mesh and any scene object or listed self pair
+        (<= 0 when in contact; workspace bounds not included); +inf if there is nothing to measure."""
+        Q = check_state_array(self.robot, q, "q")
+        P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)[0]
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        best = np.inf
+        for lk, g in enumerate(self.link_geoms):
+            if g is None:
+                continue
+            for og, otf in zip(self.obj_geoms, self.obj_tfs):
+                res.clear()
+                best = min(best, coal.distance(g, _tf(P[lk]), og, otf, req, res))
+        for a, b in self._pairs:
+            if self.link_geoms[a] is not None and self.link_geoms[b] is not None:
+                res.clear()
+                best = min(best, coal.distance(self.link_geoms[a], _tf(P[a]), self.link_geoms[b], _tf(P[b]), req, res))
+        return float(best)

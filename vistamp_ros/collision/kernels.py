@@ -1,0 +1,133 @@
+"""Numba kernels of the fast collision tier (robot vs scene, self pairs, workspace), built on ``primitives.py``
+(exact sphere / box / triangle overlap tests) and ``grid.py`` (the static uniform-grid broadphase).
+
+A robot is given as primitives fixed to its collision links, in link frames:
+
+* balls ``sph (S, 4)`` = (x, y, z, r), sorted by link, link l owning ``sph[link_start[l]:link_start[l+1]]``;
+* oriented boxes ``rbox_c (B, 3)`` centre, ``rbox_h (B, 3)`` half extents (axes = the link's axes), sorted by link
+  (``box_start``) -- used for links that *are* boxes (the mobile base), whose ball cover would overshoot;
+* per link a bounding ball (``link_bc (L, 3)`` local centre, ``link_br (L,)``) for the self-pair prefilter;
+* ``floor (S,)`` / ``rbox_floor (B,)``: whether the primitive must stay above ``ws_lo[2]``.
+
+Per state (link poses (L, 4, 4) -> world primitives), the state is valid iff
+
+1. every primitive lies inside [ws_lo, ws_hi] (a box via its world AABB, centre +- |R| h, which is exact for
+   containment in an axis-aligned box), the lower z bound only where ``floor`` is set;
+2. no primitive touches a scene obstacle (grid query, first hit exits);
+3. for each pair (a, b) in ``pairs`` whose bounding balls meet, no primitive of a touches one of b.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from vistamp_ros.collision.grid import SceneGrid, obb_hits_grid, obbs_hit_scene, sphere_hits_grid, spheres_hit_scene
+from vistamp_ros.collision.primitives import (
+    closest_point_triangle,
+    obb_obb,
+    obb_triangle,
+    sphere_aabb,
+    sphere_obb,
+    sphere_sphere,
+    sphere_triangle,
+)
+
+__all__ = ["SceneGrid", "spheres_hit_scene", "obbs_hit_scene", "closest_point_triangle", "sphere_aabb",
+           "sphere_sphere", "sphere_triangle", "sphere_obb", "obb_obb", "obb_triangle",
+           "check_segments", "check_segments_parallel"]
+
+
+@njit(cache=True, inline="always")
+def _xf(P, x, y, z, k):
+    """Row k of the pose P (4,4) applied to the point (x, y, z)."""
+    return P[k, 0] * x + P[k, 1] * y + P[k, 2] * z + P[k, 3]
+
+
+@njit(cache=True, inline="always")
+def _state_valid(P, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc, link_br,
+                 pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start, cell_items):
+    """One state with link poses P (L,4,4); wc (S,3), wb (B,3), wR (B,3,3) are scratch for world primitives."""
+    n_links = link_start.shape[0] - 1
+    for lk in range(n_links):
+        for q in range(box_start[lk], box_start[lk + 1]):
+            for a in range(3):
+                wb[q, a] = _xf(P[lk], rbox_c[q, 0], rbox_c[q, 1], rbox_c[q, 2], a)
+                for c in range(3):
+                    wR[q, a, c] = P[lk, a, c]
+            for a in range(3):
+                e = abs(wR[q, a, 0]) * rbox_h[q, 0] + abs(wR[q, a, 1]) * rbox_h[q, 1] + abs(wR[q, a, 2]) * rbox_h[q, 2]
+                if wb[q, a] + e > ws_hi[a] or ((a < 2 or rbox_floor[q]) and wb[q, a] - e < ws_lo[a]):
+                    return False
+            if obb_hits_grid(wb[q], wR[q], rbox_h[q], box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+                             cell_start, cell_items):
+                return False
+        for s in range(link_start[lk], link_start[lk + 1]):
+            r = sph[s, 3]
+            cx = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 0)
+            cy = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 1)
+            cz = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 2)
+            wc[s, 0] = cx
+            wc[s, 1] = cy
+            wc[s, 2] = cz
+            if cx - r < ws_lo[0] or cx + r > ws_hi[0] or cy - r < ws_lo[1] or cy + r > ws_hi[1]:
+                return False
+            if cz + r > ws_hi[2] or (floor[s] and cz - r < ws_lo[2]):
+                return False
+            if sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+                                cell_start, cell_items):
+                return False
+    for p in range(pairs.shape[0]):
+        a = pairs[p, 0]
+        b = pairs[p, 1]
+        if not sphere_sphere(_xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 0),
+                             _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 1),
+                             _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 2), link_br[a],
+                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 0),
+                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 1),
+                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 2), link_br[b]):
+            continue
+        for s in range(link_start[a], link_start[a + 1]):
+            for t in range(link_start[b], link_start[b + 1]):
+                if sphere_sphere(wc[s, 0], wc[s, 1], wc[s, 2], sph[s, 3], wc[t, 0], wc[t, 1], wc[t, 2], sph[t, 3]):
+                    return False
+            for q in range(box_start[b], box_start[b + 1]):
+                if sphere_obb(wc[s, 0], wc[s, 1], wc[s, 2], sph[s, 3], wb[q], wR[q], rbox_h[q]):
+                    return False
+        for q in range(box_start[a], box_start[a + 1]):
+            for t in range(link_start[b], link_start[b + 1]):
+                if sphere_obb(wc[t, 0], wc[t, 1], wc[t, 2], sph[t, 3], wb[q], wR[q], rbox_h[q]):
+                    return False
+            for u in range(box_start[b], box_start[b + 1]):
+                if obb_obb(wb[q], wR[q], rbox_h[q], wb[u], wR[u], rbox_h[u]):
+                    return False
+    return True
+
+
+def _check_segments_impl(poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
+                         link_br, pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+                         cell_start, cell_items, out):
+    """Segment e = states ``seg_start[e]:seg_start[e+1]`` of ``poses (N, L, 4, 4)``, checked in stored order;
+    ``out[e]`` = all of them valid (stops at the first invalid one).  Returns the number of states checked.
+    ``states_valid`` passes one state per segment, ``edge_valid`` / ``edges_valid`` one edge per segment."""
+    checked = 0
+    for e in prange(seg_start.shape[0] - 1):
+        wc = np.empty((sph.shape[0], 3))
+        wb = np.empty((rbox_c.shape[0], 3))
+        wR = np.empty((rbox_c.shape[0], 3, 3))
+        ok = True
+        cnt = 0
+        for n in range(seg_start[e], seg_start[e + 1]):
+            cnt += 1
+            if not _state_valid(poses[n], wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start,
+                                link_bc, link_br, pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris,
+                                origin, inv, dims, cell_start, cell_items):
+                ok = False
+                break
+        out[e] = ok
+        checked += cnt
+    return checked
+
+
+check_segments = njit(cache=True)(_check_segments_impl)
+check_segments_parallel = njit(cache=True, parallel=True)(_check_segments_impl)

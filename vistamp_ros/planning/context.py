@@ -1,0 +1,199 @@
+"""What every planner needs of the world, bundled once: robot, scene, checkers, occluder, beam, sample sets.
+
+The planners only talk to the world through this object, so the algorithms read like the paper:
+``ctx.valid(q)``, ``ctx.edge_valid(a, b)``, ``ctx.beam(q)``, ``ctx.fraction(q, target)``, ``ctx.sees(q, target)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vistamp_ros.collision.fast import FastChecker
+from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
+from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays
+from vistamp_ros.robot.model import RobotModel
+from vistamp_ros.scene.model import Scene
+from vistamp_ros.visibility.fov import ball_samples, visible_fraction, visible_fraction_exact
+from vistamp_ros.visibility.raycast import Occluder
+
+# The authors' alpha-relaxed test draws 100 points in the target ball (reference implementation notes).
+ALPHA_TEST_POINTS = 100
+
+
+@dataclass
+class Counters:
+    """Work done by one planning call, reported in PlanResult.stats."""
+
+    state_checks: int = 0
+    edge_checks: int = 0
+    fov_checks: int = 0
+    ik_calls: int = 0
+    goals_found: int = 0
+    phase_times: dict = field(default_factory=dict)
+
+    def add_time(self, phase: str, seconds: float) -> None:
+        self.phase_times[phase] = self.phase_times.get(phase, 0.0) + seconds
+
+    def as_dict(self) -> dict:
+        return {
+            "state_checks": self.state_checks,
+            "edge_checks": self.edge_checks,
+            "fov_checks": self.fov_checks,
+            "ik_calls": self.ik_calls,
+            "goals_found": self.goals_found,
+            **{f"time_{k}": v for k, v in self.phase_times.items()},
+        }
+
+
+class PlanningContext:
+    """The planners' view of the world.
+
+    ``fast`` is the conservative sphere-model checker used inside the loops; goals are accepted with the exact
+    visibility predicate on a dense fixed sample (``sees``) so that a verified plan is the usual outcome.
+    """
+
+    def __init__(self, robot: RobotModel, scene: Scene, fov: FieldOfView | None = None,
+                 fast: FastChecker | None = None, occluder: Occluder | None = None,
+                 edge_resolution: float = 0.01) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.fov = fov if fov is not None else robot.fov
+        self.fast = fast if fast is not None else FastChecker(robot, scene)
+        self.occluder = occluder if occluder is not None else Occluder(scene)
+        self.edge_resolution = edge_resolution  # the paper's bisection resolution, 0.01
+        self.alpha_samples = ball_samples(ALPHA_TEST_POINTS, np.random.default_rng(20240611))
+        self.counters = Counters()
+        self.trusted_start: np.ndarray | None = None
+        self.exact = None
+        self.lower = np.asarray(robot.lower, dtype=np.float64)
+        self.upper = np.asarray(robot.upper, dtype=np.float64)
+        self.sample_lower, self.sample_upper = self._sampling_box()
+
+    def _sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint limits, with the planar base's x, y narrowed to the scene's workspace."""
+        lo, hi = self.lower.copy(), self.upper.copy()
+        if self.robot.n_base:
+            lo[:2] = np.maximum(lo[:2], self.scene.workspace_lo[:2])
+            hi[:2] = np.minimum(hi[:2], self.scene.workspace_hi[:2])
+        return lo, hi
+
+    # ----- C-space -----------------------------------------------------------------------------------------------
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return self.robot.distance(a, b)
+
+    def valid(self, q: np.ndarray) -> bool:
+        self.counters.state_checks += 1
+        return bool(self.fast.state_valid(q))
+
+    def valid_many(self, qs: np.ndarray) -> np.ndarray:
+        self.counters.state_checks += len(qs)
+        return self.fast.states_valid(qs)
+
+    def edge_valid(self, a: np.ndarray, b: np.ndarray) -> bool:
+        self.counters.edge_checks += 1
+        if self.fast.edge_valid(a, b, self.edge_resolution):
+            return True
+        # The fast tier is conservative: a start that only the sphere model calls colliding (checked free on the
+        # meshes by the session) may still leave along edges that the exact checker clears.
+        if self.trusted_start is not None and self.exact is not None and (
+                np.array_equal(a, self.trusted_start) or np.array_equal(b, self.trusted_start)):
+            return bool(self.exact.edge_valid(a, b, self.edge_resolution))
+        return False
+
+    def trust_start(self, start: np.ndarray, exact) -> None:
+        """Let edges leaving ``start`` fall back to ``exact`` when the fast tier rejects them (None: reset)."""
+        self.trusted_start = None if start is None else np.array(start, dtype=np.float64)
+        self.exact = exact
+
+    # ----- beam ------------------------------------------------------------------------------------------------
+    def beam(self, q: np.ndarray) -> Cone:
+        apex, axis = flashlight_ray(self.robot, q)
+        return Cone(apex, axis, self.fov)
+
+    def beams(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return flashlight_rays(self.robot, qs)
+
+    def fraction(self, q: np.ndarray, target: Sphere) -> float:
+        """The alpha-relaxed test of the paper: visible share of 100 fixed points of the ball."""
+        self.counters.fov_checks += 1
+        return visible_fraction(self.beam(q), target, self.occluder, self.alpha_samples)
+
+    def sees(self, q: np.ndarray, target: Sphere, alpha: float) -> bool:
+        """Goal acceptance: the exact predicate on the dense verification sample (never just the 100 points)."""
+        cone = self.beam(q)
+        self.counters.fov_checks += 1
+        if visible_fraction(cone, target, self.occluder, self.alpha_samples) < alpha - 0.15:
+            return False
+        return visible_fraction_exact(cone, target, self.occluder) >= alpha
+
+    def exact_fraction(self, q: np.ndarray, target: Sphere) -> float:
+        return visible_fraction_exact(self.beam(q), target, self.occluder)
+
+    def line_of_sight_fraction(self, apex: np.ndarray, target: Sphere) -> float:
+        """Share of the 100 target points whose segment from ``apex`` is clear and within range (beam ignored).
+
+        FOV-RRT's "is close" oracle: the paper shoots rays from FK(c') to the points of P_S.
+        """
+        points = target.center + target.radius * self.alpha_samples
+        in_range = np.linalg.norm(points - apex, axis=1) <= self.fov.range
+        if not np.any(in_range):
+            return 0.0
+        clear = self.occluder.segments_clear_from(apex, points[in_range])
+        return float(np.count_nonzero(clear)) / len(points)
+
+    def candidates_in_beam(self, apexes: np.ndarray, axes: np.ndarray, target: Sphere, alpha: float) -> np.ndarray:
+        """Cheap necessary condition for many beams at once: at least ~alpha of the ball's sample in the cone.
+
+        Occlusion is ignored, so this only discards beams that cannot see enough; survivors are tested fully.
+        """
+        points = target.center + target.radius * self.alpha_samples[:: max(1, len(self.alpha_samples) // 25)]
+        cos_half = np.cos(self.fov.half_angle)
+        inside = np.zeros(len(apexes), dtype=np.int64)
+        for p in points:
+            d = p - apexes
+            dist = np.linalg.norm(d, axis=1)
+            along = np.einsum("ij,ij->i", d, axes)
+            inside += (dist <= self.fov.range) & (along >= cos_half * dist)
+        return inside >= max(1, int(np.floor((alpha - 0.2) * len(points))))
+
+    # ----- reachable volume of the beam apex ---------------------------------------------------------------------
+    def reach(self) -> "ApexReach":
+        """Bounds of where the beam apex can be, estimated once from FK of random states (with a margin)."""
+        if getattr(self, "_reach", None) is None:
+            rng = np.random.default_rng(7)
+            qs = rng.uniform(self.lower, self.upper, size=(20000, self.robot.dof))
+            if self.robot.n_base:
+                qs[:, :3] = 0.0  # apex relative to a base at the origin, yaw 0
+            apexes, _ = self.beams(qs)
+            # The UR5 is symmetric about its base axis: the centre of the apex footprint is the mount's axis.
+            anchor = np.zeros(3)
+            anchor[:2] = 0.5 * (apexes[:, :2].min(axis=0) + apexes[:, :2].max(axis=0))
+            radial = np.linalg.norm(apexes[:, :2] - anchor[:2], axis=1)
+            self._reach = ApexReach(
+                z_min=float(apexes[:, 2].min()) - 0.02, z_max=float(apexes[:, 2].max()) + 0.02,
+                radial_max=float(radial.max()) + 0.02, mobile=bool(self.robot.n_base), anchor=anchor,
+            )
+        return self._reach
+
+
+@dataclass(frozen=True)
+class ApexReach:
+    """Where the apex can go: a height band, and (fixed base) a horizontal radius about the arm's mount axis."""
+
+    z_min: float
+    z_max: float
+    radial_max: float
+    mobile: bool
+    anchor: np.ndarray
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        points = np.atleast_2d(points)
+        ok = (points[:, 2] >= self.z_min) & (points[:, 2] <= self.z_max)
+        if not self.mobile:
+            ok &= np.linalg.norm(points[:, :2] - self.anchor[:2], axis=1) <= self.radial_max
+        return ok

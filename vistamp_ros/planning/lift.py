@@ -1,0 +1,47 @@
+"""points_to_poses + IK of Algorithm 4: turn candidate beam-apex positions into goal states.
+
+Each position p is lifted to flashlight poses looking at the target centre (roll sampled), IK gives all joint
+solutions (with sampled base placements for the mobile robot), and the collision-free ones that verifiably see the
+target become goals. FOV-PRM feeds it VI-tree samples, VIR its cluster samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.robot.ik import ik_flashlight
+
+
+@dataclass(frozen=True)
+class LiftOptions:
+    n_roll: int = 4
+    n_base_samples: int = 12
+    goals_per_position: int = 2
+
+
+def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, alpha: float,
+                   rng: np.random.Generator, options: LiftOptions = LiftOptions()) -> np.ndarray:
+    goals = []
+    for p in positions:
+        direction = target.center - p
+        norm = np.linalg.norm(direction)
+        if norm < 1e-9:
+            continue
+        ctx.counters.ik_calls += 1
+        sols = ik_flashlight(ctx.robot, p, direction / norm, rng, n_base_samples=options.n_base_samples,
+                             n_roll=options.n_roll)
+        if len(sols) == 0:
+            continue
+        sols = sols[rng.permutation(len(sols))]
+        found = 0
+        for q in sols[ctx.valid_many(sols)]:
+            if ctx.sees(q, target, alpha):
+                goals.append(q)
+                found += 1
+                if found >= options.goals_per_position:
+                    break
+    return np.asarray(goals).reshape(-1, ctx.robot.dof)

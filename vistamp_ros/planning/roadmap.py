@@ -1,0 +1,398 @@
+"""A growing, persistent roadmap graph for the PRM-family planners (PRM, FOV-PRM, VIR).
+
+Metric: weighted Euclidean, ``d(a, b) = || w * (a - b) ||_2`` with per-joint weights ``w`` (the planners pass
+``robot.joint_weights``; the reference weights base translation 9 and arm joint i 9 - i). Internally nodes are
+stored twice: raw ``q`` and scaled ``x = w * q``, so that the metric is plain Euclidean on ``x``.
+
+Nearest neighbours, two levels (no per-insert rebuild - the reference rebuilt its k-d tree on every insertion):
+a static ``cKDTree`` over the first ``n_indexed`` nodes plus a numba brute-force scan of the tail added since;
+the tree is rebuilt when the tail outgrows ``max(min_tail, rebuild_ratio * n_indexed)``, so every node is
+re-indexed O(log n) times in all (amortised O(log^2 n) per insert). Measured on 2 cores at 50k x 9-D: brute force
+~300 us per 10-NN query vs ~40 us for the tree, so the tree pays off well before the paper's roadmap sizes.
+
+Edges: adjacency dicts (neighbour -> weight) for O(1) membership plus flat arrays from which a CSR is built lazily
+for Dijkstra (numba, binary heap, stops when the first goal is settled). Components: union-find with path halving
+and union by size. Per node: cached flashlight apex/axis (NaN until set) so FOV scans need no FK, and named
+per-target float caches (NaN = not evaluated yet; e.g. the visible fraction for one target).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numba as nb
+import numpy as np
+from scipy.spatial import cKDTree
+
+from vistamp_ros.planning.vi_tree import cache_key, load_npz_checked, save_npz_atomic, CorruptCacheError
+
+FORMAT_KIND = "roadmap"
+
+
+def roadmap_key(scene, robot, extra: str = "") -> str:
+    """Cache key of a roadmap: the scene geometry, the robot (name, limits, weights) and planner-specific text
+    (e.g. the collision checker's resolution)."""
+    return cache_key("roadmap", scene.content_hash(), getattr(robot, "name", ""),
+                     np.asarray(robot.lower, dtype=float).tolist(), np.asarray(robot.upper, dtype=float).tolist(),
+                     np.asarray(robot.joint_weights, dtype=float).tolist(), extra)
+
+
+@nb.njit(cache=True)
+def _brute_knn(X, lo, hi, Q, k):
+    """k nearest rows of X[lo:hi] to each row of Q (squared distances, ascending); -1 / inf pad."""
+    m = Q.shape[0]
+    idx = np.full((m, k), -1, dtype=np.int64)
+    d2 = np.full((m, k), np.inf)
+    for a in range(m):
+        for i in range(lo, hi):
+            s = 0.0
+            for j in range(X.shape[1]):
+                t = X[i, j] - Q[a, j]
+                s += t * t
+            if s < d2[a, k - 1]:
+                p = k - 1
+                while p > 0 and d2[a, p - 1] > s:
+                    d2[a, p] = d2[a, p - 1]
+                    idx[a, p] = idx[a, p - 1]
+                    p -= 1
+                d2[a, p] = s
+                idx[a, p] = i
+    return idx, d2
+
+
+@nb.njit(cache=True)
+def _dijkstra(indptr, indices, weights, n, start, is_goal, stop_at_goal):
+    """Dijkstra from ``start`` with a lazy-deletion binary heap. Returns (dist, pred, reached goal or -1)."""
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -1, dtype=np.int64)
+    done = np.zeros(n, dtype=np.bool_)
+    cap = indices.shape[0] + 2
+    hk = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    size = 0
+    dist[start] = 0.0
+    hk[0] = 0.0
+    hv[0] = start
+    size = 1
+    while size > 0:
+        key, u = hk[0], hv[0]
+        size -= 1
+        if size > 0:  # sift the last element down from the root
+            lk, lv = hk[size], hv[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and hk[c + 1] < hk[c]:
+                    c += 1
+                if hk[c] < lk:
+                    hk[i], hv[i] = hk[c], hv[c]
+                    i = c
+                else:
+                    break
+            hk[i], hv[i] = lk, lv
+        if done[u] or key > dist[u]:
+            continue
+        done[u] = True
+        if stop_at_goal and is_goal[u]:
+            return dist, pred, u
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            nd = key + weights[e]
+            if nd < dist[v]:
+                dist[v] = nd
+                pred[v] = u
+                i = size  # sift up
+                size += 1
+                while i > 0:
+                    p = (i - 1) // 2
+                    if hk[p] > nd:
+                        hk[i], hv[i] = hk[p], hv[p]
+                        i = p
+                    else:
+                        break
+                hk[i], hv[i] = nd, v
+    return dist, pred, -1
+
+
+class Roadmap:
+    """Nodes (configurations), undirected weighted edges, components, caches. Ids are 0..n-1 in insertion order."""
+
+    def __init__(self, dof: int, weights=None, key: str = "", capacity: int = 1024,
+                 rebuild_ratio: float = 0.25, min_tail: int = 256):
+        self.dof = int(dof)
+        w = np.ones(self.dof) if weights is None else np.asarray(weights, dtype=np.float64).reshape(self.dof)
+        if not np.all(np.isfinite(w) & (w > 0)):
+            raise ValueError("roadmap weights must be positive and finite")
+        self.weights = w
+        self.key = key
+        self.rebuild_ratio, self.min_tail = float(rebuild_ratio), int(min_tail)
+        cap = max(16, int(capacity))
+        self._n = 0
+        self._q = np.empty((cap, self.dof))
+        self._x = np.empty((cap, self.dof))
+        self._apex = np.full((cap, 3), np.nan)
+        self._axis = np.full((cap, 3), np.nan)
+        self._uf = np.arange(cap, dtype=np.int64)
+        self._uf_size = np.ones(cap, dtype=np.int64)
+        self._adj: list[dict[int, float]] = []
+        self._eu, self._ev, self._ew = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap)
+        self._m = 0
+        self._csr = None
+        self._kd: cKDTree | None = None
+        self._kd_n = 0
+        self._caches: dict[str, np.ndarray] = {}
+        self.n_kd_rebuilds = 0
+
+    # ---- nodes ---------------------------------------------------------------------------------------------------
+    @property
+    def n_nodes(self) -> int:
+        return self._n
+
+    @property
+    def n_edges(self) -> int:
+        return self._m
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """(n, dof) view of the configurations (do not modify)."""
+        return self._q[: self._n]
+
+    @property
+    def apex(self) -> np.ndarray:
+        return self._apex[: self._n]
+
+    @property
+    def axis(self) -> np.ndarray:
+        return self._axis[: self._n]
+
+    def _grow(self, need: int) -> None:
+        cap = len(self._q)
+        if need <= cap:
+            return
+        new = max(need, 2 * cap)
+
+        def grow(a, fill):
+            b = np.full((new,) + a.shape[1:], fill, dtype=a.dtype)
+            b[:cap] = a
+            return b
+
+        self._q, self._x = grow(self._q, 0.0), grow(self._x, 0.0)
+        self._apex, self._axis = grow(self._apex, np.nan), grow(self._axis, np.nan)
+        self._uf = np.concatenate([self._uf, np.arange(cap, new, dtype=np.int64)])
+        self._uf_size = grow(self._uf_size, 1)
+        for name, arr in self._caches.items():
+            self._caches[name] = grow(arr, np.nan)
+
+    def add_nodes(self, Q, apex=None, axis=None) -> np.ndarray:
+        """Append configurations (k, dof) (optionally their beam apex/axis (k,3)); returns their ids (k,)."""
+        Q = np.asarray(Q, dtype=np.float64).reshape(-1, self.dof)
+        if not np.all(np.isfinite(Q)):
+            raise ValueError("roadmap nodes must be finite")
+        k, n0 = len(Q), self._n
+        self._grow(n0 + k)
+        self._q[n0 : n0 + k] = Q
+        self._x[n0 : n0 + k] = Q * self.weights
+        self._adj.extend({} for _ in range(k))
+        self._n = n0 + k
+        ids = np.arange(n0, n0 + k)
+        if apex is not None or axis is not None:
+            self.set_flashlight(ids, apex, axis)
+        return ids
+
+    def add_node(self, q, apex=None, axis=None) -> int:
+        return int(self.add_nodes(np.asarray(q)[None], None if apex is None else np.asarray(apex)[None],
+                                  None if axis is None else np.asarray(axis)[None])[0])
+
+    def set_flashlight(self, ids, apex, axis) -> None:
+        ids = np.asarray(ids, dtype=np.int64)
+        self._apex[ids] = np.asarray(apex, dtype=np.float64).reshape(-1, 3)
+        self._axis[ids] = np.asarray(axis, dtype=np.float64).reshape(-1, 3)
+
+    def distance(self, a, b) -> np.ndarray:
+        """Weighted Euclidean distance between configurations (broadcasting over leading dims)."""
+        return np.linalg.norm((np.asarray(a) - np.asarray(b)) * self.weights, axis=-1)
+
+    # ---- nearest neighbours ------------------------------------------------------------------------------------
+    def _maybe_reindex(self) -> None:
+        tail = self._n - self._kd_n
+        if tail > max(self.min_tail, self.rebuild_ratio * self._kd_n):
+            self._kd = cKDTree(self._x[: self._n].copy())
+            self._kd_n = self._n
+            self.n_kd_rebuilds += 1
+
+    def nearest(self, Q, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """k nearest nodes of each query configuration: (ids (m,k), dists (m,k)) ascending; -1 / inf when n < k.
+
+        A 1-D query returns (k,) arrays.
+        """
+        Q = np.asarray(Q, dtype=np.float64)
+        single = Q.ndim == 1
+        X = Q.reshape(-1, self.dof) * self.weights
+        k = int(k)
+        if k <= 0:
+            raise ValueError("k must be positive")
+        self._maybe_reindex()
+        ids = np.full((len(X), k), -1, dtype=np.int64)
+        d2 = np.full((len(X), k), np.inf)
+        if self._kd is not None and self._kd_n > 0:
+            dd, ii = self._kd.query(X, k=k)
+            dd, ii = dd.reshape(len(X), k), ii.reshape(len(X), k)
+            valid = ii < self._kd_n
+            ids[valid], d2[valid] = ii[valid], dd[valid] ** 2
+        if self._n > self._kd_n:
+            ti, td = _brute_knn(self._x, self._kd_n, self._n, np.ascontiguousarray(X), k)
+            ids = np.concatenate([ids, ti], axis=1)
+            d2 = np.concatenate([d2, td], axis=1)
+            order = np.argsort(d2, axis=1, kind="stable")[:, :k]
+            ids, d2 = np.take_along_axis(ids, order, 1), np.take_along_axis(d2, order, 1)
+        dist = np.sqrt(d2)
+        return (ids[0], dist[0]) if single else (ids, dist)
+
+    # ---- edges and components ----------------------------------------------------------------------------------
+    def has_edge(self, i: int, j: int) -> bool:
+        return int(j) in self._adj[int(i)]
+
+    def add_edge(self, i: int, j: int, weight: float | None = None) -> bool:
+        """Add the undirected edge {i, j}; weight defaults to the metric distance. False if i == j or present."""
+        i, j = int(i), int(j)
+        if not (0 <= i < self._n and 0 <= j < self._n):
+            raise IndexError(f"edge ({i}, {j}) outside 0..{self._n - 1}")
+        if i == j or j in self._adj[i]:
+            return False
+        w = float(self.distance(self._q[i], self._q[j])) if weight is None else float(weight)
+        if not (w >= 0.0 and np.isfinite(w)):
+            raise ValueError(f"edge weight must be finite and >= 0, got {w}")
+        self._adj[i][j] = w
+        self._adj[j][i] = w
+        if self._m == len(self._eu):
+            self._eu, self._ev, self._ew = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew))
+        self._eu[self._m], self._ev[self._m], self._ew[self._m] = i, j, w
+        self._m += 1
+        self._csr = None
+        self.union(i, j)
+        return True
+
+    def neighbors(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        adj = self._adj[int(i)]
+        return np.fromiter(adj.keys(), np.int64, len(adj)), np.fromiter(adj.values(), np.float64, len(adj))
+
+    @property
+    def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u (E,), v (E,), w (E,)) in insertion order."""
+        return self._eu[: self._m], self._ev[: self._m], self._ew[: self._m]
+
+    def find(self, i: int) -> int:
+        uf = self._uf
+        i = int(i)
+        while uf[i] != i:
+            uf[i] = uf[uf[i]]
+            i = int(uf[i])
+        return i
+
+    def union(self, i: int, j: int) -> None:
+        a, b = self.find(i), self.find(j)
+        if a == b:
+            return
+        if self._uf_size[a] < self._uf_size[b]:
+            a, b = b, a
+        self._uf[b] = a
+        self._uf_size[a] += self._uf_size[b]
+
+    def connected(self, i: int, j: int) -> bool:
+        return self.find(i) == self.find(j)
+
+    def component_labels(self) -> np.ndarray:
+        """(n,) the union-find root of every node (equal labels = same connected component)."""
+        uf = self._uf[: self._n]
+        while True:
+            nxt = uf[uf]
+            if np.array_equal(nxt, uf):
+                return uf.copy()
+            uf[:] = nxt
+
+    # ---- shortest paths ----------------------------------------------------------------------------------------
+    def _get_csr(self):
+        if self._csr is None:
+            u, v, w = self.edges
+            src, dst, ww = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w])
+            order = np.argsort(src, kind="stable")
+            indptr = np.zeros(self._n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(src, minlength=self._n), out=indptr[1:])
+            self._csr = (indptr, dst[order].astype(np.int64), ww[order].astype(np.float64))
+        return self._csr
+
+    def shortest_path(self, start: int, goals) -> tuple[list[int], float] | None:
+        """Dijkstra from ``start`` to the nearest (by path cost) of ``goals``: (node ids start..goal, cost) or None."""
+        goals = np.atleast_1d(np.asarray(goals, dtype=np.int64))
+        start = int(start)
+        is_goal = np.zeros(self._n, dtype=np.bool_)
+        goals = goals[(goals >= 0) & (goals < self._n)]
+        goals = goals[[self.connected(start, g) for g in goals]] if len(goals) else goals
+        if len(goals) == 0:
+            return None
+        is_goal[goals] = True
+        indptr, indices, weights = self._get_csr()
+        dist, pred, reached = _dijkstra(indptr, indices, weights, self._n, start, is_goal, True)
+        if reached < 0:
+            return None
+        path = [int(reached)]
+        while path[-1] != start:
+            path.append(int(pred[path[-1]]))
+        return path[::-1], float(dist[reached])
+
+    def distances_from(self, start: int) -> np.ndarray:
+        """(n,) shortest-path costs from ``start`` (inf where unreachable)."""
+        indptr, indices, weights = self._get_csr()
+        dist, _, _ = _dijkstra(indptr, indices, weights, self._n, int(start), np.zeros(self._n, np.bool_), False)
+        return dist
+
+    # ---- per-target caches -------------------------------------------------------------------------------------
+    def target_cache(self, name: str) -> np.ndarray:
+        """(n,) writable float view for a named per-node cache (NaN = not evaluated); created on first use."""
+        if name not in self._caches:
+            self._caches[name] = np.full(len(self._q), np.nan)
+        return self._caches[name][: self._n]
+
+    def drop_target_caches(self) -> None:
+        self._caches.clear()
+
+    # ---- persistence -------------------------------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Atomic npz: nodes, flashlight caches, edges, named caches, weights, key."""
+        names = sorted(self._caches)
+        save_npz_atomic(path, dict(
+            kind=np.str_(FORMAT_KIND), format_version=np.int64(1), key=np.str_(self.key),
+            dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
+            eu=self._eu[: self._m], ev=self._ev[: self._m], ew=self._ew[: self._m],
+            cache_names=np.str_(json.dumps(names)),
+            cache_values=np.stack([self._caches[k][: self._n] for k in names]) if names else np.zeros((0, self._n)),
+        ))
+
+    @classmethod
+    def load(cls, path, expected_key: str) -> "Roadmap":
+        """Inverse of ``save``; ``StaleCacheError`` on key mismatch, ``CorruptCacheError`` on a bad file."""
+        a = load_npz_checked(path, expected_key, FORMAT_KIND)
+        try:
+            dof = int(a["dof"])
+            q, apex, axis = a["q"], a["apex"], a["axis"]
+            eu, ev, ew = a["eu"], a["ev"], a["ew"]
+            names = json.loads(str(a["cache_names"]))
+            values = a["cache_values"]
+            n = len(q)
+            ok = (q.shape == (n, dof) and apex.shape == (n, 3) and axis.shape == (n, 3) and eu.shape == ev.shape
+                  == ew.shape and values.shape == (len(names), n) and (len(eu) == 0 or (eu.min() >= 0 and ev.min() >= 0
+                  and max(eu.max(), ev.max()) < n)))
+            if not ok:
+                raise ValueError("inconsistent array shapes")
+            rm = cls(dof, a["weights"], key=str(a["key"]), capacity=max(16, n))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CorruptCacheError(f"{path}: malformed roadmap cache ({exc})") from exc
+        rm.add_nodes(q)
+        rm._apex[:n], rm._axis[:n] = apex, axis
+        for i, j, w in zip(eu.tolist(), ev.tolist(), ew.tolist()):
+            rm.add_edge(i, j, w)
+        for name, row in zip(names, values):
+            rm.target_cache(name)[:] = row
+        return rm

@@ -1,0 +1,39 @@
+"""The RRT skeleton shared by RRT and FOV-RRT: sample, nearest, steer, check the edge, add, then ask a goal hook.
+
+Algorithm 5 of the paper differs from the RRT baseline only in what happens after a node is added, so the loop is
+written once and each planner passes its ``on_new_node`` hook: it returns a goal node index or None.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.tree import SearchTree, steer
+
+
+def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Generator, deadline: float,
+                    max_extension: float, on_new_node: Callable[[SearchTree, int], int | None],
+                    max_nodes: int = 200_000) -> tuple[SearchTree, int | None, bool]:
+    """Grow a tree from ``start`` until ``on_new_node`` reports a goal, time runs out or the tree is full.
+
+    Returns (tree, goal index or None, timed_out).
+    """
+    tree = SearchTree(start, ctx.robot.joint_weights)
+    goal = on_new_node(tree, 0)
+    while goal is None:
+        if time.perf_counter() >= deadline:
+            return tree, None, True
+        if tree.size >= max_nodes:
+            return tree, None, False
+        q_rand = ctx.sample(rng, 1)[0]
+        near = tree.nearest(q_rand)
+        q_near = tree.node(near)
+        q_new = steer(q_near, q_rand, float(ctx.distance(q_near, q_rand)), max_extension)
+        if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
+            continue
+        goal = on_new_node(tree, tree.add(q_new, near))
+    return tree, goal, False

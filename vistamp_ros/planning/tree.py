@@ -1,0 +1,60 @@
+"""A growing search tree for the RRT variants: contiguous node storage, parents, weighted nearest neighbour.
+
+Nearest-neighbour queries are a brute-force weighted distance over the contiguous array: at the tree sizes an RRT
+reaches within seconds (<= ~10^4 nodes, 9 dims) one vectorised pass is ~10-50 us, cheaper than maintaining a
+k-d tree under insertion (the authors rebuilt theirs on every insert).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class SearchTree:
+    def __init__(self, root: np.ndarray, weights: np.ndarray, capacity: int = 1024) -> None:
+        dof = len(root)
+        self._q = np.empty((capacity, dof))
+        self._parent = np.empty(capacity, dtype=np.int64)
+        self._sqrt_w = np.asarray(weights, dtype=np.float64)  # d = |w * (a - b)|, as RobotModel.distance
+        self._scaled = np.empty((capacity, dof))
+        self.size = 0
+        self.add(root, -1)
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        if self.size == len(self._q):
+            grow = len(self._q)
+            self._q = np.concatenate([self._q, np.empty_like(self._q[:grow])])
+            self._scaled = np.concatenate([self._scaled, np.empty_like(self._scaled[:grow])])
+            self._parent = np.concatenate([self._parent, np.empty(grow, dtype=np.int64)])
+        i = self.size
+        self._q[i] = q
+        self._scaled[i] = q * self._sqrt_w
+        self._parent[i] = parent
+        self.size += 1
+        return i
+
+    def node(self, i: int) -> np.ndarray:
+        return self._q[i]
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self._q[: self.size]
+
+    def nearest(self, q: np.ndarray) -> int:
+        diff = self._scaled[: self.size] - q * self._sqrt_w
+        return int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
+
+    def path_to(self, i: int) -> np.ndarray:
+        """Root-to-node path."""
+        out = []
+        while i >= 0:
+            out.append(self._q[i])
+            i = int(self._parent[i])
+        return np.asarray(out[::-1])
+
+
+def steer(q_from: np.ndarray, q_to: np.ndarray, distance: float, max_extension: float) -> np.ndarray:
+    """The standard RRT extension: move from ``q_from`` towards ``q_to`` by at most ``max_extension``."""
+    if distance <= max_extension:
+        return q_to.copy()
+    return q_from + (q_to - q_from) * (max_extension / distance)

@@ -1,0 +1,144 @@
+"""Independent verification of a plan before it leaves the planner.
+
+Nothing here shares code with the planners' fast tier: collisions are checked by the exact mesh checker (coal) at a
+fine resolution on every intermediate state, and the goal's visible fraction is recomputed by a plain numpy
+implementation of the segment-vs-primitive tests (slab test for boxes, quadratic for spheres, Moller-Trumbore for
+triangles) on a dense fixed sample of the ball, not by the numba occluder the planners use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vistamp_ros.geometry.primitives import FieldOfView, Sphere
+from vistamp_ros.robot.kinematics import flashlight_ray
+from vistamp_ros.robot.model import RobotModel
+from vistamp_ros.scene.model import Scene
+
+VERIFY_POINTS = 2048
+# Segments end a hair before the target point so a target resting on a board is not occluded by that board.
+END_EPSILON = 1e-9
+
+
+@dataclass(frozen=True)
+class Verdict:
+    ok: bool
+    message: str
+    visible_fraction: float
+
+
+def verification_samples(n: int = VERIFY_POINTS) -> np.ndarray:
+    """A fixed set of n points uniform in the unit ball (seeded, so every verification uses the same points)."""
+    rng = np.random.default_rng(0x5EED)
+    out = np.empty((0, 3))
+    while len(out) < n:
+        cand = rng.uniform(-1.0, 1.0, size=(2 * n, 3))
+        out = np.concatenate([out, cand[np.einsum("ij,ij->i", cand, cand) <= 1.0]])
+    return out[:n]
+
+
+def _blocked_by_boxes(start: np.ndarray, ends: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    if len(boxes) == 0:
+        return np.zeros(len(ends), dtype=bool)
+    d = ends - start  # (N,3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        t1 = (boxes[None, :, 0, :] - start) * inv[:, None, :]  # (N,B,3)
+        t2 = (boxes[None, :, 1, :] - start) * inv[:, None, :]
+    tmin = np.where(np.isnan(t1), -np.inf, np.minimum(t1, t2))
+    tmax = np.where(np.isnan(t2), np.inf, np.maximum(t1, t2))
+    # A zero direction component: inside the slab (any t) or outside (never).
+    zero = d[:, None, :] == 0.0
+    inside_slab = (start >= boxes[None, :, 0, :]) & (start <= boxes[None, :, 1, :])
+    tmin = np.where(zero, np.where(inside_slab, -np.inf, np.inf), tmin)
+    tmax = np.where(zero, np.where(inside_slab, np.inf, -np.inf), tmax)
+    enter = tmin.max(axis=2)
+    leave = tmax.min(axis=2)
+    hit = (enter <= leave) & (leave >= 0.0) & (enter <= 1.0 - END_EPSILON)
+    return hit.any(axis=1)
+
+
+def _blocked_by_spheres(start: np.ndarray, ends: np.ndarray, spheres: np.ndarray) -> np.ndarray:
+    if len(spheres) == 0:
+        return np.zeros(len(ends), dtype=bool)
+    d = ends - start
+    f = start - spheres[:, :3]  # (S,3)
+    a = np.einsum("ij,ij->i", d, d)[:, None]
+    b = 2.0 * d @ f.T
+    c = (np.einsum("ij,ij->i", f, f) - spheres[:, 3] ** 2)[None, :]
+    disc = b * b - 4 * a * c
+    sq = np.sqrt(np.maximum(disc, 0.0))
+    t_lo = (-b - sq) / (2 * a)
+    t_hi = (-b + sq) / (2 * a)
+    hit = (disc >= 0) & (t_hi >= 0.0) & (t_lo <= 1.0 - END_EPSILON)
+    return hit.any(axis=1)
+
+
+def _blocked_by_triangles(start: np.ndarray, ends: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    if len(tris) == 0:
+        return np.zeros(len(ends), dtype=bool)
+    blocked = np.zeros(len(ends), dtype=bool)
+    d = ends - start
+    for lo in range(0, len(tris), 512):
+        tri = tris[lo:lo + 512]
+        e1 = tri[:, 1] - tri[:, 0]
+        e2 = tri[:, 2] - tri[:, 0]
+        p = np.cross(d[:, None, :], e2[None, :, :])  # (N,T,3)
+        det = np.einsum("ntk,tk->nt", p, e1)
+        ok = np.abs(det) > 1e-15
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        s = start - tri[:, 0]  # (T,3)
+        u = np.einsum("ntk,tk->nt", p, s) * inv
+        qv = np.cross(s, e1)  # (T,3)
+        v = np.einsum("nk,tk->nt", d, qv) * inv
+        t = np.einsum("tk,tk->t", e2, qv)[None, :] * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1.0 - END_EPSILON)
+        blocked |= hit.any(axis=1)
+    return blocked
+
+
+def reference_visible_fraction(apex: np.ndarray, axis: np.ndarray, fov: FieldOfView, target: Sphere,
+                               scene: Scene, unit_points: np.ndarray | None = None) -> float:
+    """Share of the dense ball sample inside the beam (cone within range) with a clear segment from the apex."""
+    unit_points = verification_samples() if unit_points is None else unit_points
+    points = target.center + target.radius * unit_points
+    d = points - apex
+    dist = np.linalg.norm(d, axis=1)
+    in_cone = (dist <= fov.range) & (d @ axis >= np.cos(fov.half_angle) * dist)
+    candidates = points[in_cone]
+    if len(candidates) == 0:
+        return 0.0
+    blocked = _blocked_by_boxes(apex, candidates, scene.boxes)
+    blocked |= _blocked_by_spheres(apex, candidates, scene.spheres)
+    blocked |= _blocked_by_triangles(apex, candidates, scene.all_triangles())
+    return float(np.count_nonzero(~blocked)) / len(points)
+
+
+def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray, target: Sphere, alpha: float,
+                fov: FieldOfView, resolution: float = 0.005) -> Verdict:
+    """Check joint limits, every intermediate state on the meshes, and the goal's visibility; say what failed."""
+    path = np.asarray(path, dtype=np.float64)
+    if path.ndim != 2 or len(path) == 0 or path.shape[1] != robot.dof:
+        return Verdict(False, f"plan has shape {path.shape}, expected (K>=1, {robot.dof})", 0.0)
+    if not np.all(np.isfinite(path)):
+        return Verdict(False, "plan contains non-finite joint values", 0.0)
+    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+    outside = (path < lower - 1e-9) | (path > upper + 1e-9)
+    if outside.any():
+        k, j = np.argwhere(outside)[0]
+        return Verdict(False, f"waypoint {k} puts joint {robot.joint_names[j]} at {path[k, j]:.4f}, outside "
+                              f"[{lower[j]:.4f}, {upper[j]:.4f}]", 0.0)
+    if not exact_checker.state_valid(path[0]):
+        return Verdict(False, "the start state collides on the exact meshes", 0.0)
+    for k in range(len(path) - 1):
+        if not exact_checker.edge_valid(path[k], path[k + 1], resolution):
+            return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0)
+    if not exact_checker.state_valid(path[-1]):
+        return Verdict(False, "the goal state collides on the exact meshes", 0.0)
+    apex, axis = flashlight_ray(robot, path[-1])
+    fraction = reference_visible_fraction(apex, axis, fov, target, scene)
+    if fraction < alpha:
+        return Verdict(False, f"the goal sees {fraction:.3f} of the target, less than alpha = {alpha:.3f}", fraction)
+    return Verdict(True, "verified: limits, exact-mesh collisions and goal visibility", fraction)

@@ -1,0 +1,749 @@
+"""The Visibility-Integrity tree (paper Sec. IV-A.1, Algorithms 1-3) with the reference implementation's defects fixed.
+
+Construction (Alg. 2). The root is the workspace AABB. For a node with box ``b`` we draw ``S_in`` uniformly in ``b``
+and ``S_out`` uniformly in the part of the workspace outside ``b`` but within beam range of it, and compute the
+*outward VI*
+
+    VI(S_in) = |{x in S_out : every p in S_in sees x}| / |{x in S_out : some p in S_in sees x}|
+
+with one ray per (p, x) pair (``occluder.segments_clear``). The node is a leaf when ``VI > tau`` or when its
+longest side is below ``min_side``; otherwise it is split at the midpoint of its longest axis.
+
+Deviations from the paper, all of them documented improvements:
+
+* in-samples that fall inside an obstacle are dropped (a sensor cannot be there, and a point inside a box would
+  see nothing, driving every box that touches a wall down to ``min_side``); out-samples inside obstacles are dropped
+  too (no ray reaches them, so they never count - dropping them only saves rays);
+* a box contained in one obstacle box/sphere, or whose in-samples are all inside obstacles, becomes a *solid* leaf
+  with an empty visibility list and is never split;
+* the VI is evaluated with early termination: ``|seen by all|`` only shrinks and ``|seen by any|`` only grows as
+  in-samples are added, so the running ratio is an upper bound of the final one and the node is split as soon as it
+  drops to ``tau``. The decision is identical to the full computation; the stored score of a split node is that
+  upper bound. Out-samples already seen by some but not all in-samples are settled and receive no more rays;
+* leaf-to-leaf visibility (Alg. 1) uses one ray between the leaves' *representative points*: the box centre, or,
+  when the centre is inside an obstacle, the free in-sample nearest to it. It is computed once per unordered pair
+  and stored SYMMETRIC (the reference filled one triangle only). Pairs farther apart than
+  ``beam_range + half-diagonals`` are skipped (optional, on by default): no point of one leaf is within beam range
+  of any point of the other, so such a pair can never produce a goal.
+
+Visibility lists (Alg. 1, post-order intersection + insertion). Unrolling the recursion of Alg. 1 gives a closed
+form: for nodes ``a`` and ``b`` that are not ancestor/descendant of one another, ``b`` ends up in ``a``'s list iff
+every leaf under ``a`` sees every leaf under ``b`` (induction over the post-order: when ``a`` is processed, the lists
+of its children contain exactly the already-processed nodes all of whose leaves are seen by all of their leaves,
+and the insertion step makes the relation symmetric); no node is ever in its own or an ancestor's list. We store
+only the symmetric leaf matrix (bit-packed, m x m bits) and evaluate a node's list on demand from it in
+O(|leaves(a)| m / 8 + n) (leaves are numbered in DFS order, so every subtree owns a contiguous leaf range). The
+property "list(v) == list(left) & list(right)" holds for every internal ``v`` and is tested against a literal
+set-based transcription of Alg. 1.
+
+Query (Alg. 3). Fractions are ``vol(box & ball) / vol(ball)`` - normalised, never raw m^3 - computed by quadrature
+over a fixed grid of vertical columns of the ball, exact along z: see ``box_ball_fractions``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.scene.model import Scene
+
+FORMAT_VERSION = 1
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Cache errors and atomic npz I/O (shared with roadmap.py)
+# --------------------------------------------------------------------------------------------------------------
+
+
+class CacheError(Exception):
+    """Base class: a cached VI-tree / roadmap could not be used."""
+
+
+class StaleCacheError(CacheError):
+    """The file is intact but was built for another scene or other options (key mismatch)."""
+
+
+class CorruptCacheError(CacheError):
+    """The file is missing, truncated, not an npz of ours, or internally inconsistent."""
+
+
+def cache_key(*parts) -> str:
+    """A stable hex key from strings / JSON-able parts (sha256, first 24 hex digits)."""
+    text = json.dumps([p if isinstance(p, str) else json.dumps(p, sort_keys=True, default=str) for p in parts])
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def save_npz_atomic(path, arrays: dict) -> None:
+    """Write ``arrays`` to ``path`` (npz, compressed) through a temp file in the same directory + ``os.replace``."""
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_npz_checked(path, expected_key: str, kind: str) -> dict:
+    """Load every array of an npz written by ``save_npz_atomic``; check ``kind``, format version and key.
+
+    Raises ``CorruptCacheError`` for unreadable / truncated / foreign files and ``StaleCacheError`` for a key
+    mismatch. Reading every member forces zipfile's CRC check, so flipped bytes are detected too.
+    """
+    path = os.fspath(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in data.files}
+    except Exception as exc:  # zipfile.BadZipFile, EOFError, OSError, ValueError, zlib.error, ...
+        raise CorruptCacheError(f"{path}: unreadable {kind} cache ({type(exc).__name__}: {exc})") from exc
+    for name in ("kind", "format_version", "key"):
+        if name not in arrays:
+            raise CorruptCacheError(f"{path}: not a {kind} cache (missing '{name}')")
+    if str(arrays["kind"]) != kind:
+        raise CorruptCacheError(f"{path}: holds a '{arrays['kind']}', expected a '{kind}'")
+    if int(arrays["format_version"]) != FORMAT_VERSION:
+        raise StaleCacheError(f"{path}: format version {int(arrays['format_version'])}, expected {FORMAT_VERSION}")
+    if str(arrays["key"]) != expected_key:
+        raise StaleCacheError(f"{path}: key {arrays['key']} does not match {expected_key} (scene/options changed)")
+    return arrays
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Points inside obstacles
+# --------------------------------------------------------------------------------------------------------------
+
+_PARITY_DIR = np.array([0.8017837257, 0.5345224838, 0.2672612419])  # generic direction (1,2/3,1/3)/|.|
+
+
+class SolidTester:
+    """Point-in-obstacle tests for a scene: closed boxes and balls exactly; triangle meshes by ray parity.
+
+    Parity is only meaningful for watertight meshes (every edge shared by exactly two faces); open meshes (e.g. a
+    container modelled as a surface) have no interior and are ignored here - they still occlude rays.
+    """
+
+    def __init__(self, scene: Scene):
+        self.boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
+        self.spheres = np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)
+        self.meshes = []  # (bounds (2,3), triangles (F,3,3)) of the closed meshes
+        for mesh in scene.meshes:
+            faces = np.asarray(mesh.faces, dtype=np.int64)
+            if len(faces) == 0:
+                continue
+            edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+            _, counts = np.unique(edges, axis=0, return_counts=True)
+            if np.all(counts == 2):
+                self.meshes.append((mesh.bounds, np.asarray(mesh.triangles, dtype=np.float64)))
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """(N,) bool: the point lies in (or on the boundary of) some box / ball, or inside a closed mesh."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        inside = np.zeros(len(pts), dtype=bool)
+        n_prim = max(1, len(self.boxes) + len(self.spheres))
+        rows = max(1, (1 << 18) // n_prim)
+        for s in range(0, len(pts), rows):
+            p = pts[s : s + rows, None, :]
+            hit = np.zeros(len(p), dtype=bool)
+            if len(self.boxes):
+                hit |= np.any(np.all((p >= self.boxes[None, :, 0]) & (p <= self.boxes[None, :, 1]), axis=2), axis=1)
+            if len(self.spheres):
+                d = p - self.spheres[None, :, :3]
+                hit |= np.any(np.einsum("nsk,nsk->ns", d, d) <= self.spheres[None, :, 3] ** 2, axis=1)
+            inside[s : s + rows] = hit
+        for bounds, tris in self.meshes:
+            cand = np.flatnonzero(~inside & np.all((pts >= bounds[0]) & (pts <= bounds[1]), axis=1))
+            if len(cand):
+                inside[cand] = _parity_inside(pts[cand], tris)
+        return inside
+
+    def box_in_single_obstacle(self, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """True if the closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
+        if len(self.boxes) and np.any(np.all(self.boxes[:, 0] <= lo, axis=1) & np.all(self.boxes[:, 1] >= hi, axis=1)):
+            return True
+        if len(self.spheres):
+            # farthest box corner from each centre, per axis
+            far = np.maximum(np.abs(lo - self.spheres[:, :3]), np.abs(hi - self.spheres[:, :3]))
+            if np.any(np.einsum("ij,ij->i", far, far) <= self.spheres[:, 3] ** 2):
+                return True
+        return False
+
+
+def _parity_inside(pts: np.ndarray, tris: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+    """Odd number of triangle crossings of the ray p + t d, t > 0 (Moller-Trumbore, vectorised)."""
+    d = _PARITY_DIR
+    v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    pvec = np.cross(d, e2)  # (F,3)
+    det = np.einsum("ij,ij->i", e1, pvec)
+    ok = np.abs(det) > 1e-14
+    v0, e1, e2, pvec, det = v0[ok], e1[ok], e2[ok], pvec[ok], det[ok]
+    inv = 1.0 / det
+    out = np.zeros(len(pts), dtype=bool)
+    rows = max(1, chunk // max(1, len(v0)))
+    for s in range(0, len(pts), rows):
+        p = pts[s : s + rows, None, :]
+        tvec = p - v0[None]
+        u = np.einsum("nfk,fk->nf", tvec, pvec) * inv
+        qvec = np.cross(tvec, e1[None])
+        v = np.einsum("k,nfk->nf", d, qvec) * inv
+        t = np.einsum("nfk,fk->nf", qvec, e2) * inv
+        hit = (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+        out[s : s + rows] = (hit.sum(axis=1) % 2) == 1
+    return out
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Box-ball intersection volume
+# --------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BallQuadrature:
+    """A fixed midpoint grid of vertical columns through the unit ball.
+
+    Column k sits at (u_k, v_k) on an ``n x n`` grid of the square [-1,1]^2 with u^2+v^2 < 1 and spans
+    z in [-h_k, h_k], h_k = sqrt(1 - u^2 - v^2). For a ball (c, r) and a box, the column lies in the box's x-y
+    rectangle (half-open, [lo, hi)) or not, and its z-overlap with [lo_z, hi_z] is computed exactly, so
+
+        vol(box & ball) ~= r^3 * A * sum_k [ (c_xy + r uv_k) in rect ] * overlap_k / r,   A = (2/n)^2.
+
+    Normalising by the same quadrature of the whole ball (sum_k 2 h_k) makes the fractions of the leaves of any
+    axis-aligned partition sum to exactly 1 (up to rounding) for a ball inside the partitioned box; the
+    quadrature's own error vs the true volume is about 1e-3 relative for n = 128.
+    """
+
+    n: int = 128
+
+    def columns(self) -> tuple[np.ndarray, np.ndarray]:
+        g = (np.arange(self.n) + 0.5) / self.n * 2.0 - 1.0
+        u, v = np.meshgrid(g, g, indexing="ij")
+        u, v = u.ravel(), v.ravel()
+        keep = u * u + v * v < 1.0
+        uv = np.stack([u[keep], v[keep]], axis=1)
+        return uv, np.sqrt(1.0 - np.einsum("ij,ij->i", uv, uv))
+
+
+_QUAD_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _columns(n: int) -> tuple[np.ndarray, np.ndarray]:
+    if n not in _QUAD_CACHE:
+        _QUAD_CACHE[n] = BallQuadrature(n).columns()
+    return _QUAD_CACHE[n]
+
+
+def box_ball_fractions(boxes: np.ndarray, sphere: Sphere, n_grid: int = 128) -> np.ndarray:
+    """vol(box_i & ball) / vol(ball) for boxes (k,2,3), by the column quadrature of ``BallQuadrature``."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
+    uv, h = _columns(n_grid)
+    c, r = sphere.center, sphere.radius
+    xy = c[:2] + r * uv  # (K,2)
+    zlo, zhi = c[2] - r * h, c[2] + r * h
+    total = np.sum(2.0 * r * h)
+    out = np.empty(len(boxes))
+    for i, (lo, hi) in enumerate(boxes):
+        in_rect = (xy[:, 0] >= lo[0]) & (xy[:, 0] < hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] < hi[1])
+        if not np.any(in_rect):
+            out[i] = 0.0
+            continue
+        length = np.minimum(zhi[in_rect], hi[2]) - np.maximum(zlo[in_rect], lo[2])
+        out[i] = np.sum(np.clip(length, 0.0, None)) / total
+    return out
+
+
+def _box_sphere_dist2(lo: np.ndarray, hi: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Squared distance from point(s) c to the box(es) [lo, hi] (broadcasting)."""
+    d = np.maximum(np.maximum(lo - c, c - hi), 0.0)
+    return np.sum(d * d, axis=-1)
+
+
+# --------------------------------------------------------------------------------------------------------------
+# The tree
+# --------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class VITreeOptions:
+    """Parameters of the VI-tree. Defaults follow the paper / the authors' implementation.
+
+    ``n_samples``: samples per node, ~1200 in the reference; split into ``inside_fraction * n_samples`` in-samples
+    and the rest outside-within-beam-range samples (the paper draws both sets with the same n_samples; since the
+    in-samples only gate "seen by all", a smaller in-set with a larger out-set gives the ratio a finer resolution for
+    the same number of rays). ``tau = 0.7`` and ``min_side = 0.1`` m are the paper's leaf criteria;
+    ``beam_range = 3.0`` m is the flashlight range h (Sec. V). ``pair_rays``: rays per leaf pair (1 = the paper's
+    centre-to-centre ray; k > 1 adds k-1 rays between random points of the two boxes and takes the majority).
+    ``max_depth`` is a safety net only (min_side terminates the recursion).
+    """
+
+    n_samples: int = 1200
+    inside_fraction: float = 0.25
+    tau: float = 0.7
+    min_side: float = 0.1
+    beam_range: float = 3.0
+    pair_rays: int = 1
+    prune_pairs_beyond_range: bool = True
+    max_depth: int = 48
+    rays_per_chunk: int = 1 << 17
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.n_samples < 4 or not (0.0 < self.inside_fraction < 1.0):
+            raise ValueError("VITreeOptions: need n_samples >= 4 and 0 < inside_fraction < 1")
+        if not (0.0 <= self.tau <= 1.0) or self.min_side <= 0 or self.beam_range <= 0 or self.pair_rays < 1:
+            raise ValueError("VITreeOptions: need 0 <= tau <= 1, min_side > 0, beam_range > 0, pair_rays >= 1")
+
+    @property
+    def n_inside(self) -> int:
+        return max(1, int(round(self.n_samples * self.inside_fraction)))
+
+    @property
+    def n_outside(self) -> int:
+        return max(1, self.n_samples - self.n_inside)
+
+
+def vi_tree_key(scene: Scene, options: VITreeOptions) -> str:
+    """Cache key: sha of the scene geometry hash and every option (including the seed)."""
+    return cache_key("vi_tree", FORMAT_VERSION, scene.content_hash(), asdict(options))
+
+
+@dataclass
+class VITree:
+    """A built VI-tree. Node ids are in DFS pre-order (a subtree with root v owns ids [v, v + size)); leaves are
+    numbered 0..m-1 in DFS order, so node v's leaves are leaf indices [leaf_lo[v], leaf_hi[v]).
+
+    Arrays: ``boxes (n,2,3)``, ``children (n,2)`` (-1 for leaves), ``parent (n,)`` (-1 for the root),
+    ``split_axis (n,)`` (-1 for leaves), ``is_leaf``, ``is_solid (n,)`` bool, ``score (n,)`` (NaN if not computed),
+    ``leaf_nodes (m,)`` node id of each leaf, ``node_leaf (n,)`` leaf index of a leaf node (-1 otherwise),
+    ``leaf_points (m,3)`` representative points, ``leaf_vis_packed (m, ceil(m/8))`` the symmetric leaf visibility
+    matrix (``np.packbits`` rows).
+    """
+
+    boxes: np.ndarray
+    children: np.ndarray
+    parent: np.ndarray
+    split_axis: np.ndarray
+    is_leaf: np.ndarray
+    is_solid: np.ndarray
+    score: np.ndarray
+    leaf_nodes: np.ndarray
+    node_leaf: np.ndarray
+    leaf_lo: np.ndarray
+    leaf_hi: np.ndarray
+    leaf_points: np.ndarray
+    leaf_vis_packed: np.ndarray
+    key: str
+    options: VITreeOptions
+    stats: dict = field(default_factory=dict)
+    scene: Scene | None = None  # attached after build (not saved); used to reject goal samples inside obstacles
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.boxes)
+
+    @property
+    def n_leaves(self) -> int:
+        return len(self.leaf_nodes)
+
+    def leaf_visibility(self) -> np.ndarray:
+        """The (m, m) bool leaf-to-leaf visibility matrix (symmetric, False on the diagonal)."""
+        return np.unpackbits(self.leaf_vis_packed, axis=1, count=self.n_leaves).astype(bool)
+
+    def locate(self, points: np.ndarray) -> np.ndarray:
+        """Leaf node id containing each point (half-open cells; points outside the root are clamped into it)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        node = np.zeros(len(pts), dtype=np.int64)
+        active = ~self.is_leaf[node]
+        while np.any(active):
+            idx = np.flatnonzero(active)
+            v = node[idx]
+            ax = self.split_axis[v]
+            mid = self.boxes[self.children[v, 1], 0, ax]
+            go_right = pts[idx, ax] >= mid
+            node[idx] = self.children[v, go_right.astype(np.int64)]
+            active[idx] = ~self.is_leaf[node[idx]]
+        return node
+
+
+def build_vi_tree(scene: Scene, occluder, options: VITreeOptions | None = None,
+                  rng: np.random.Generator | None = None) -> VITree:
+    """Algorithm 1 (with Alg. 2 for the recursion): build the tree and its leaf visibility.
+
+    ``occluder`` is anything with ``segments_clear(starts (N,3), ends (N,3)) -> bool (N,)``. ``rng`` defaults to
+    ``np.random.default_rng(options.seed)`` so that a cached tree is reproducible from its key.
+    """
+    options = options or VITreeOptions()
+    rng = rng if rng is not None else np.random.default_rng(options.seed)
+    t0 = time.perf_counter()
+    builder = _Builder(scene, occluder, options, rng)
+    builder.build_structure()
+    t1 = time.perf_counter()
+    leaf_vis = builder.leaf_pair_visibility()
+    t2 = time.perf_counter()
+    tree = builder.finish(leaf_vis, vi_tree_key(scene, options))
+    tree.stats.update(time_structure=t1 - t0, time_leaf_visibility=t2 - t1, time_total=t2 - t0)
+    tree.scene = scene
+    return tree
+
+
+class _Builder:
+    def __init__(self, scene, occluder, options: VITreeOptions, rng):
+        self.scene, self.occluder, self.opt, self.rng = scene, occluder, options, rng
+        self.solid = SolidTester(scene)
+        self.ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64)
+        self.ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64)
+        self.boxes, self.children, self.parent, self.axis = [], [], [], []
+        self.is_leaf, self.is_solid, self.score, self.depth = [], [], [], []
+        self.leaf_nodes, self.leaf_points = [], []
+        self.rays = 0
+
+    # ---- Alg. 2 ------------------------------------------------------------------------------------------------
+    def build_structure(self) -> None:
+        self._new_node(np.stack([self.ws_lo, self.ws_hi]), -1, 0)
+        stack = [0]
+        while stack:
+            v = stack.pop()
+            lo, hi = self.boxes[v]
+            leaf, solid, score, rep = self._classify(lo, hi, self.depth[v])
+            self.score[v] = score
+            if leaf:
+                self.is_leaf[v], self.is_solid[v] = True, solid
+                self.leaf_nodes.append(v)
+                self.leaf_points.append(rep)
+                continue
+            ax = int(np.argmax(hi - lo))
+            mid = 0.5 * (lo[ax] + hi[ax])
+            left_hi, right_lo = hi.copy(), lo.copy()
+            left_hi[ax], right_lo[ax] = mid, mid
+            self.axis[v] = ax
+            right = self._new_node(np.stack([right_lo, hi]), v, self.depth[v] + 1)
+            left = self._new_node(np.stack([lo, left_hi]), v, self.depth[v] + 1)
+            # DFS pre-order ids: renumbered in finish(); push right first so left is expanded first
+            self.children[v] = [left, right]
+            stack.extend([right, left])
+
+    def _new_node(self, box, parent, depth) -> int:
+        self.boxes.append(box)
+        self.children.append([-1, -1])
+        self.parent.append(parent)
+        self.axis.append(-1)
+        self.is_leaf.append(False)
+        self.is_solid.append(False)
+        self.score.append(np.nan)
+        self.depth.append(depth)
+        return len(self.boxes) - 1
+
+    def _classify(self, lo, hi, depth):
+        """-> (is_leaf, is_solid, score, representative point)."""
+        centre = 0.5 * (lo + hi)
+        if self.solid.box_in_single_obstacle(lo, hi):
+            return True, True, np.nan, centre
+        small = float(np.max(hi - lo)) < self.opt.min_side or depth >= self.opt.max_depth
+        n_in = min(self.opt.n_inside, 64) if small else self.opt.n_inside
+        s_in = lo + self.rng.random((n_in, 3)) * (hi - lo)
+        s_in = s_in[~self.solid.contains(s_in)]
+        if len(s_in) == 0:
+            return True, True, np.nan, centre
+        rep = centre if not self.solid.contains(centre[None])[0] else s_in[np.argmin(np.sum((s_in - centre) ** 2, 1))]
+        if small:
+            return True, False, np.nan, rep
+        s_out = self._sample_outside(lo, hi)
+        if len(s_out) == 0:
+            # nothing of the workspace outside the box is within range (only the root can be like this when the
+            # workspace is not occupied): split unless the outside region is genuinely empty of free space
+            if np.all(lo <= self.ws_lo) and np.all(hi >= self.ws_hi):
+                return False, False, np.nan, rep
+            return True, False, 1.0, rep
+        score = self._outward_vi(s_in, s_out)
+        return score > self.opt.tau, False, score, rep
+
+    def _sample_outside(self, lo, hi) -> np.ndarray:
+        """Uniform free points of (box (+) B(beam_range)) & workspace, minus the box (rejection, bounded rounds)."""
+        R, need = self.opt.beam_range, self.opt.n_outside
+        olo, ohi = np.maximum(lo - R, self.ws_lo), np.minimum(hi + R, self.ws_hi)
+        got, total = [], 0
+        for _ in range(8):
+            cand = olo + self.rng.random((2 * need, 3)) * (ohi - olo)
+            inside_box = np.all((cand >= lo) & (cand < hi), axis=1)
+            keep = ~inside_box & (_box_sphere_dist2(lo, hi, cand) <= R * R)
+            cand = cand[keep]
+            cand = cand[~self.solid.contains(cand)]
+            got.append(cand)
+            total += len(cand)
+            if total >= need:
+                break
+        return np.concatenate(got)[:need] if got else np.zeros((0, 3))
+
+    def _outward_vi(self, s_in: np.ndarray, s_out: np.ndarray) -> float:
+        """|seen by all| / |seen by any| with early termination once the (non-increasing) ratio is <= tau."""
+        n_out = len(s_out)
+        all_seen = np.ones(n_out, dtype=bool)
+        any_seen = np.zeros(n_out, dtype=bool)
+        start, rows = 0, 8
+        while start < len(s_in):
+            active = np.flatnonzero(all_seen | ~any_seen)  # settled points (seen by some, not all) need no rays
+            if len(active) == 0:
+                break
+            rows = min(rows, max(1, self.opt.rays_per_chunk // len(active)))
+            block = s_in[start : start + rows]
+            starts = np.repeat(block, len(active), axis=0)
+            ends = np.tile(s_out[active], (len(block), 1))
+            vis = np.asarray(self.occluder.segments_clear(starts, ends), dtype=bool).reshape(len(block), len(active))
+            self.rays += vis.size
+            all_seen[active] &= vis.all(axis=0)
+            any_seen[active] |= vis.any(axis=0)
+            start += len(block)
+            rows *= 2
+            n_any = int(any_seen.sum())
+            if n_any and all_seen.sum() / n_any <= self.opt.tau:
+                break
+        n_any = int(any_seen.sum())
+        return 1.0 if n_any == 0 else float(np.count_nonzero(all_seen & any_seen)) / n_any
+
+    # ---- Alg. 1, leaf part -------------------------------------------------------------------------------------
+    def leaf_pair_visibility(self) -> np.ndarray:
+        """(m, m) bool, symmetric: one (or ``pair_rays``) ray(s) per unordered pair of non-solid leaves."""
+        self._renumber()
+        m = len(self.leaf_nodes_arr)
+        vis = np.zeros((m, m), dtype=bool)
+        live = np.flatnonzero(~self.is_solid_arr[self.leaf_nodes_arr])
+        pts = self.leaf_points_arr
+        boxes = self.boxes_arr[self.leaf_nodes_arr]
+        half_diag = 0.5 * np.linalg.norm(boxes[:, 1] - boxes[:, 0], axis=1)
+        R = self.opt.beam_range
+        block = max(1, (1 << 22) // max(1, len(live)))
+        for s in range(0, len(live), block):
+            rows = live[s : s + block]
+            ii, jj = np.nonzero(live[None, :] > rows[:, None])
+            i, j = rows[ii], live[jj]
+            if self.opt.prune_pairs_beyond_range and len(i):
+                near = np.linalg.norm(pts[i] - pts[j], axis=1) <= R + half_diag[i] + half_diag[j]
+                i, j = i[near], j[near]
+            if len(i) == 0:
+                continue
+            clear = self._pair_clear(i, j, pts, boxes)
+            vis[i[clear], j[clear]] = True
+            vis[j[clear], i[clear]] = True
+        return vis
+
+    def _pair_clear(self, i, j, pts, boxes) -> np.ndarray:
+        votes = np.zeros(len(i), dtype=np.int64)
+        for k in range(self.opt.pair_rays):
+            if k == 0:
+                a, b = pts[i], pts[j]
+            else:
+                a = boxes[i, 0] + self.rng.random((len(i), 3)) * (boxes[i, 1] - boxes[i, 0])
+                b = boxes[j, 0] + self.rng.random((len(j), 3)) * (boxes[j, 1] - boxes[j, 0])
+            for s in range(0, len(i), self.opt.rays_per_chunk):
+                votes[s : s + self.opt.rays_per_chunk] += np.asarray(
+                    self.occluder.segments_clear(a[s : s + self.opt.rays_per_chunk], b[s : s + self.opt.rays_per_chunk]),
+                    dtype=bool,
+                )
+            self.rays += len(i)
+        return 2 * votes > self.opt.pair_rays
+
+    def _renumber(self) -> None:
+        """Map creation ids to DFS pre-order ids (left subtree first)."""
+        n = len(self.boxes)
+        children = np.asarray(self.children, dtype=np.int64)
+        order = []
+        stack = [0]
+        while stack:
+            v = stack.pop()
+            order.append(v)
+            if children[v, 0] >= 0:
+                stack.extend([children[v, 1], children[v, 0]])
+        order = np.asarray(order, dtype=np.int64)
+        new_id = np.empty(n, dtype=np.int64)
+        new_id[order] = np.arange(n)
+        self.boxes_arr = np.asarray(self.boxes)[order]
+        ch = children[order]
+        self.children_arr = np.where(ch >= 0, new_id[np.maximum(ch, 0)], -1)
+        par = np.asarray(self.parent, dtype=np.int64)[order]
+        self.parent_arr = np.where(par >= 0, new_id[np.maximum(par, 0)], -1)
+        self.axis_arr = np.asarray(self.axis, dtype=np.int64)[order]
+        self.is_leaf_arr = np.asarray(self.is_leaf, dtype=bool)[order]
+        self.is_solid_arr = np.asarray(self.is_solid, dtype=bool)[order]
+        self.score_arr = np.asarray(self.score, dtype=np.float64)[order]
+        leaf_new = new_id[np.asarray(self.leaf_nodes, dtype=np.int64)]
+        perm = np.argsort(leaf_new)
+        self.leaf_nodes_arr = leaf_new[perm]
+        self.leaf_points_arr = np.asarray(self.leaf_points, dtype=np.float64).reshape(-1, 3)[perm]
+
+    def finish(self, leaf_vis: np.ndarray, key: str) -> VITree:
+        n, m = len(self.boxes_arr), len(self.leaf_nodes_arr)
+        node_leaf = np.full(n, -1, dtype=np.int64)
+        node_leaf[self.leaf_nodes_arr] = np.arange(m)
+        leaf_lo, leaf_hi = _leaf_ranges(self.children_arr, node_leaf)
+        stats = dict(n_nodes=n, n_leaves=m, n_solid_leaves=int(self.is_solid_arr.sum()), rays=self.rays,
+                     max_depth=int(np.max(self.depth)), n_visible_leaf_pairs=int(leaf_vis.sum()) // 2)
+        return VITree(boxes=self.boxes_arr, children=self.children_arr, parent=self.parent_arr,
+                      split_axis=self.axis_arr, is_leaf=self.is_leaf_arr, is_solid=self.is_solid_arr,
+                      score=self.score_arr, leaf_nodes=self.leaf_nodes_arr, node_leaf=node_leaf, leaf_lo=leaf_lo,
+                      leaf_hi=leaf_hi, leaf_points=self.leaf_points_arr,
+                      leaf_vis_packed=np.packbits(leaf_vis, axis=1), key=key, options=self.opt, stats=stats)
+
+
+def _leaf_ranges(children: np.ndarray, node_leaf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Contiguous leaf-index range of every subtree (ids are DFS pre-order, so children have larger ids)."""
+    n = len(children)
+    lo = np.empty(n, dtype=np.int64)
+    hi = np.empty(n, dtype=np.int64)
+    for v in range(n - 1, -1, -1):
+        if children[v, 0] < 0:
+            lo[v], hi[v] = node_leaf[v], node_leaf[v] + 1
+        else:
+            lo[v], hi[v] = lo[children[v, 0]], hi[children[v, 1]]
+    return lo, hi
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Visibility lists and query (Alg. 3)
+# --------------------------------------------------------------------------------------------------------------
+
+
+def visibility_list(tree: VITree, v: int) -> np.ndarray:
+    """Sorted node ids of node v's visibility list, exactly as Algorithm 1 leaves it (see the module docstring).
+
+    A = leaves seen by every leaf under v (AND of their rows); node b is listed iff all of b's leaves are in A.
+    """
+    rows = tree.leaf_vis_packed[tree.leaf_lo[v] : tree.leaf_hi[v]]
+    seen = np.unpackbits(np.bitwise_and.reduce(rows, axis=0), count=tree.n_leaves).astype(np.int64)
+    csum = np.concatenate([[0], np.cumsum(seen)])
+    covered = (csum[tree.leaf_hi] - csum[tree.leaf_lo]) == (tree.leaf_hi - tree.leaf_lo)
+    return np.flatnonzero(covered)
+
+
+def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
+    """Algorithm 3: {node id: estimated fraction of the target's volume seen from that node's box}.
+
+    Recurse from the root into children meeting the ball; at a leaf, or at a node whose box lies inside the ball,
+    add vol(box & ball) / vol(ball) to every node of its visibility list. The visited base-case boxes are disjoint,
+    so every value is <= 1, and the values contributed by the leaves covering the ball sum to 1.
+    """
+    c, r = sphere.center, sphere.radius
+    res: dict[int, float] = {}
+    stack = [0]
+    base = []
+    while stack:
+        v = stack.pop()
+        lo, hi = tree.boxes[v]
+        corners_far = np.maximum(np.abs(lo - c), np.abs(hi - c))
+        if tree.is_leaf[v] or float(corners_far @ corners_far) <= r * r:
+            base.append(v)
+            continue
+        for ch in tree.children[v]:
+            if _box_sphere_dist2(tree.boxes[ch, 0], tree.boxes[ch, 1], c) <= r * r:
+                stack.append(int(ch))
+    if not base:
+        return res
+    fracs = box_ball_fractions(tree.boxes[base], sphere, n_grid)
+    for v, frac in zip(base, fracs):
+        if frac <= 0.0 or tree.is_solid[v]:
+            continue
+        for u in visibility_list(tree, v):
+            res[int(u)] = res.get(int(u), 0.0) + float(frac)
+    return res
+
+
+def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.Generator, fov_range: float,
+                          *, scene: Scene | None = None, z_range: tuple[float, float] | None = None,
+                          min_distance: float | None = None, result: dict[int, float] | None = None,
+                          max_rounds: int = 20) -> np.ndarray:
+    """Up to ``n`` candidate beam apex positions (k,3), k <= n, from the regions that see the target.
+
+    A node is drawn with probability proportional to its query fraction, then a point uniformly in its box; the point
+    is kept if ``min_distance <= |p - c| <= fov_range - r`` (so the whole ball is within range; ``min_distance``
+    defaults to r - pass r / sin(theta) to require that the cone can contain the ball), if its z lies in ``z_range``
+    (e.g. the robot's reachable band) and if it is not inside an obstacle (``scene`` or ``tree.scene``).
+    Returns fewer than n points when rejection keeps failing for ``max_rounds`` rounds, (0,3) if nothing sees the
+    target.
+    """
+    scene = scene if scene is not None else tree.scene
+    if scene is None:
+        raise ValueError("sample_goal_positions needs the scene (pass scene=, or attach tree.scene)")
+    res = result if result is not None else query(tree, sphere)
+    if not res or n <= 0:
+        return np.zeros((0, 3))
+    ids = np.fromiter(res.keys(), dtype=np.int64, count=len(res))
+    w = np.fromiter(res.values(), dtype=np.float64, count=len(res))
+    p = w / w.sum()
+    c, r = sphere.center, sphere.radius
+    d_min = r if min_distance is None else float(min_distance)
+    d_max = float(fov_range) - r
+    if d_max < d_min:
+        return np.zeros((0, 3))
+    solid = SolidTester(scene)
+    out, total = [], 0
+    for _ in range(max_rounds):
+        k = 2 * (n - total) + 8
+        pick = ids[rng.choice(len(ids), size=k, p=p)]
+        lo, hi = tree.boxes[pick, 0], tree.boxes[pick, 1]
+        pts = lo + rng.random((k, 3)) * (hi - lo)
+        dist = np.linalg.norm(pts - c, axis=1)
+        keep = (dist >= d_min) & (dist <= d_max)
+        if z_range is not None:
+            keep &= (pts[:, 2] >= z_range[0]) & (pts[:, 2] <= z_range[1])
+        pts = pts[keep]
+        pts = pts[~solid.contains(pts)]
+        out.append(pts[: n - total])
+        total += len(out[-1])
+        if total >= n:
+            break
+    return np.concatenate(out) if out else np.zeros((0, 3))
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Persistence
+# --------------------------------------------------------------------------------------------------------------
+
+_ARRAYS = ("boxes", "children", "parent", "split_axis", "is_leaf", "is_solid", "score", "leaf_nodes", "node_leaf",
+           "leaf_lo", "leaf_hi", "leaf_points", "leaf_vis_packed")
+
+
+def save_vi_tree(tree: VITree, path) -> None:
+    """Atomically write the tree (npz) with its key, options and stats."""
+    arrays = {name: getattr(tree, name) for name in _ARRAYS}
+    arrays.update(kind=np.str_("vi_tree"), format_version=np.int64(FORMAT_VERSION), key=np.str_(tree.key),
+                  options=np.str_(json.dumps(asdict(tree.options))),
+                  stats=np.str_(json.dumps(tree.stats, default=float)))
+    save_npz_atomic(path, arrays)
+
+
+def load_vi_tree(path, expected_key: str, scene: Scene | None = None) -> VITree:
+    """Load a tree saved by ``save_vi_tree``; ``StaleCacheError`` on key mismatch, ``CorruptCacheError`` otherwise.
+
+    ``expected_key`` is ``vi_tree_key(scene, options)``; ``scene`` (optional) is attached for goal sampling.
+    """
+    a = load_npz_checked(path, expected_key, "vi_tree")
+    try:
+        options = VITreeOptions(**json.loads(str(a["options"])))
+        tree = VITree(**{name: a[name] for name in _ARRAYS}, key=str(a["key"]), options=options,
+                      stats=json.loads(str(a["stats"])), scene=scene)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CorruptCacheError(f"{path}: malformed vi_tree cache ({exc})") from exc
+    _check_consistent(tree, path)
+    return tree
+
+
+def _check_consistent(tree: VITree, path) -> None:
+    n, m = tree.n_nodes, tree.n_leaves
+    ok = (tree.boxes.shape == (n, 2, 3) and tree.children.shape == (n, 2) and n >= 1
+          and all(getattr(tree, k).shape == (n,) for k in ("parent", "split_axis", "is_leaf", "is_solid", "score",
+                                                           "node_leaf", "leaf_lo", "leaf_hi"))
+          and tree.leaf_points.shape == (m, 3) and tree.leaf_vis_packed.shape == (m, (m + 7) // 8)
+          and m == int(tree.is_leaf.sum()) and np.all(tree.children[~tree.is_leaf] < n))
+    if not ok:
+        raise CorruptCacheError(f"{path}: inconsistent vi_tree arrays")

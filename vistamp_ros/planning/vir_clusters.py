@@ -1,0 +1,137 @@
+"""The Visibility Integrity Roadmap's workspace clustering (Zhi et al., RA-L 2019), random-sampling variant.
+
+The VIR baseline of the paper samples free workspace points, clusters them greedily while the clusters keep a high
+visibility integrity (the IoU of their members' visibility sets), links clusters that see each other, and answers a
+query by voting among the target's nearest samples. The paper adapts it to a manipulator by using the retrieved
+points as beam-apex positions, lifted to configurations by IK exactly like FOV-PRM's VI-tree samples.
+
+Parameters follow the authors' benchmark code: 12000 workspace samples, clusters grown while IoU >= 0.7,
+links from 100 random member pairs, a 7-NN vote.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.scene.model import Scene
+
+
+@dataclass(frozen=True)
+class VIROptions:
+    n_samples: int = 12000  # workspace samples (authors' VIR baseline)
+    n_reference: int = 600  # points whose visibility forms each sample's visibility set
+    iou_threshold: float = 0.7  # grow a cluster while its VI (IoU of visibility sets) stays >= 0.7
+    link_pairs: int = 100  # member pairs tested per cluster pair
+    link_fraction: float = 0.5  # clusters are linked when at least this share of the pairs see each other
+    vote_k: int = 7  # k nearest samples of the target vote for its clusters
+    max_cluster_size: int = 400
+    link_range: float = 3.5  # cluster pairs farther apart than the 3 m beam (+ margin) are not linked
+
+
+@dataclass
+class VIRClusters:
+    points: np.ndarray  # (N,3) free workspace samples
+    labels: np.ndarray  # (N,) cluster of each sample
+    links: np.ndarray  # (C,C) bool, symmetric: clusters that see each other
+    kdtree: cKDTree
+
+    @property
+    def n_clusters(self) -> int:
+        return len(self.links)
+
+
+def _free_points(scene: Scene, occluder, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Uniform workspace points outside every obstacle (a point inside a box blocks every ray from itself)."""
+    out = []
+    total = 0
+    while total < n:
+        cand = rng.uniform(scene.workspace_lo, scene.workspace_hi, size=(2 * n, 3))
+        inside = np.zeros(len(cand), dtype=bool)
+        for lo, hi in scene.boxes:
+            inside |= np.all((cand >= lo) & (cand <= hi), axis=1)
+        for s in scene.spheres:
+            inside |= np.linalg.norm(cand - s[:3], axis=1) <= s[3]
+        cand = cand[~inside]
+        out.append(cand)
+        total += len(cand)
+    return np.concatenate(out)[:n]
+
+
+def build_vir_clusters(scene: Scene, occluder, options: VIROptions, rng: np.random.Generator) -> VIRClusters:
+    points = _free_points(scene, occluder, options.n_samples, rng)
+    reference = points[rng.choice(len(points), size=min(options.n_reference, len(points)), replace=False)]
+    # visibility sets: vis[i, j] = sample i sees reference point j
+    vis = np.empty((len(points), len(reference)), dtype=bool)
+    for j, ref in enumerate(reference):
+        vis[:, j] = occluder.segments_clear_from(ref, points)
+    labels = np.full(len(points), -1, dtype=np.int64)
+    tree = cKDTree(points)
+    n_clusters = 0
+    for seed in rng.permutation(len(points)):
+        if labels[seed] >= 0:
+            continue
+        inter = vis[seed].copy()
+        union = vis[seed].copy()
+        labels[seed] = n_clusters
+        size = 1
+        _, neighbours = tree.query(points[seed], k=min(options.max_cluster_size, len(points)))
+        for nb in np.atleast_1d(neighbours)[1:]:
+            if labels[nb] >= 0:
+                continue
+            new_inter = inter & vis[nb]
+            new_union = union | vis[nb]
+            u = np.count_nonzero(new_union)
+            if u and np.count_nonzero(new_inter) / u < options.iou_threshold:
+                break
+            inter, union = new_inter, new_union
+            labels[nb] = n_clusters
+            size += 1
+        n_clusters += 1
+    links = _link_clusters(points, labels, n_clusters, occluder, options, rng)
+    return VIRClusters(points=points, labels=labels, links=links, kdtree=tree)
+
+
+def _link_clusters(points, labels, n_clusters, occluder, options, rng) -> np.ndarray:
+    members = [np.flatnonzero(labels == c) for c in range(n_clusters)]
+    centroids = np.array([points[m].mean(axis=0) for m in members])
+    # Only clusters within beam range of each other can matter to a query: skip the far pairs.
+    pairs = [tuple(p) for p in cKDTree(centroids).query_pairs(options.link_range, output_type="ndarray")]
+    a_idx, b_idx, pair_of = [], [], []
+    for p, (a, b) in enumerate(pairs):
+        a_idx.append(rng.choice(members[a], size=options.link_pairs))
+        b_idx.append(rng.choice(members[b], size=options.link_pairs))
+        pair_of.append(np.full(options.link_pairs, p))
+    links = np.eye(n_clusters, dtype=bool)
+    if not pairs:
+        return links
+    a_idx = np.concatenate(a_idx)
+    b_idx = np.concatenate(b_idx)
+    pair_of = np.concatenate(pair_of)
+    clear = np.empty(len(a_idx), dtype=bool)
+    for lo in range(0, len(a_idx), 1 << 18):
+        sl = slice(lo, lo + (1 << 18))
+        clear[sl] = occluder.segments_clear(points[a_idx[sl]], points[b_idx[sl]])
+    share = np.bincount(pair_of, weights=clear, minlength=len(pairs)) / options.link_pairs
+    for p in np.flatnonzero(share >= options.link_fraction):
+        a, b = pairs[p]
+        links[a, b] = links[b, a] = True
+    return links
+
+
+def sample_goal_positions(clusters: VIRClusters, target: Sphere, n: int, rng: np.random.Generator,
+                          options: VIROptions, beam_range: float) -> np.ndarray:
+    """Apex positions from clusters linked to the clusters voted for by the target's 7 nearest samples."""
+    _, nearest = clusters.kdtree.query(target.center, k=options.vote_k)
+    votes = np.bincount(clusters.labels[np.atleast_1d(nearest)], minlength=clusters.n_clusters)
+    target_clusters = np.flatnonzero(votes == votes.max())
+    seeing = np.flatnonzero(clusters.links[target_clusters].any(axis=0))
+    member = np.isin(clusters.labels, seeing)
+    member &= np.linalg.norm(clusters.points - target.center, axis=1) <= beam_range - target.radius
+    candidates = clusters.points[member]
+    if len(candidates) == 0:
+        return np.zeros((0, 3))
+    return candidates[rng.choice(len(candidates), size=n)]

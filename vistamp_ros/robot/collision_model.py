@@ -1,0 +1,173 @@
+"""The robot's collision geometry, per collision link, in link frames.
+
+* `link_meshes[l] = (vertices (V,3), faces (F,3))`: the URDF collision meshes (STL via trimesh, URDF collision
+  origin and scale applied; URDF box/cylinder/sphere primitives are meshed), the base box (mobile) and the
+  flashlight cylinder (a 32-sided prism inscribed in the cylinder: 0.12 mm inside it at most, well below the
+  sphere margin).
+* A conservative sphere cover of every link (`sphere_cover.py`: every surface point of the mesh is inside the union
+  of the link's spheres): `spheres_link (S,)`, `spheres_local (S,3)` (link frame), `spheres_radius (S,)`,
+  `spheres_frame (S,)` (chain frame, for the kernels). Covers are computed once and cached on disk
+  (``$VISTAMP_CACHE_DIR`` or ``~/.cache/vistamp_ros``), keyed by the mesh bytes and the parameters.
+* `link_boxes: dict[link index -> (centre (3,), half_extents (3,))]`: links that are exactly boxes in their frame
+  (the base box). A box's sphere cover must overshoot its faces (3x3x2 grid: by 7.3 cm); a checker should test
+  these links as oriented boxes where it can.
+* `self_collision_pairs (P,2)`: see `self_collision_pairs()`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+
+from vistamp_ros.robot.spec import BASE_BOX, FLASHLIGHT, RobotError
+from vistamp_ros.robot.sphere_cover import box_cover, cover_mesh
+
+_COVER_VERSION = b"cover-v1"
+
+
+def _mesh_of_link(robot, link: str):
+    import trimesh
+
+    items = robot.urdf.collisions.get(link, [])
+    if not items:
+        raise RobotError(f"{robot.source}: arm.collision_links: link {link!r} has no collision geometry in {robot.urdf_path}")
+    parts = []
+    for item in items:
+        if item.kind == "mesh":
+            if not Path(item.filename).is_file():
+                raise RobotError(f"{robot.source}: arm.urdf: collision mesh of {link!r} not found: {item.filename}")
+            m = trimesh.load(item.filename, force="mesh", process=False)
+            m.apply_scale(item.scale) if np.allclose(item.scale, item.scale[0]) else m.apply_transform(np.diag([*item.scale, 1.0]))
+        elif item.kind == "box":
+            m = trimesh.creation.box(extents=item.size)
+        elif item.kind == "cylinder":
+            m = trimesh.creation.cylinder(radius=item.size[0], height=item.size[1], sections=32)
+        else:
+            m = trimesh.creation.icosphere(subdivisions=3, radius=item.size[0])
+        m.apply_transform(item.origin)
+        parts.append(m)
+    mesh = trimesh.util.concatenate(parts) if len(parts) > 1 else parts[0]
+    return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+
+
+def _box_mesh(size):
+    import trimesh
+
+    m = trimesh.creation.box(extents=size)
+    m.apply_translation([0.0, 0.0, size[2] / 2.0])
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+
+
+def _flashlight_mesh(radius, length):
+    import trimesh
+
+    m = trimesh.creation.cylinder(radius=radius, height=length, sections=32)
+    m.apply_translation([0.0, 0.0, length / 2.0])
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("VISTAMP_CACHE_DIR", Path.home() / ".cache" / "vistamp_ros"))
+
+
+def cached_cover(vertices, faces, n: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """`cover_mesh` through an on-disk cache (a miss or an unwritable cache only costs time)."""
+    h = hashlib.sha256(_COVER_VERSION)
+    for arr in (np.ascontiguousarray(vertices, np.float64), np.ascontiguousarray(faces, np.int64)):
+        h.update(arr.tobytes())
+    h.update(np.array([n, margin], dtype=np.float64).tobytes())
+    path = _cache_dir() / f"spheres-{h.hexdigest()[:24]}.npz"
+    try:
+        with np.load(path) as z:
+            return z["centres"].copy(), z["radii"].copy()
+    except (OSError, KeyError, ValueError):
+        pass
+    centres, radii = cover_mesh(vertices, faces, n, margin)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+        np.savez(tmp, centres=centres, radii=radii)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+    return centres, radii
+
+
+def self_collision_pairs(robot) -> np.ndarray:
+    """Link pairs (i < j, indices into `robot.link_names`) that a checker must test against each other.
+
+    Excluded, with the reason:
+    * kinematically adjacent links (joined by one joint, touching at it by design): base_box - base_link (the
+      mount; the base_link mesh even dips 3 mm into the box top), base_link - shoulder_link, ..., wrist_3_link -
+      flashlight (bolted to the flange);
+    * pairs that cannot meet, proven over a dense grid of the joints between them with exact mesh distances and a
+      Lipschitz bound on the motion between grid points (test_collision_model.py::test_excluded_pairs_never_meet):
+      base_box - shoulder_link (turns about the vertical pan axis only, >= 2.4 cm above the box top),
+      wrist_1_link - wrist_3_link (>= 1.3 cm), wrist_1_link - flashlight (>= 4.8 cm), wrist_2_link - flashlight
+      (>= 3.4 cm, the flashlight is symmetric about the wrist_3 axis);
+    * base_link - upper_arm_link: the upper arm reaches the thin base flange only when swung down through the
+      plane the arm stands on (every such state found has it >= 0.2 m below that plane), where it already meets
+      the base box (mobile; checked) or the mounting surface (fixed robot: the scene must model that surface or
+      bound the workspace there). Their conservative covers overlap in every state, so checking the pair with
+      spheres would reject everything.
+    Everything else is checked, e.g. base_box - upper_arm_link (the arm swung down beside the base) and
+    shoulder_link - forearm_link (forearm folded back). Note that forearm_link - wrist_2_link are only ~1.4 cm
+    apart in most states, so their sphere covers overlap in ~3/4 of random states (exact meshes: ~5 %).
+    """
+    names = list(robot.link_names)
+    idx = {n: i for i, n in enumerate(names)}
+    excluded = set()
+    chain_order = [names[i] for i in np.argsort(np.asarray(robot.link_frame), kind="stable")]
+    for a, b in zip(chain_order, chain_order[1:]):
+        excluded.add(frozenset((a, b)))
+    for a, b in NEVER_MEET + MEET_ONLY_BELOW_MOUNT:
+        if a in idx and b in idx:
+            excluded.add(frozenset((a, b)))
+    pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names)) if frozenset((names[i], names[j])) not in excluded]
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+NEVER_MEET = (
+    (BASE_BOX, "shoulder_link"),
+    ("wrist_1_link", "wrist_3_link"),
+    ("wrist_1_link", FLASHLIGHT),
+    ("wrist_2_link", FLASHLIGHT),
+)
+MEET_ONLY_BELOW_MOUNT = (("base_link", "upper_arm_link"),)
+
+
+def attach(robot) -> None:
+    """Build and set the collision attributes of `robot` (called by RobotModel.__init__)."""
+    spec = robot.spec
+    meshes, link_boxes = [], {}
+    sl, sc, sr = [], [], []
+    for li, name in enumerate(robot.link_names):
+        if name == BASE_BOX:
+            size = np.asarray(robot.base_box_size)
+            meshes.append(_box_mesh(size))
+            centre = np.array([0.0, 0.0, size[2] / 2.0])
+            link_boxes[li] = (centre, size / 2.0)
+            c, r = box_cover(centre, size, spec.base_box_cells, spec.sphere_margin)
+        else:
+            v, f = _flashlight_mesh(robot.flashlight_radius, robot.flashlight_length) if name == FLASHLIGHT else _mesh_of_link(robot, name)
+            meshes.append((v, f))
+            c, r = cached_cover(v, f, spec.sphere_counts[name], spec.sphere_margin)
+        sl.append(np.full(len(r), li, dtype=np.int64)), sc.append(c), sr.append(r)
+    for v, f in meshes:
+        v.setflags(write=False), f.setflags(write=False)
+    robot.link_meshes = meshes
+    robot.link_boxes = link_boxes
+    robot.spheres_link = _ro(np.concatenate(sl))
+    robot.spheres_local = _ro(np.concatenate(sc))
+    robot.spheres_radius = _ro(np.concatenate(sr))
+    robot.spheres_frame = _ro(np.asarray(robot.link_frame)[robot.spheres_link])
+    robot.self_collision_pairs = _ro(self_collision_pairs(robot))
+
+
+def _ro(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a

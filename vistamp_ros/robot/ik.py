@@ -1,0 +1,216 @@
+"""Inverse kinematics: analytic UR5 arm IK (ur-analytic-ik) and flashlight-pose IK for both robots.
+
+Frames. ur-analytic-ik solves the UR DH chain from the URDF frame `base` to `tool0`; `base` is our arm root
+`base_link` turned by pi about z (URDF joint ``base_link-base_fixed_joint``, rpy (0, 0, -pi)), with the same joint
+angles. So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we solve
+``Rz(pi) @ T_armbase_tool0``. The library returns up to 8 solutions, angles in [-pi, pi]; each joint with
+limits wider than 2 pi has further equivalent values theta + 2 pi k, and `variants="all"` returns every in-limit
+combination (a UR5 with +-2 pi limits has up to 2^5 per solution; the elbow is +-pi), `variants="one"` only the
+representative closest to the middle of each joint's range.
+
+Flashlight IK. The beam apex pose is ``T_apex = T_tool0 @ flashlight_offset`` (beam = apex +z), so a wanted apex
+pose gives ``T_tool0 = T_apex @ inv(flashlight_offset)``. The roll about the beam is free and sampled. For the
+mobile robot the base (x, y, yaw) is sampled so that the shoulder is within reach of tool0 (see
+`_sample_bases`), then the arm is solved in the mount frame of each base sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+RZ_PI = np.diag([-1.0, -1.0, 1.0, 1.0])
+# Distance from the shoulder-lift axis point to tool0, maximum over the workspace: a2 + a3 + wrist (d5, d6)
+# offsets; a generous bound used only to discard hopeless base samples (IK decides).
+UR5_REACH = 0.425 + 0.39225 + np.hypot(0.09465, 0.0823) + 0.01
+
+
+try:
+    from ur_analytic_ik import ur5 as _UR5
+except ImportError:  # pragma: no cover - reported when IK is used
+    _UR5 = None
+
+
+def _ur5():
+    if _UR5 is None:
+        raise ImportError("ur-analytic-ik is not installed (pip install ur-analytic-ik)")
+    return _UR5
+
+
+@njit(cache=True)
+def _wrap_variants(sol, lower, upper, one):
+    """2 pi shifts of the rows of sol (k,6) that fall within [lower, upper]: all combinations, or (one=True) per
+    joint only the in-limit value closest to the middle of the range. Values within 1e-9 of a limit are clipped
+    onto it (e.g. the library's pi for an elbow limited to +-pi); a row with a joint that has no in-limit value
+    is dropped."""
+    tau, eps = 2.0 * np.pi, 1e-9
+    k = sol.shape[0]
+    vals = np.empty((k, 6, 8))
+    cnt = np.zeros((k, 6), dtype=np.int64)
+    total = 0
+    for i in range(k):
+        prod = 1
+        for j in range(6):
+            lo, hi = lower[j], upper[j]
+            kmin = np.ceil((lo - sol[i, j]) / tau - eps)
+            kmax = np.floor((hi - sol[i, j]) / tau + eps)
+            best, bestd = 0.0, np.inf
+            c = 0
+            m = kmin
+            while m <= kmax and c < 8:
+                v = min(max(sol[i, j] + m * tau, lo), hi)
+                if one:
+                    d = abs(v - 0.5 * (lo + hi))
+                    if d < bestd:
+                        best, bestd = v, d
+                else:
+                    vals[i, j, c] = v
+                c += 1
+                m += 1.0
+            if one and c > 0:
+                vals[i, j, 0] = best
+                c = 1
+            cnt[i, j] = c
+            prod *= c
+        total += prod
+    out = np.empty((total, 6))
+    r = 0
+    idx = np.zeros(6, dtype=np.int64)
+    for i in range(k):
+        ok = True
+        for j in range(6):
+            if cnt[i, j] == 0:
+                ok = False
+        if not ok:
+            continue
+        idx[:] = 0
+        while True:
+            for j in range(6):
+                out[r, j] = vals[i, j, idx[j]]
+            r += 1
+            j = 0
+            while j < 6:  # mixed-radix increment
+                idx[j] += 1
+                if idx[j] < cnt[i, j]:
+                    break
+                idx[j] = 0
+                j += 1
+            if j == 6:
+                break
+    return out[:r]
+
+
+def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all") -> np.ndarray:
+    """All analytic UR5 solutions (k, 6) for tool0 at `T_armbase_tool0` (4,4, in the arm's base_link frame).
+
+    Solutions are wrapped into the arm joint limits (see module docstring for `variants`); k may be 0.
+    """
+    if variants not in ("all", "one"):
+        raise ValueError(f"variants must be 'all' or 'one', got {variants!r}")
+    T = np.ascontiguousarray(RZ_PI @ np.asarray(T_armbase_tool0, dtype=np.float64))
+    sols = _ur5().inverse_kinematics(T)
+    if not sols:
+        return np.zeros((0, 6))
+    nb = robot.n_base
+    return _wrap_variants(np.array(sols, dtype=np.float64), robot.lower[nb:], robot.upper[nb:], variants == "one")
+
+
+def beam_rotations(axis: np.ndarray, rolls: np.ndarray) -> np.ndarray:
+    """(n,3,3) rotations whose z column is the unit `axis`, turned about it by each roll angle."""
+    z = np.asarray(axis, dtype=np.float64).reshape(3)
+    n = np.linalg.norm(z)
+    if not n > 0 or not np.isfinite(n):
+        raise ValueError(f"beam axis must be a finite non-zero vector, got {axis!r}")
+    z = z / n
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x0 = ref - z * (ref @ z)
+    x0 /= np.linalg.norm(x0)
+    y0 = np.cross(z, x0)
+    c, s = np.cos(rolls)[:, None], np.sin(rolls)[:, None]
+    x = c * x0 + s * y0
+    y = -s * x0 + c * y0
+    return np.stack([x, y, np.broadcast_to(z, x.shape)], axis=2)
+
+
+def look_at_poses(apex, target, n_roll: int, roll0: float = 0.0) -> np.ndarray:
+    """(n_roll, 4, 4) beam poses at `apex` with z towards `target`, rolls roll0 + 2 pi k / n_roll."""
+    apex = np.asarray(apex, dtype=np.float64).reshape(3)
+    axis = np.asarray(target, dtype=np.float64).reshape(3) - apex
+    rolls = roll0 + 2.0 * np.pi * np.arange(n_roll) / n_roll
+    T = np.tile(np.eye(4), (n_roll, 1, 1))
+    T[:, :3, :3] = beam_rotations(axis, rolls)
+    T[:, :3, 3] = apex
+    return T
+
+
+def _base_pose(x, y, yaw) -> np.ndarray:
+    T = np.eye(4)
+    c, s = np.cos(yaw), np.sin(yaw)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[0, 3], T[1, 3] = x, y
+    return T
+
+
+def _sample_bases(robot, tool_pos: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Base states (m <= n, 3) whose shoulder (lift-axis point) is within UR5 reach of `tool_pos`.
+
+    The shoulder lift point S sits at a fixed place s_b in the base frame (mount, then z up d1 = 0.089 and the
+    shoulder offset ignored, folded into the reach bound), so S_world = (x, y, 0) + Rz(yaw) s_b. We draw yaw
+    uniformly in its limits and S's horizontal offset from tool_pos uniformly over the disc of radius
+    sqrt(R^2 - dz^2), then solve for (x, y); samples outside the base limits are dropped.
+    """
+    s_b = (np.asarray(robot.mount) @ np.array([0.0, 0.0, 0.089159, 1.0]))[:3]
+    dz = tool_pos[2] - s_b[2]
+    if abs(dz) >= UR5_REACH:
+        return np.zeros((0, 3))
+    rho_max = np.sqrt(UR5_REACH**2 - dz**2)
+    yaw = rng.uniform(robot.lower[2], robot.upper[2], n)
+    rho = rho_max * np.sqrt(rng.uniform(0.0, 1.0, n))
+    phi = rng.uniform(-np.pi, np.pi, n)
+    sx = tool_pos[0] + rho * np.cos(phi)
+    sy = tool_pos[1] + rho * np.sin(phi)
+    c, s = np.cos(yaw), np.sin(yaw)
+    x = sx - (c * s_b[0] - s * s_b[1])
+    y = sy - (s * s_b[0] + c * s_b[1])
+    B = np.stack([x, y, yaw], axis=1)
+    ok = np.all((B >= robot.lower[:3]) & (B <= robot.upper[:3]), axis=1)
+    return B[ok]
+
+
+def ik_flashlight(
+    robot,
+    apex,
+    axis,
+    rng: np.random.Generator,
+    n_base_samples: int = 32,
+    n_roll: int = 8,
+    variants: str = "all",
+) -> np.ndarray:
+    """All in-limit joint states (k, dof) with the beam apex at `apex` looking along `axis` (not collision-checked).
+
+    Rolls about the beam: n_roll evenly spaced angles with a random phase. Mobile robot: n_base_samples base
+    placements from `_sample_bases`. k may be 0.
+    """
+    apex = np.asarray(apex, dtype=np.float64).reshape(3)
+    phase = rng.uniform(0.0, 2.0 * np.pi)
+    rolls = phase + 2.0 * np.pi * np.arange(n_roll) / n_roll
+    T_apex = np.tile(np.eye(4), (n_roll, 1, 1))
+    T_apex[:, :3, :3] = beam_rotations(axis, rolls)
+    T_apex[:, :3, 3] = apex
+    T_tool = T_apex @ np.linalg.inv(robot.flashlight_offset)  # (n_roll, 4, 4) world poses of tool0
+    out = []
+    if robot.n_base == 0:
+        inv_mount = np.linalg.inv(robot.mount)
+        for T in T_tool:
+            out.append(arm_ik(robot, inv_mount @ T, variants))
+    else:
+        bases = _sample_bases(robot, T_tool[0, :3, 3], rng, n_base_samples)
+        for b in bases:
+            inv_armbase = np.linalg.inv(_base_pose(*b) @ robot.mount)
+            for T in T_tool:
+                arm = arm_ik(robot, inv_armbase @ T, variants)
+                if len(arm):
+                    out.append(np.concatenate([np.broadcast_to(b, (len(arm), 3)), arm], axis=1))
+    if not out:
+        return np.zeros((0, robot.dof))
+    return np.concatenate(out, axis=0)

@@ -1,0 +1,264 @@
+"""The robot: joints, limits, C-space metric, the kinematic chain as flat arrays, and the collision model.
+
+`load_robot("ur5_mobile")` reads `config/robots/ur5_mobile.yaml` (see that file for the format), the URDF it
+names, and builds:
+
+* joints ``q = (base_x, base_y, base_yaw, shoulder_pan_joint, ..., wrist_3_joint)`` (mobile, dof 9) or the six
+  UR joints (fixed, dof 6); limits, velocity and acceleration limits, C-space weights;
+* the serial chain ``world -> [base joints] -> mount (fixed) -> URDF joints root_link..tip_link -> flashlight
+  apex (fixed)`` as arrays consumed by the numba kernels of `kinematics.py`. Frame 0 is the world; frame j+1 is
+  the child frame of chain joint j;
+* the collision links, in this order: ``base_box`` (mobile only; frame = the base frame after base_yaw, on the
+  floor), the URDF `collision_links`, and ``flashlight`` (frame = tool0);
+* the collision model (`collision_model.py`): meshes, sphere covers, self-collision pairs.
+
+Chain joint types: 0 fixed, 1 revolute (rotation q about `axis`), 2 prismatic (translation q along `axis`), the
+motion applied after the joint's origin: ``T_child = T_parent @ origin @ M(q)``.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from vistamp_ros.geometry.primitives import FieldOfView
+from vistamp_ros.robot.spec import BASE_BOX, FLASHLIGHT, RobotError, RobotSpec, read_spec
+from vistamp_ros.robot.urdf import UrdfError, load_urdf, pose_matrix, resolve_uri
+
+__all__ = ["RobotModel", "RobotError", "OutOfBounds", "load_robot", "robot_path"]
+
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+class OutOfBounds(ValueError):
+    """A joint value beyond its limits by more than the tolerance (or not finite)."""
+
+    def __init__(self, message: str, joint: str = "", value: float = float("nan")):
+        super().__init__(message)
+        self.joint = joint
+        self.value = value
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+class RobotModel:
+    """A loaded robot (immutable: its arrays are read-only; `load_robot` caches one object per file).
+
+    Attributes (contract of docs/ARCHITECTURE.md, plus):
+      name, source, urdf_path, dof, n_base, joint_names, arm_joint_names, base_joint_names,
+      lower, upper, velocity_limits, acceleration_limits, joint_weights (dof,),
+      fov: FieldOfView, flashlight_radius, flashlight_length, flashlight_offset (4,4) tool0 -> apex (beam = +z),
+      mount (4,4): pose of the arm root (base_link) in the base frame (mobile) or the world (fixed),
+      base_box_size (3,) or None (box centred at (0, 0, size_z / 2) of the base frame),
+      link_names (L,), link_frame (L,) chain frame index per collision link,
+      chain_type, chain_qidx (J,) int64, chain_origin (J,4,4), chain_axis (J,3),
+      base_frame, armbase_frame, tool0_frame, apex_frame (chain frame indices; base_frame = armbase_frame's
+      parent for the fixed robot is the world, 0),
+      collision model: spheres_link (S,), spheres_local (S,3), spheres_radius (S,), link_meshes, link_boxes,
+      self_collision_pairs (P,2) - see collision_model.py.
+    """
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        self.name = spec.name
+        self.source = spec.source
+        src = str(spec.source)
+        try:
+            self.urdf_path = resolve_uri(spec.urdf, relative_to=spec.source)
+            urdf = load_urdf(self.urdf_path)
+        except UrdfError as exc:
+            raise RobotError(f"{src}: arm.urdf: {exc}") from exc
+        try:
+            chain = urdf.chain(spec.root_link, spec.tip_link)
+        except UrdfError as exc:
+            raise RobotError(f"{src}: arm.root_link/arm.tip_link: {exc}") from exc
+        self.urdf = urdf
+
+        mobile = spec.base_type == "planar"
+        self.n_base = 3 if mobile else 0
+        self.base_joint_names = tuple(j.name for j in spec.base_joints)
+        arm_joints = [j for j in chain if j.type != "fixed"]
+        for j in chain:
+            if j.type not in ("fixed", "revolute", "continuous", "prismatic"):
+                raise RobotError(f"{src}: arm.urdf: joint {j.name!r} has unsupported type {j.type!r}")
+        self.arm_joint_names = tuple(j.name for j in arm_joints)
+        self.joint_names = self.base_joint_names + self.arm_joint_names
+        self.dof = len(self.joint_names)
+
+        # ---- limits
+        lower, upper, vel, acc = [], [], [], []
+        for b in spec.base_joints:
+            lower.append(b.lower), upper.append(b.upper), vel.append(b.velocity), acc.append(b.acceleration)
+        unknown = set(spec.position_limits) - set(self.arm_joint_names)
+        if unknown:
+            raise RobotError(f"{src}: arm.position_limits: unknown arm joints {sorted(unknown)}")
+        for j in arm_joints:
+            lo, hi = j.lower, j.upper
+            if j.name in spec.position_limits:
+                nlo, nhi = spec.position_limits[j.name]
+                if nlo < lo - 1e-9 or nhi > hi + 1e-9:
+                    raise RobotError(
+                        f"{src}: arm.position_limits.{j.name}: [{nlo}, {nhi}] widens the URDF limits [{lo}, {hi}]"
+                    )
+                lo, hi = nlo, nhi
+            if not (np.isfinite(lo) and np.isfinite(hi)):
+                raise RobotError(f"{src}: arm.position_limits.{j.name}: the URDF gives no finite limits; set them")
+            if lo > hi:
+                raise RobotError(f"{src}: arm.position_limits.{j.name}: lower limit {lo} > upper limit {hi}")
+            lower.append(lo), upper.append(hi)
+            vel.append(min(spec.arm_velocity, j.velocity)), acc.append(spec.arm_acceleration)
+        self.lower = _readonly(np.array(lower, dtype=np.float64))
+        self.upper = _readonly(np.array(upper, dtype=np.float64))
+        self.velocity_limits = _readonly(np.array(vel, dtype=np.float64))
+        self.acceleration_limits = _readonly(np.array(acc, dtype=np.float64))
+
+        unknown = set(spec.joint_weights) - set(self.joint_names)
+        if unknown:
+            raise RobotError(f"{src}: joint_weights: unknown joints {sorted(unknown)}")
+        missing = [n for n in self.joint_names if n not in spec.joint_weights]
+        if missing:
+            raise RobotError(f"{src}: joint_weights: missing weights for {missing}")
+        self.joint_weights = _readonly(np.array([spec.joint_weights[n] for n in self.joint_names]))
+
+        # ---- flashlight and beam
+        try:
+            self.fov = FieldOfView.from_aperture_deg(spec.aperture_deg, spec.fov_range)
+        except ValueError as exc:
+            raise RobotError(f"{src}: flashlight.fov: {exc}") from exc
+        self.flashlight_radius = spec.flashlight_radius
+        self.flashlight_length = spec.flashlight_length
+        self.flashlight_offset = _readonly(pose_matrix((0.0, 0.0, spec.flashlight_length)))
+        self.mount = _readonly(pose_matrix(spec.mount_xyz, spec.mount_rpy))
+        self.base_box_size = None if spec.base_box is None else _readonly(spec.base_box.copy())
+
+        # ---- the chain
+        types, qidx, origins, axes, names = [], [], [], [], []
+
+        def add(name, jtype, origin, axis, qi):
+            names.append(name), types.append(jtype), origins.append(origin), axes.append(axis), qidx.append(qi)
+
+        if mobile:
+            add("base_x", PRISMATIC, np.eye(4), np.array([1.0, 0, 0]), 0)
+            add("base_y", PRISMATIC, np.eye(4), np.array([0, 1.0, 0]), 1)
+            add("base_yaw", REVOLUTE, np.eye(4), np.array([0, 0, 1.0]), 2)
+        add("mount", FIXED, self.mount, np.array([0, 0, 1.0]), -1)
+        frame_of = {BASE_BOX: len(names) - 1 if mobile else 0, spec.root_link: len(names)}
+        qi = self.n_base
+        for j in chain:
+            if j.type == "fixed":
+                add(j.name, FIXED, j.origin, j.axis, -1)
+            else:
+                add(j.name, PRISMATIC if j.type == "prismatic" else REVOLUTE, j.origin, j.axis, qi)
+                qi += 1
+            frame_of[j.child] = len(names)
+        add("flashlight_apex", FIXED, self.flashlight_offset, np.array([0, 0, 1.0]), -1)
+        self.chain_joint_names = tuple(names)
+        self.chain_type = _readonly(np.array(types, dtype=np.int64))
+        self.chain_qidx = _readonly(np.array(qidx, dtype=np.int64))
+        self.chain_origin = _readonly(np.array(origins, dtype=np.float64))
+        self.chain_axis = _readonly(np.array(axes, dtype=np.float64))
+        self.base_frame = frame_of[BASE_BOX]
+        self.armbase_frame = frame_of[spec.root_link]
+        self.tool0_frame = frame_of[spec.tip_link]
+        self.apex_frame = len(names)
+
+        link_names = ([BASE_BOX] if mobile else []) + list(spec.collision_links) + [FLASHLIGHT]
+        frames = []
+        for ln in link_names:
+            if ln == FLASHLIGHT:
+                frames.append(self.tool0_frame)
+            elif ln not in frame_of:
+                raise RobotError(f"{src}: arm.collision_links: {ln!r} is not on the chain {spec.root_link}..{spec.tip_link}")
+            else:
+                frames.append(frame_of[ln])
+        self.link_names = tuple(link_names)
+        self.link_frame = _readonly(np.array(frames, dtype=np.int64))
+        self.frame_of_link = dict(frame_of)
+
+        from vistamp_ros.robot import collision_model
+
+        collision_model.attach(self)
+
+    # ------------------------------------------------------------------ limits and metric
+    @property
+    def is_mobile(self) -> bool:
+        return self.n_base == 3
+
+    def within_limits(self, q, tol: float = 0.0) -> np.ndarray | bool:
+        """True where every joint of q ((dof,) or (N,dof)) is within [lower - tol, upper + tol]."""
+        q = np.asarray(q, dtype=np.float64)
+        ok = np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+        return bool(ok) if q.ndim == 1 else ok
+
+    def clamp(self, q, tol: float = 1e-3) -> np.ndarray:
+        """Clip q ((dof,) or (N,dof)) into the limits; values more than `tol` outside raise `OutOfBounds`.
+
+        Meant for states that left the box by rounding (interpolation, IK wrap-around), never to hide real
+        violations. Non-finite values raise as well.
+        """
+        q = np.array(q, dtype=np.float64)
+        if q.shape[-1:] != (self.dof,) or q.ndim not in (1, 2):
+            raise ValueError(f"{self.name}: expected shape ({self.dof},) or (N, {self.dof}), got {q.shape}")
+        bad = ~np.isfinite(q) | (q < self.lower - tol) | (q > self.upper + tol)
+        if bad.any():
+            idx = np.argwhere(bad)[0]
+            j = int(idx[-1])
+            v = float(q[tuple(idx)])
+            raise OutOfBounds(
+                f"{self.name}: joint {self.joint_names[j]} = {v!r} is outside "
+                f"[{self.lower[j]}, {self.upper[j]}] by more than {tol}",
+                joint=self.joint_names[j],
+                value=v,
+            )
+        return np.clip(q, self.lower, self.upper)
+
+    def distance(self, q0, q1) -> np.ndarray | float:
+        """Weighted C-space distance sqrt(sum_i (w_i (q1_i - q0_i))^2); broadcasts over leading axes.
+
+        No angle wrap-around: the UR joints have +-2 pi limits (two revolutions, each angle is a different state of
+        the cables) and base_yaw is a plain [-pi, pi] interval.
+        """
+        d = (np.asarray(q1, dtype=np.float64) - np.asarray(q0, dtype=np.float64)) * self.joint_weights
+        out = np.sqrt(np.einsum("...i,...i->...", d, d))
+        return float(out) if out.ndim == 0 else out
+
+    def sample(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+        """Uniform states in the joint limits: (dof,) or (n, dof)."""
+        shape = (self.dof,) if n is None else (n, self.dof)
+        return rng.uniform(self.lower, self.upper, size=shape)
+
+    def __repr__(self) -> str:
+        return f"RobotModel({self.name!r}, dof={self.dof}, links={len(self.link_names)}, spheres={len(self.spheres_radius)})"
+
+
+def robot_path(name_or_path) -> Path:
+    """A bare name resolves to `<config_dir>/robots/<name>.yaml`; anything with a suffix or a slash is a path."""
+    s = str(name_or_path)
+    if isinstance(name_or_path, Path) or "/" in s or s.endswith((".yaml", ".yml")):
+        return Path(s).expanduser().resolve()
+    from vistamp_ros.paths import config_dir
+
+    path = config_dir() / "robots" / f"{s}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in (config_dir() / "robots").glob("*.yaml"))
+        raise RobotError(f"{path}: unknown robot {s!r}; known robots: {known}")
+    return path
+
+
+@functools.lru_cache(maxsize=16)
+def _load_cached(path: str, mtime_ns: int) -> RobotModel:
+    return RobotModel(read_spec(Path(path)))
+
+
+def load_robot(name_or_path) -> RobotModel:
+    """Load (and cache per file and modification time) a robot by name (`ur5_mobile`, `ur5_fixed`) or yaml path."""
+    path = robot_path(name_or_path)
+    if not path.is_file():
+        raise RobotError(f"{path}: robot file not found")
+    return _load_cached(str(path), path.stat().st_mtime_ns)

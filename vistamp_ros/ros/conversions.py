@@ -1,0 +1,382 @@
+"""Pure conversions between the planning core's numpy/value types and ROS 2 messages.
+
+No node is needed: every function takes and returns plain values and message instances. Errors are ValueError
+subclasses with a message that says what is wrong (`CloudError`, `JointStateError`, `TrajectoryError`,
+`FrameMismatchError`); the node maps them to result codes (INVALID_POINT_CLOUD, INVALID_JOINT_STATE, ...).
+
+Conventions: float64 numpy arrays, metres and radians. Joint states and trajectories are matched BY NAME, never by
+position; an optional `prefix` (the UR driver's `tf_prefix`, e.g. "ur_") is prepended to every ROS joint name.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point
+from sensor_msgs.msg import JointState, PointCloud2, PointField
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from vistamp_msgs.msg import TargetSphere
+
+from vistamp_ros.geometry.primitives import Sphere
+
+__all__ = [
+    "CloudError",
+    "JointStateError",
+    "TrajectoryError",
+    "FrameMismatchError",
+    "to_time_msg",
+    "time_to_sec",
+    "duration_from_sec",
+    "duration_to_sec",
+    "sphere_to_msg",
+    "sphere_from_msg",
+    "points_from_cloud",
+    "cloud_from_points",
+    "cloud_is_empty",
+    "joint_state_to_config",
+    "config_to_joint_state",
+    "trajectory_to_msg",
+    "trajectory_from_msg",
+]
+
+
+class CloudError(ValueError):
+    """A sensor_msgs/PointCloud2 that cannot be read as x/y/z points."""
+
+
+class JointStateError(ValueError):
+    """A sensor_msgs/JointState that does not give every needed joint a finite position."""
+
+
+class TrajectoryError(ValueError):
+    """Trajectory arrays or a trajectory_msgs/JointTrajectory that are inconsistent."""
+
+
+class FrameMismatchError(ValueError):
+    """A message stamped in another frame than the one expected."""
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Time
+
+
+def to_time_msg(stamp=None) -> Time:
+    """builtin_interfaces/Time from None (zero), a Time message, an rclpy Time (has `to_msg`) or float seconds."""
+    if stamp is None:
+        return Time()
+    if isinstance(stamp, Time):
+        return Time(sec=stamp.sec, nanosec=stamp.nanosec)
+    if hasattr(stamp, "to_msg"):
+        return stamp.to_msg()
+    seconds = float(stamp)
+    if not np.isfinite(seconds) or seconds < 0:
+        raise ValueError(f"stamp must be finite and >= 0 seconds, got {stamp!r}")
+    total_ns = int(round(seconds * 1e9))
+    return Time(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
+
+
+def time_to_sec(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def duration_from_sec(seconds: float) -> Duration:
+    """builtin_interfaces/Duration, rounded to the nearest nanosecond (nanosec always in [0, 1e9))."""
+    total_ns = int(round(float(seconds) * 1e9))
+    return Duration(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
+
+
+def duration_to_sec(duration: Duration) -> float:
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def _strip_frame(frame_id: str) -> str:
+    return frame_id[1:] if frame_id.startswith("/") else frame_id
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# TargetSphere
+
+
+def sphere_to_msg(sphere: Sphere, frame_id: str = "world", stamp=None) -> TargetSphere:
+    """vistamp_msgs/TargetSphere with `header.frame_id = frame_id` and `header.stamp` from `stamp` (see to_time_msg)."""
+    center = np.asarray(sphere.center, dtype=np.float64).reshape(3)
+    return TargetSphere(
+        header=Header(frame_id=frame_id, stamp=to_time_msg(stamp)),
+        center=Point(x=float(center[0]), y=float(center[1]), z=float(center[2])),
+        radius=float(sphere.radius),
+    )
+
+
+def sphere_from_msg(msg: TargetSphere, expected_frame: str | None = None, allow_empty_frame: bool = True) -> Sphere:
+    """The Sphere of a TargetSphere (values are not validated: the caller checks finiteness and radius > 0).
+
+    With `expected_frame`, raises FrameMismatchError unless `msg.header.frame_id` names that frame (a leading "/" is
+    ignored); an empty frame_id is taken to mean the expected frame when `allow_empty_frame`.
+    """
+    if expected_frame is not None:
+        got = _strip_frame(msg.header.frame_id)
+        if not (got == _strip_frame(expected_frame) or (got == "" and allow_empty_frame)):
+            raise FrameMismatchError(
+                f"target is in frame '{msg.header.frame_id}' but the planner works in frame '{expected_frame}'"
+            )
+    return Sphere(center=np.array([msg.center.x, msg.center.y, msg.center.z], dtype=np.float64), radius=msg.radius)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# PointCloud2
+
+_DATATYPE_NAMES = {
+    PointField.INT8: "INT8",
+    PointField.UINT8: "UINT8",
+    PointField.INT16: "INT16",
+    PointField.UINT16: "UINT16",
+    PointField.INT32: "INT32",
+    PointField.UINT32: "UINT32",
+    PointField.FLOAT32: "FLOAT32",
+    PointField.FLOAT64: "FLOAT64",
+}
+_FLOAT_FORMATS = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
+
+
+def cloud_is_empty(cloud: PointCloud2) -> bool:
+    """True when the cloud has no points at all (width * height == 0), the service's "not given" value."""
+    return int(cloud.width) * int(cloud.height) == 0
+
+
+def points_from_cloud(cloud: PointCloud2) -> np.ndarray:
+    """The finite x/y/z points of a PointCloud2 as an (N,3) float64 array (N may be 0).
+
+    Reads the fields named x, y, z by offset and datatype (FLOAT32 or FLOAT64, each may differ), any point_step and
+    row_step (row padding is skipped), either byte order (`is_bigendian`). Points with any non-finite coordinate
+    (NaN holes of organised clouds, inf) are dropped. Raises CloudError for missing or duplicated x/y/z fields,
+    non-float datatypes, fields that do not fit in point_step, and data whose size does not match the layout.
+    """
+    width, height = int(cloud.width), int(cloud.height)
+    point_step, row_step = int(cloud.point_step), int(cloud.row_step)
+    fields = {}
+    for f in cloud.fields:
+        if f.name in ("x", "y", "z"):
+            if f.name in fields:
+                raise CloudError(f"point cloud has two fields named '{f.name}'")
+            fields[f.name] = f
+    missing = [n for n in ("x", "y", "z") if n not in fields]
+    if missing:
+        present = ", ".join(f"'{f.name}'" for f in cloud.fields) or "none"
+        raise CloudError(f"point cloud has no {', '.join(repr(m) for m in missing)} field (fields: {present})")
+    endian = ">" if cloud.is_bigendian else "<"
+    formats, offsets = [], []
+    for name in ("x", "y", "z"):
+        f = fields[name]
+        if f.datatype not in _FLOAT_FORMATS:
+            kind = _DATATYPE_NAMES.get(f.datatype, f"unknown datatype {f.datatype}")
+            raise CloudError(f"point cloud field '{name}' is {kind}; only FLOAT32 and FLOAT64 are supported")
+        size = 4 if f.datatype == PointField.FLOAT32 else 8
+        if f.offset + size > point_step:
+            raise CloudError(
+                f"point cloud field '{name}' ({_DATATYPE_NAMES[f.datatype]} at offset {f.offset}) does not fit in "
+                f"point_step {point_step}"
+            )
+        formats.append(endian + _FLOAT_FORMATS[f.datatype])
+        offsets.append(int(f.offset))
+
+    n_bytes = len(cloud.data)
+    if width * height == 0:
+        if n_bytes != 0:
+            raise CloudError(f"point cloud has width {width} x height {height} = 0 points but {n_bytes} data bytes")
+        return np.empty((0, 3), dtype=np.float64)
+    if row_step < width * point_step:
+        raise CloudError(
+            f"point cloud row_step {row_step} is smaller than width {width} x point_step {point_step} = "
+            f"{width * point_step}"
+        )
+    if n_bytes != row_step * height:
+        raise CloudError(
+            f"point cloud data has {n_bytes} bytes but row_step {row_step} x height {height} = {row_step * height}"
+        )
+
+    raw = np.frombuffer(cloud.data, dtype=np.uint8) if not isinstance(cloud.data, list) else np.asarray(
+        cloud.data, dtype=np.uint8
+    )
+    rows = raw.reshape(height, row_step)[:, : width * point_step]
+    rows = np.ascontiguousarray(rows).reshape(-1)
+    dtype = np.dtype({"names": ["x", "y", "z"], "formats": formats, "offsets": offsets, "itemsize": point_step})
+    structured = rows.view(dtype)
+    points = np.empty((structured.shape[0], 3), dtype=np.float64)
+    points[:, 0] = structured["x"]
+    points[:, 1] = structured["y"]
+    points[:, 2] = structured["z"]
+    return points[np.isfinite(points).all(axis=1)]
+
+
+def cloud_from_points(points, frame_id: str = "world", stamp=None, dtype=np.float32) -> PointCloud2:
+    """An unorganised (height 1), dense PointCloud2 with x, y, z fields of `dtype` (float32 or float64),
+    little-endian, point_step 12 or 24."""
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise CloudError(f"points must have shape (N, 3), got {pts.shape}")
+    dt = np.dtype(dtype)
+    if dt == np.float32:
+        datatype, size = PointField.FLOAT32, 4
+    elif dt == np.float64:
+        datatype, size = PointField.FLOAT64, 8
+    else:
+        raise CloudError(f"cloud dtype must be float32 or float64, got {dt}")
+    data = np.ascontiguousarray(pts.astype(dt.newbyteorder("<")))
+    n = pts.shape[0]
+    return PointCloud2(
+        header=Header(frame_id=frame_id, stamp=to_time_msg(stamp)),
+        height=1,
+        width=n,
+        fields=[PointField(name=name, offset=i * size, datatype=datatype, count=1) for i, name in enumerate("xyz")],
+        is_bigendian=False,
+        point_step=3 * size,
+        row_step=3 * size * n,
+        data=data.tobytes(),
+        is_dense=bool(np.isfinite(pts).all()),
+    )
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# JointState
+
+
+def joint_state_to_config(msg: JointState, joint_names: Sequence[str], prefix: str = "") -> np.ndarray:
+    """The configuration (len(joint_names),) float64 in the order of `joint_names`, read BY NAME from `msg`.
+
+    The message may list the joints in any order and carry extra joints (ignored). ROS names are
+    `prefix + joint_name`. Raises JointStateError for mismatched name/position lengths, duplicated names, missing
+    joints (all named) and non-finite positions of the needed joints (all named).
+    """
+    names = list(msg.name)
+    positions = np.asarray(msg.position, dtype=np.float64)
+    if len(names) != positions.shape[0]:
+        raise JointStateError(f"JointState has {len(names)} names but {positions.shape[0]} positions")
+    index = {}
+    for i, name in enumerate(names):
+        if name in index:
+            raise JointStateError(f"JointState names joint '{name}' twice")
+        index[name] = i
+    wanted = [prefix + j for j in joint_names]
+    missing = [w for w in wanted if w not in index]
+    if missing:
+        raise JointStateError(
+            f"JointState lacks joint{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
+            f"(it has: {', '.join(names) or 'none'})"
+        )
+    q = positions[[index[w] for w in wanted]] if wanted else np.empty(0, dtype=np.float64)
+    bad = [f"{w}={q[k]}" for k, w in enumerate(wanted) if not np.isfinite(q[k])]
+    if bad:
+        raise JointStateError(f"JointState has non-finite positions: {', '.join(bad)}")
+    return q.astype(np.float64, copy=True)
+
+
+def config_to_joint_state(q, joint_names: Sequence[str], stamp=None, prefix: str = "") -> JointState:
+    """sensor_msgs/JointState with names `prefix + joint_names` and positions `q` (no velocities/efforts)."""
+    q = np.asarray(q, dtype=np.float64).reshape(-1)
+    if q.shape[0] != len(joint_names):
+        raise JointStateError(f"configuration has {q.shape[0]} values for {len(joint_names)} joint names")
+    return JointState(
+        header=Header(stamp=to_time_msg(stamp)),
+        name=[prefix + j for j in joint_names],
+        position=[float(v) for v in q],
+    )
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# JointTrajectory
+
+
+def _select(joint_names: Sequence[str], select_names: Iterable[str] | None) -> list[int]:
+    if select_names is None:
+        return list(range(len(joint_names)))
+    position = {n: i for i, n in enumerate(joint_names)}
+    select_names = list(select_names)
+    missing = [n for n in select_names if n not in position]
+    if missing:
+        raise TrajectoryError(f"select_names {missing} are not among the joint names {list(joint_names)}")
+    return [position[n] for n in select_names]
+
+
+def trajectory_to_msg(
+    times,
+    positions,
+    joint_names: Sequence[str],
+    select_names: Iterable[str] | None = None,
+    prefix: str = "",
+    velocities=None,
+    stamp=None,
+) -> JointTrajectory:
+    """trajectory_msgs/JointTrajectory of K waypoints.
+
+    `times` (K,) seconds from the start (finite, >= 0, non-decreasing), `positions` (K, dof) in the order of
+    `joint_names`, optional `velocities` (K, dof). `select_names` keeps only those joints, in that order (e.g. the
+    six UR arm joints for the driver, dropping a mobile base); ROS names are `prefix + name`. Header stamp zero
+    (= start now, for joint_trajectory_controller) unless `stamp` is given.
+    """
+    t = np.asarray(times, dtype=np.float64).reshape(-1)
+    p = np.asarray(positions, dtype=np.float64)
+    if p.ndim != 2 or p.shape != (t.shape[0], len(joint_names)):
+        raise TrajectoryError(
+            f"positions must have shape (K, dof) = ({t.shape[0]}, {len(joint_names)}) for {t.shape[0]} times and "
+            f"{len(joint_names)} joint names, got {p.shape}"
+        )
+    if not np.isfinite(t).all() or (t.size and t[0] < 0) or (np.diff(t) < 0).any():
+        raise TrajectoryError(f"times must be finite, >= 0 and non-decreasing, got {t.tolist()}")
+    if not np.isfinite(p).all():
+        raise TrajectoryError("positions contain non-finite values")
+    v = None
+    if velocities is not None:
+        v = np.asarray(velocities, dtype=np.float64)
+        if v.shape != p.shape:
+            raise TrajectoryError(f"velocities must have the shape of positions {p.shape}, got {v.shape}")
+        if not np.isfinite(v).all():
+            raise TrajectoryError("velocities contain non-finite values")
+    cols = _select(joint_names, select_names)
+    msg = JointTrajectory(header=Header(stamp=to_time_msg(stamp)), joint_names=[prefix + joint_names[c] for c in cols])
+    points = []
+    for k in range(t.shape[0]):
+        point = JointTrajectoryPoint(positions=[float(x) for x in p[k, cols]], time_from_start=duration_from_sec(t[k]))
+        if v is not None:
+            point.velocities = [float(x) for x in v[k, cols]]
+        points.append(point)
+    msg.points = points
+    return msg
+
+
+def trajectory_from_msg(
+    msg: JointTrajectory, joint_names: Sequence[str] | None = None, prefix: str = ""
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """(times (K,), positions (K, n), names) of a JointTrajectory.
+
+    Without `joint_names`, the message's own joint order (with `prefix` stripped) is returned. With `joint_names`,
+    columns are reordered BY NAME into that order; TrajectoryError names missing joints. Also raises TrajectoryError
+    for waypoints whose position count differs from the joint count.
+    """
+    ros_names = list(msg.joint_names)
+    if prefix:
+        bad = [n for n in ros_names if not n.startswith(prefix)]
+        if bad:
+            raise TrajectoryError(f"trajectory joints {bad} lack the prefix '{prefix}'")
+    names = [n[len(prefix):] for n in ros_names]
+    if len(set(names)) != len(names):
+        raise TrajectoryError(f"trajectory names a joint twice: {ros_names}")
+    k = len(msg.points)
+    times = np.empty(k, dtype=np.float64)
+    positions = np.empty((k, len(names)), dtype=np.float64)
+    for i, point in enumerate(msg.points):
+        if len(point.positions) != len(names):
+            raise TrajectoryError(
+                f"trajectory point {i} has {len(point.positions)} positions for {len(names)} joints"
+            )
+        times[i] = duration_to_sec(point.time_from_start)
+        positions[i] = point.positions
+    if joint_names is None:
+        return times, positions, tuple(names)
+    index = {n: i for i, n in enumerate(names)}
+    missing = [j for j in joint_names if j not in index]
+    if missing:
+        raise TrajectoryError(f"trajectory lacks joints {missing} (it has {names})")
+    return times, positions[:, [index[j] for j in joint_names]], tuple(joint_names)

@@ -1,0 +1,382 @@
+"""perception_node: ZED object detections -> the target sphere (and, optionally, a plan request).
+
+    ros2 run vistamp_ros perception_node --ros-args -p labels:="[mug, pen_holder]" -p auto_plan:=true
+    .venv/bin/perception_node --ros-args -p message_type:=zed_msgs/msg/ObjectsStamped
+
+Subscribes to ``detections_topic`` (ZED ``ObjectsStamped``: ours, field-compatible, or the real ``zed_msgs`` one),
+keeps the objects passing the label / confidence / tracking-state filters, and publishes the minimum enclosing
+sphere of their 3D boxes as ``vistamp_msgs/TargetSphere`` on ``target_topic`` (reliable, transient local: a late
+subscriber gets the latest target) and as a ``visualization_msgs/Marker`` (SPHERE) on ``marker_topic``.
+
+Parameters (defaults in brackets):
+  detections_topic [/zed/zed_node/obj_det/objects], message_type [vistamp_msgs/msg/ObjectsStamped] (any type with
+  the zed_msgs fields; a type whose package is not installed is a fatal error with a clear log),
+  detections_qos [best_effort] (matches reliable and best-effort publishers) or reliable,
+  labels [["mug", "pen_holder"]] (case-insensitive; empty or ["*"] = any label),
+  min_confidence [50.0] (ZED confidence is 0..100),
+  allowed_tracking_states [[1]] (0 OFF, 1 OK, 2 SEARCHING = occluded and extrapolated, 3 TERMINATE; add 2 to keep
+  briefly occluded objects),
+  hold_time [1.0 s]: an object kept within this time (header stamps) stays in the target while it is briefly filtered
+  out or missing (a track ending in TERMINATE/OFF is dropped at once); 0 = use each message alone,
+  target_topic [/vistamp/target_sphere], marker_topic [/vistamp/target_marker],
+  frame_id [""]: overrides the detections' header.frame_id; planning_frame [world]: detections in another frame are
+  ignored with a warning ("" disables the check: there is no TF lookup here),
+  auto_plan [false]: call ``service_name`` [/plan_to_illuminate] (vistamp_msgs/srv/PlanToIlluminate) asynchronously
+  when the sphere moved by more than replan_distance [0.05 m] (centre shift or radius change) since the last
+  request and at least debounce [1.0 s] passed since it; one request in flight at a time, forgotten after
+  request_timeout [120 s]; planner [""] (node default), min_visible_fraction [0.0], time_limit [0.0], execute
+  [false], seed [0] are passed on; the result code and message are logged.
+
+Bad input never stops the node: each problem (no usable object, wrong frame, broken message) is logged as a warning
+saying why, at most once per ``warn_period`` [5 s] per kind of problem.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+
+import numpy as np
+
+from vistamp_ros.ros.perception import (
+    DEFAULT_LABELS,
+    DEFAULT_MIN_CONFIDENCE,
+    DEFAULT_TRACKING_STATES,
+    TRACKING_OFF,
+    TRACKING_TERMINATE,
+    NoUsableObject,
+    scan_objects,
+    sphere_from_boxes,
+)
+
+NODE_NAME = "perception_node"
+
+
+class PerceptionConfigError(RuntimeError):
+    pass
+
+
+def import_message_type(name: str):
+    """"pkg/msg/Name" -> the generated class; PerceptionConfigError with a clear reason otherwise."""
+    parts = name.strip().split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise PerceptionConfigError(f"message_type {name!r} is not of the form 'package/msg/Name'")
+    pkg, sub, cls_name = parts
+    try:
+        module = importlib.import_module(f"{pkg}.{sub}")
+    except ImportError as exc:
+        hint = " (install the ZED ROS 2 interfaces, zed_msgs, and source their setup)" if pkg == "zed_msgs" else ""
+        raise PerceptionConfigError(
+            f"message_type {name!r}: package {pkg!r} is not installed{hint}: {exc}"
+        ) from None
+    cls = getattr(module, cls_name, None)
+    if cls is None:
+        raise PerceptionConfigError(f"message_type {name!r}: {pkg}.{sub} has no message {cls_name!r}")
+    fields = getattr(cls, "get_fields_and_field_types", lambda: {})()
+    if "objects" not in fields or "header" not in fields:
+        raise PerceptionConfigError(
+            f"message_type {name!r} has no 'header' and 'objects' fields: not a ZED ObjectsStamped-like message"
+        )
+    return cls
+
+
+def _string_list(value, name: str) -> list[str]:
+    if value is None:
+        return []
+    if isinstance(value, str):
+        items = [x.strip() for x in value.split(",")]
+    else:
+        items = [str(x).strip() for x in list(value)]
+    items = [x for x in items if x]
+    if items == ["*"]:
+        return []
+    if "*" in items:
+        raise PerceptionConfigError(f"parameter {name}: '*' must be alone")
+    return items
+
+
+def _int_list(value, name: str) -> list[int]:
+    if value is None:
+        return []
+    if isinstance(value, str):
+        value = [x for x in value.split(",") if x.strip()]
+    try:
+        return [int(x) for x in list(value)]
+    except (TypeError, ValueError):
+        raise PerceptionConfigError(f"parameter {name} must be a list of integers, got {value!r}") from None
+
+
+def _strip_frame(frame: str) -> str:
+    return frame[1:] if frame.startswith("/") else frame
+
+
+def _stamp_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class PerceptionNode:
+    """Wraps an rclpy Node (composition keeps rclpy imports inside the ROS layer and out of module import)."""
+
+    def __init__(self, node_name: str = NODE_NAME, **node_kwargs):
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.node import Node
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+        from visualization_msgs.msg import Marker
+        from vistamp_msgs.msg import TargetSphere
+        from vistamp_msgs.srv import PlanToIlluminate
+
+        self.node = node = Node(node_name, **node_kwargs)
+        self._Marker = Marker
+        self._PlanToIlluminate = PlanToIlluminate
+        dyn = ParameterDescriptor(dynamic_typing=True)
+
+        def p(name, default, descriptor=None):
+            if descriptor is None:
+                return node.declare_parameter(name, default).value
+            return node.declare_parameter(name, default, descriptor).value
+
+        self.detections_topic = p("detections_topic", "/zed/zed_node/obj_det/objects")
+        self.message_type = p("message_type", "vistamp_msgs/msg/ObjectsStamped")
+        detections_qos = p("detections_qos", "best_effort")
+        self.labels = _string_list(p("labels", list(DEFAULT_LABELS), dyn), "labels")
+        self.min_confidence = float(p("min_confidence", float(DEFAULT_MIN_CONFIDENCE)))
+        self.tracking_states = _int_list(
+            p("allowed_tracking_states", list(DEFAULT_TRACKING_STATES), dyn), "allowed_tracking_states"
+        )
+        self.hold_time = float(p("hold_time", 1.0))
+        self.target_topic = p("target_topic", "/vistamp/target_sphere")
+        self.marker_topic = p("marker_topic", "/vistamp/target_marker")
+        self.frame_override = p("frame_id", "")
+        self.planning_frame = p("planning_frame", "world")
+        self.auto_plan = bool(p("auto_plan", False))
+        self.replan_distance = float(p("replan_distance", 0.05))
+        self.debounce = float(p("debounce", 1.0))
+        self.request_timeout = float(p("request_timeout", 120.0))
+        self.planner = p("planner", "")
+        self.service_name = p("service_name", "/plan_to_illuminate")
+        self.min_visible_fraction = float(p("min_visible_fraction", 0.0))
+        self.time_limit = float(p("time_limit", 0.0))
+        self.execute = bool(p("execute", False))
+        self.seed = int(p("seed", 0))
+        self.warn_period = float(p("warn_period", 5.0))
+        if not (np.isfinite(self.min_confidence)):
+            raise PerceptionConfigError(f"min_confidence must be finite, got {self.min_confidence}")
+        for name in ("replan_distance", "debounce", "hold_time", "request_timeout"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise PerceptionConfigError(f"parameter {name} must be finite and >= 0, got {value}")
+        if detections_qos not in ("best_effort", "reliable"):
+            raise PerceptionConfigError(f"detections_qos must be 'best_effort' or 'reliable', got {detections_qos!r}")
+
+        msg_cls = import_message_type(self.message_type)
+        if detections_qos == "best_effort":
+            sub_qos = qos_profile_sensor_data
+        else:
+            sub_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.target_pub = node.create_publisher(TargetSphere, self.target_topic, latched)
+        self.marker_pub = node.create_publisher(Marker, self.marker_topic, latched)
+        self.sub = node.create_subscription(msg_cls, self.detections_topic, self._on_detections, sub_qos)
+        self.client = node.create_client(PlanToIlluminate, self.service_name) if self.auto_plan else None
+
+        self._memory: dict[tuple[str, int], tuple[int, np.ndarray]] = {}
+        self._last_stamp_ns: int | None = None
+        self._last_warn: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+        self._inflight = None
+        self._inflight_since = 0.0
+        self._last_request_sphere = None
+        self._last_request_time = -np.inf
+        self.n_received = 0
+        self.n_published = 0
+        self.n_requests = 0
+        self.last_sphere = None
+        self.last_result = None
+        node.get_logger().info(
+            f"listening to {self.detections_topic} ({self.message_type}); labels "
+            f"{self.labels or 'any'}, confidence >= {self.min_confidence:g}, tracking states "
+            f"{self.tracking_states or 'any'}, hold {self.hold_time:g} s; publishing {self.target_topic}"
+            + (f"; auto_plan via {self.service_name}" if self.auto_plan else "")
+        )
+
+    # ---------------------------------------------------------------------------------------------------------
+    def _warn(self, kind: str, text: str) -> None:
+        now = time.monotonic()
+        last = self._last_warn.get(kind)
+        if last is not None and now - last < self.warn_period:
+            self._suppressed[kind] = self._suppressed.get(kind, 0) + 1
+            return
+        n = self._suppressed.pop(kind, 0)
+        extra = f" ({n} similar warnings suppressed)" if n else ""
+        self._last_warn[kind] = now
+        self.node.get_logger().warning(text + extra)
+
+    def _on_detections(self, msg) -> None:
+        self.n_received += 1
+        try:
+            self._process(msg)
+        except Exception as exc:  # noqa: BLE001 - a broken message must never stop the node
+            self._warn("bad_message", f"cannot use detection message: {type(exc).__name__}: {exc}")
+
+    def _process(self, msg) -> None:
+        frame = self.frame_override or str(msg.header.frame_id)
+        if self.planning_frame and _strip_frame(frame) != _strip_frame(self.planning_frame):
+            self._warn(
+                "frame",
+                f"detections are in frame '{frame}' but the planning frame is '{self.planning_frame}': ignored "
+                "(set frame_id to override, or planning_frame:='' to disable the check)",
+            )
+            return
+        stamp_ns = _stamp_ns(msg.header.stamp) or self.node.get_clock().now().nanoseconds
+        try:
+            scan = scan_objects(msg, self.labels, self.min_confidence, self.tracking_states)
+        except NoUsableObject as exc:
+            self._warn("bad_message", f"unusable detection message: {exc}")
+            return
+        corners = self._update_memory(msg, scan, stamp_ns)
+        if not corners:
+            self._warn("no_object", f"no usable object in detections of {self.detections_topic}: {scan.explain()}")
+            return
+        try:
+            sphere = sphere_from_boxes(corners)
+        except (NoUsableObject, ValueError) as exc:
+            self._warn("bad_message", f"cannot enclose the kept boxes: {exc}")
+            return
+        self._publish(sphere, frame, msg.header.stamp)
+        self._maybe_plan(sphere, frame)
+
+    def _update_memory(self, msg, scan, stamp_ns: int) -> list[np.ndarray]:
+        if self.hold_time <= 0:
+            return [k.corners for k in scan.kept]
+        if self._last_stamp_ns is not None and stamp_ns < self._last_stamp_ns - 1_000_000_000:
+            self._memory.clear()  # time jumped back (bag loop, restarted camera)
+        self._last_stamp_ns = stamp_ns
+        for rej in scan.rejected:
+            obj = msg.objects[rej.index]
+            state = int(getattr(obj, "tracking_state", -1))
+            if state in (TRACKING_OFF, TRACKING_TERMINATE):
+                self._memory.pop((rej.label, int(getattr(obj, "label_id", 0))), None)
+        for k in scan.kept:
+            self._memory[(k.label, k.label_id)] = (stamp_ns, k.corners)
+        horizon = stamp_ns - int(self.hold_time * 1e9)
+        for key in [key for key, (t, _) in self._memory.items() if t < horizon]:
+            del self._memory[key]
+        return [c for _t, c in self._memory.values()]
+
+    def _publish(self, sphere, frame: str, stamp) -> None:
+        from vistamp_ros.ros.conversions import sphere_to_msg
+
+        msg = sphere_to_msg(sphere, frame_id=frame, stamp=stamp)
+        self.target_pub.publish(msg)
+        marker = self._Marker()
+        marker.header = msg.header
+        marker.ns = "vistamp_target"
+        marker.id = 0
+        marker.type = self._Marker.SPHERE
+        marker.action = self._Marker.ADD
+        marker.pose.position = msg.center
+        marker.pose.orientation.w = 1.0
+        d = 2.0 * float(sphere.radius)
+        marker.scale.x = marker.scale.y = marker.scale.z = d
+        marker.color.r, marker.color.g, marker.color.b, marker.color.a = 1.0, 0.85, 0.1, 0.4
+        self.marker_pub.publish(marker)
+        self.last_sphere = sphere
+        self.n_published += 1
+
+    # ---------------------------------------------------------------------------------------------------------
+    def _maybe_plan(self, sphere, frame: str) -> None:
+        if not self.auto_plan:
+            return
+        now = time.monotonic()
+        if self._inflight is not None:
+            if now - self._inflight_since <= self.request_timeout:
+                return
+            self._warn("service", f"no answer from {self.service_name} within {self.request_timeout:g} s: giving up")
+            self.client.remove_pending_request(self._inflight)
+            self._inflight = None
+        if self._last_request_sphere is not None:
+            last = self._last_request_sphere
+            moved = max(
+                float(np.linalg.norm(sphere.center - last.center)), abs(float(sphere.radius) - float(last.radius))
+            )
+            if moved <= self.replan_distance:
+                return
+        if now - self._last_request_time < self.debounce:
+            return
+        if not self.client.service_is_ready():
+            self._warn("service", f"service {self.service_name} is not available yet; will retry")
+            return
+        from vistamp_ros.ros.conversions import sphere_to_msg
+
+        req = self._PlanToIlluminate.Request()
+        req.target = sphere_to_msg(sphere, frame_id=frame, stamp=self.node.get_clock().now())
+        req.planner = self.planner
+        req.min_visible_fraction = self.min_visible_fraction
+        req.time_limit = self.time_limit
+        req.execute = self.execute
+        req.seed = self.seed
+        self._inflight = self.client.call_async(req)
+        self._inflight_since = now
+        self._last_request_time = now
+        self._last_request_sphere = sphere
+        self.n_requests += 1
+        c = sphere.center
+        self.node.get_logger().info(
+            f"requesting a plan ({self.planner or 'default planner'}) for target centre "
+            f"[{c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}] radius {sphere.radius:.3f} m in '{frame}'"
+        )
+        self._inflight.add_done_callback(self._on_plan_done)
+
+    def _on_plan_done(self, future) -> None:
+        if future is self._inflight:
+            self._inflight = None
+        if future.cancelled():
+            return
+        exc = future.exception()
+        if exc is not None:
+            self.node.get_logger().error(f"plan request failed: {exc}")
+            return
+        res = future.result()
+        self.last_result = res
+        try:
+            from vistamp_ros.planning.status import Status
+
+            name = Status(res.result_code).name
+        except ValueError:
+            name = "UNKNOWN_CODE"
+        log = self.node.get_logger()
+        text = f"plan result {res.result_code} ({name}): {res.message}"
+        if res.result_code == 1:
+            log.info(text + f" [{len(res.trajectory.points)} points, visible fraction {res.visible_fraction:.2f}]")
+        else:
+            log.warning(text)
+
+
+def main(argv=None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.logging import get_logger
+
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    try:
+        try:
+            pn = PerceptionNode()
+        except PerceptionConfigError as exc:
+            get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
+            return 2
+        try:
+            rclpy.spin(pn.node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            pn.node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
