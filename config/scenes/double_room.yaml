@@ -114,8 +114,8 @@ target_regions:
   - {name: bin_w5, group: door, lo: [-2.12, 1.58, 0.02], hi: [-1.76, 2.12, 1.0]}
 
 start_states:
-  # base centred in the east corridor (x in [2.25, 4.95]: 1.35 m to either wall), facing the rooms (yaw = pi),
-  # arm in the UR home pose (upper arm up, forearm level, wrist down): the whole robot stays within ~1 m of
-  # the base axis, z < 1.6 m.
+  # base centred in the east corridor (x in [2.25, 4.95]: 1.35 m to either wall), facing the rooms (yaw = pi);
+  # arm folded over the base (upper arm up, forearm level, wrist_1 = 0, wrist_2 = pi/2) with the beam level at
+  # z = 0.82 m pointing -x at the windows room. All links stay within x in [3.0, 3.9], |y| <= 0.3, z <= 1.0.
   - {name: corridor, robot: ur5_mobile,
-     q: [3.6, 0.0, 3.141592653589793, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]}
+     q: [3.6, 0.0, 3.141592653589793, 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0]}

@@ -28,6 +28,6 @@ target_regions:
   - {name: on_crate, lo: [-1.65, 1.15, 0.5], hi: [-1.15, 1.65, 0.7], group: crate}
 
 start_states:
-  # base at (-0.3, 0), facing +x, arm in the UR home pose; every obstacle is >= 1.3 m from the base axis
-  # (base half-diagonal 0.42 m + UR5 reach 0.85 m = 1.27 m).
-  - {name: center, robot: ur5_mobile, q: [-0.3, 0.0, 0.0, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]}
+  # base at (-0.3, 0) facing +x, arm folded over the base with the beam level at z = 0.82 m towards the window;
+  # every obstacle is >= 1.3 m from the base axis (base half-diagonal 0.42 m + UR5 reach 0.85 m = 1.27 m).
+  - {name: center, robot: ur5_mobile, q: [-0.3, 0.0, 0.0, 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0]}

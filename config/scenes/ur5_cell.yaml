@@ -1,5 +1,5 @@
 # The paper's physical cell (Sec. V-B): a fixed UR5 beside a table carrying a three-tiered shelf built of
-# nested open boxes. World z = 0 is the robot mount (the floor is not modelled; the workspace bottom bounds it).
+# nested open boxes. World z = 0 is the robot mount (the floor is not modelled; see the workspace comment).
 #
 # * robot base at the origin; the table is in front of it (+x), its near edge 0.35 m from the base axis.
 # * table: x in [0.35, 1.15], y in [-0.6, 0.6], 4 cm top plate with its top at z = 0.75, 5 cm square legs.
@@ -9,7 +9,10 @@
 # * target regions: where object centres go (0.15 m slabs above each surface, 1 cm in from the boards).
 name: ur5_cell
 description: Fixed UR5 beside a table with a three-tiered nested-box shelf (paper's physical experiment).
-workspace: {lo: [-1.0, -1.5, 0.0], hi: [2.0, 1.5, 2.0]}
+# The workspace bottom is 5 cm below the mount plane: the fast checker's sphere cover of the fixed UR5's
+# shoulder_link reaches 1.7 cm below z = 0 in every configuration, so a bottom at z = 0 would make every state
+# invalid there (the real meshes stay above z = 0; the real floor is lower still: the arm stands on a base).
+workspace: {lo: [-1.0, -1.5, -0.05], hi: [2.0, 1.5, 2.0]}
 default_robot: ur5_fixed
 
 boxes:
@@ -32,6 +35,6 @@ target_regions:
   - {name: shelf_3, group: shelf_3, lo: [0.76, -0.47, 1.35], hi: [1.12, 0.47, 1.5]}    # on the middle box
 
 start_states:
-  # UR home (upper arm up, forearm level at z ~ 0.5, wrist down): every link is below z ~ 0.65 or within
-  # ~0.15 m of the base axis, the table plate is at z >= 0.71 and x >= 0.35, the legs at |y| >= 0.53.
+  # UR home (upper arm up, forearm level towards the table under its plate, wrist down): the links stay within
+  # x in [-0.08, 0.53], |y| <= 0.21, z <= 0.58; the table plate is at z >= 0.71, the legs at |y| >= 0.53.
   - {name: home, robot: ur5_fixed, q: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]}

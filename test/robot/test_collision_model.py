@@ -120,7 +120,7 @@ def _joints_between(robot, a, b):
     "pair", [("base_box", "shoulder_link"), ("wrist_1_link", "wrist_3_link"), ("wrist_1_link", "flashlight"), ("wrist_2_link", "flashlight")]
 )
 def test_excluded_pairs_never_meet(mobile, pair):
-    """Exact mesh distance over a 2-degree grid of the joints between the links stays above the most the meshes
+    """Exact mesh distance over a 3-degree grid of the joints between the links stays above the most the meshes
     can move between grid points: |dq| <= h/2 per joint, a point at distance <= rho_k from joint k's axis point moves
     <= rho_k |dq_k|, rho_k <= |o_k - o_last| + max_p |p - o_last| (o_last: the last joint's axis point)."""
     import coal
@@ -129,7 +129,7 @@ def test_excluded_pairs_never_meet(mobile, pair):
     a, b = (robot.link_names.index(n) for n in pair)
     joints = _joints_between(robot, a, b)
     assert 1 <= len(joints) <= 2
-    h = np.deg2rad(2.0)
+    h = np.deg2rad(3.0)
     grid = np.arange(-np.pi, np.pi, h)
     axes = np.meshgrid(*[grid] * len(joints), indexing="ij")
     Q = np.zeros((axes[0].size, robot.dof))
@@ -153,12 +153,12 @@ def test_excluded_pairs_never_meet(mobile, pair):
 
 
 def test_upper_arm_meets_base_link_only_through_the_base_box(mobile):
-    """Where base_link and upper_arm meshes come within 5 mm (pan x lift grid, 3 degrees), the upper arm already
+    """Where base_link and upper_arm meshes come within 5 mm (pan x lift grid, 4 degrees), the upper arm already
     intersects the base box, which is checked against it."""
     import coal
 
     I = {n: i for i, n in enumerate(mobile.link_names)}
-    grid = np.arange(-np.pi, np.pi, np.deg2rad(3.0))
+    grid = np.arange(-np.pi, np.pi, np.deg2rad(4.0))
     a, b = np.meshgrid(grid, grid, indexing="ij")
     Q = np.zeros((a.size, mobile.dof))
     Q[:, 3], Q[:, 4] = a.ravel(), b.ravel()

@@ -78,3 +78,12 @@ def test_ik_flashlight_mobile_bases_in_limits(mobile):
     S = ik.ik_flashlight(mobile, [4.8, -4.8, 1.0], [1, 0, 0], np.random.default_rng(1), variants="one")
     assert len(S) > 0 and mobile.within_limits(S).all()
     assert ik.ik_flashlight(mobile, [0, 0, 3.0], [0, 0, 1], np.random.default_rng(1)).shape == (0, 9)  # too high
+
+
+def test_kernel_timings_report(fixed):
+    from vistamp_ros.robot.bench import kernel_timings
+
+    t = kernel_timings(fixed, n_batch=500, n_ik=20, repeat=1)
+    for key in ("fk_batch_us_per_cfg", "arm_ik_calls_per_s", "ik_flashlight_ms_per_call"):
+        assert t[key] > 0 and np.isfinite(t[key])
+    assert t["arm_ik_solutions_per_call"] >= 1

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader
 
@@ -234,6 +233,7 @@ def _recorded_in_process(ros_env, topics, out, replay_args, tmp_path, **record_k
         peer.close()
 
 
+@pytest.mark.ros
 def test_replay_to_record_round_trip_keeps_bytes_order_and_rate(ros_env, tmp_path):
     src = FIXTURES / "table_s1"
     want = read_messages(src)
@@ -263,6 +263,7 @@ def test_replay_to_record_round_trip_keeps_bytes_order_and_rate(ros_env, tmp_pat
         assert meta[gen.JOINT_TOPIC].ext.offered_qos_profiles, "offered QoS not recorded"
 
 
+@pytest.mark.ros
 def test_malformed_bag_replay_warns_and_goes_on(ros_env, tmp_path):
     """Both tools as subprocesses (the console-script entry points' main())."""
     src = FIXTURES / "malformed_s4"
@@ -292,6 +293,7 @@ def test_malformed_bag_replay_warns_and_goes_on(ros_env, tmp_path):
     assert f"stopped: {n_good} messages" in rec_log
 
 
+@pytest.mark.ros
 def test_replay_loop_until_sigint_and_record_until_sigint(ros_env, tmp_path):
     src = FIXTURES / "shelf3_s3"
     n_joint = len(read_messages(src)[gen.JOINT_TOPIC])
@@ -329,6 +331,7 @@ def test_replay_loop_until_sigint_and_record_until_sigint(ros_env, tmp_path):
     assert data == [want[(first + k) % n_joint] for k in range(len(data))]
 
 
+@pytest.mark.ros
 def test_replay_topic_filter_and_missing_topics(ros_env, tmp_path):
     from vistamp_ros.ros.bags.replay import ReplayError, replay
 
@@ -345,10 +348,15 @@ def test_replay_topic_filter_and_missing_topics(ros_env, tmp_path):
         mcap = next((FIXTURES / "table_s1").glob("*.mcap"))
         stats = replay(mcap, peer.node, rate=100.0, topics=[gen.JOINT_TOPIC])
         assert stats.published[gen.JOINT_TOPIC] > 0
+        # and sqlite3 bags
+        gen.generate_bag(tmp_path / "sq", seed=3, duration=1.0, storage="sqlite3")
+        stats = replay(tmp_path / "sq", peer.node, rate=100.0)
+        assert stats.published == {t: len(v) for t, v in read_messages(tmp_path / "sq").items()}
     finally:
         peer.close()
 
 
+@pytest.mark.ros
 def test_record_reports_topics_that_never_appear(ros_env, tmp_path):
     r = subprocess.run([sys.executable, "-m", "vistamp_ros.ros.bags.record", "--topics", "/never_published",
                         "-o", str(tmp_path / "rec"), "--wait-timeout", "2"],

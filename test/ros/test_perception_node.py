@@ -321,3 +321,41 @@ def test_missing_zed_msgs_is_a_clear_fatal_error(ros_env, tmp_path):
         assert "zed_msgs/msg/ObjectsStamped" in out and "not installed" in out
     finally:
         node.stop()
+
+
+def test_parameters_are_parsed_leniently_and_bad_ones_are_clear(ros_env):
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from vistamp_ros.ros.perception_node import PerceptionConfigError, PerceptionNode
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_env.domain_id)
+    try:
+        def make(**params):
+            return PerceptionNode(context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+
+        pn = make()
+        assert pn.labels == ["mug", "pen_holder"] and pn.tracking_states == [1] and pn.min_confidence == 50.0
+        assert pn.detections_topic == DETECTIONS and pn.target_topic == TARGET and not pn.auto_plan
+        pn.node.destroy_node()
+        pn = make(labels=[], allowed_tracking_states=[1, 2], min_confidence=40, hold_time=0)
+        assert pn.labels == [] and pn.tracking_states == [1, 2] and pn.min_confidence == 40.0
+        pn.node.destroy_node()
+        pn = make(labels=["*"], allowed_tracking_states="1, 2")
+        assert pn.labels == [] and pn.tracking_states == [1, 2]
+        pn.node.destroy_node()
+        with pytest.raises(PerceptionConfigError, match="detections_qos"):
+            make(detections_qos="fast")
+        with pytest.raises(PerceptionConfigError, match="replan_distance must be finite and >= 0"):
+            make(replan_distance=-1.0)
+        with pytest.raises(PerceptionConfigError, match="min_confidence must be a number"):
+            make(min_confidence="high")
+        with pytest.raises(PerceptionConfigError, match="allowed_tracking_states must be a list of integers"):
+            make(allowed_tracking_states=["ok"])
+        with pytest.raises(PerceptionConfigError, match="not of the form"):
+            make(message_type="ObjectsStamped")
+        with pytest.raises(PerceptionConfigError, match="no 'header' and 'objects' fields"):
+            make(message_type="sensor_msgs/msg/JointState")
+    finally:
+        ctx.try_shutdown()

@@ -7,7 +7,7 @@ from vistamp_ros.scene.loader import builtin_scenes, load_scene
 from vistamp_ros.scene.query import box, boxes_overlapping, points_in_boxes
 
 EPS = 1e-9
-REACH = 0.3 * 2**0.5 + 0.85  # mobile base box half-diagonal (0.6 x 0.6 m) + UR5 reach: all of ur5_mobile
+REACH = 0.3 * 2**0.5 + 0.85  # mobile base half-diagonal (0.6 x 0.6 m box) + UR5 reach: ample for folded poses
 
 
 @pytest.fixture(scope="module")
@@ -252,3 +252,25 @@ def test_tiny_has_every_kind():
     assert horizontal_clearance(s, np.array([x, y])) > REACH
     centres = np.r_[s.spheres[:, :3], s.meshes[0].vertices]
     assert np.all(np.linalg.norm(centres[:, :2] - [x, y], axis=1) - np.r_[s.spheres[:, 3], np.zeros(4)] > REACH)
+
+
+# ------------------------------------------------------------------------------------- start states vs robot
+@pytest.mark.parametrize("name", ["double_room", "ur5_cell", "tiny"])
+def test_start_states_clear_by_link_bounding_boxes(name):
+    """Each link's mesh AABB at the start state misses every obstacle's AABB and stays in the workspace."""
+    pytest.importorskip("vistamp_ros.robot.kinematics", reason="robot/ not available")
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.viz.render import robot_triangles
+
+    s = load_scene(name)
+    obstacles = list(s.boxes) + [np.stack([c[:3] - c[3], c[:3] + c[3]]) for c in s.spheres]
+    obstacles += [m.bounds for m in s.meshes]
+    for st in s.start_states.values():
+        robot = load_robot(st.robot)
+        assert len(st.q) == robot.dof
+        assert np.all(st.q >= robot.lower) and np.all(st.q <= robot.upper)
+        for tris in robot_triangles(robot, st.q):
+            lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
+            assert np.all(lo >= s.workspace_lo - 0.005) and np.all(hi <= s.workspace_hi)  # base_link: 3 mm below
+            for olo, ohi in obstacles:
+                assert not np.all((lo < ohi) & (hi > olo)), (st.name, olo, ohi)

@@ -65,6 +65,21 @@ def test_visible_fraction_matches_brute_force(seed):
     assert (fractions == 0).any() and (fractions > 0.5).any() and ((fractions > 0) & (fractions < 1)).any()
 
 
+def test_samples_outside_the_unit_ball_are_handled():
+    """The whole-ball rejection uses the samples' actual extent, so any point set gives the per-point answer."""
+    rng = np.random.default_rng(12)
+    scene = random_scene(rng, n_boxes=20, extent=2.5)
+    occ = Occluder(scene)
+    unit = ball_samples(60, rng) * 3.0
+    sphere = Sphere([0.0, 0.0, 0.0], 0.3)
+    hits = 0
+    for cone in aimed_cones(rng, sphere, 40, FieldOfView(0.15, 2.0), spread=0.3):
+        ref, ties = brute_count(cone, sphere, scene, unit)
+        assert ties == 0 and visible_count(cone, sphere, occ, unit) == ref
+        hits += ref > 0
+    assert hits > 3
+
+
 def test_batched_matches_single_and_sees():
     rng = np.random.default_rng(5)
     scene = random_scene(rng, n_boxes=40, extent=2.5)

@@ -8,7 +8,7 @@ import trimesh
 import trimesh.ray.ray_triangle
 
 from vistamp_ros.scene.model import MeshObstacle, Scene
-from vistamp_ros.visibility.bvh import build_bvh
+from vistamp_ros.visibility.bvh import MEDIAN_DEPTH, build_bvh
 from vistamp_ros.visibility.raycast import Occluder
 
 from .vis_reference import (box_mesh, exact_segment_blocked, numpy_segments_clear, random_scene,
@@ -199,8 +199,9 @@ def test_against_trimesh_ray_engine():
     """Independent check for triangles: trimesh's own (float64, tolerance 1e-13) ray-triangle code."""
     rng = np.random.default_rng(4)
     mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
-    mesh = trimesh.util.concatenate([mesh, trimesh.creation.box(extents=[0.6, 0.6, 0.6],
-                                                                transform=trimesh.transformations.translation_matrix([1.6, 0, 0]))])
+    cube = trimesh.creation.box(extents=[0.6, 0.6, 0.6],
+                                transform=trimesh.transformations.translation_matrix([1.6, 0, 0]))
+    mesh = trimesh.util.concatenate([mesh, cube])
     scene = scene_of(meshes=[MeshObstacle("tm", np.asarray(mesh.vertices), np.asarray(mesh.faces))])
     occ = Occluder(scene)
     n = 600
@@ -267,3 +268,18 @@ def test_bvh_structure():
                 assert np.all(bvh.lo[node] <= bvh.lo[c]) and np.all(bvh.hi[node] >= bvh.hi[c])
     assert np.all(seen == 1)
     assert build_bvh(np.zeros((0, 3)), np.zeros((0, 3))).n_nodes == 0
+
+
+def test_bvh_depth_stays_bounded_on_nested_boxes():
+    """Nested boxes make SAH peel one primitive per level; the median fallback bounds the depth."""
+    k = np.arange(1, 301, dtype=float)[:, None]
+    lo, hi = -k * np.ones(3) * [1.0, 1.0, 1.0], k * np.ones(3) * [1.0, 1.01, 1.02]
+    bvh = build_bvh(lo, hi)
+    assert bvh.depth <= MEDIAN_DEPTH + int(np.ceil(np.log2(300))) + 1
+    # a scene of thin nested shells (meshes) is still answered correctly
+    meshes = [MeshObstacle(f"shell{i}", *box_mesh(-s * np.ones(3), s * np.ones(3))) for i, s in
+              enumerate(np.linspace(0.1, 3.0, 60))]
+    scene = scene_of(meshes=meshes)
+    rng = np.random.default_rng(1)
+    s, e = random_segments(rng, 300, max_len=0.3)
+    np.testing.assert_array_equal(Occluder(scene).segments_clear(s, e), numpy_segments_clear(scene, s, e))

@@ -107,3 +107,13 @@ def test_render_robot_state(tmp_path, tiny):
     left, right = changed(base, drawn)
     assert left > 0.01 and right > 0.01
     assert cli.main(["--scene", "tiny", "--state", "center", "--out", str(tmp_path / "c.png")]) == 0
+
+
+def test_cli_q_and_bad_q(tmp_path, capsys):
+    pytest.importorskip("vistamp_ros.robot.kinematics", reason="robot/ not written yet")
+    q = ["-0.3", "0", "0", "0", "-1.57", "1.57", "0", "1.57", "0"]
+    out = tmp_path / "q.png"
+    assert cli.main(["--scene", "tiny", "--robot", "ur5_mobile", "--q", *q, "--out", str(out)]) == 0
+    assert out.stat().st_size > 30_000
+    assert cli.main(["--scene", "tiny", "--q", *q[:6], "--out", str(out)]) == 2
+    assert "has 6 values" in capsys.readouterr().err

@@ -109,8 +109,8 @@ class ExactChecker:
     def _link_aabbs(self, P: np.ndarray):
         """World AABBs (N,L,3) lo, hi of the link meshes for poses P (N,L,4,4)."""
         R = P[:, :, :3, :3]
-        c = np.einsum("nlij,lj->nli", R, self._lc) + P[:, :, :3, 3]
-        h = np.einsum("nlij,lj->nli", np.abs(R), np.where(np.isfinite(self._lh), self._lh, 0.0))
+        c = np.matmul(R, self._lc[None, :, :, None])[..., 0] + P[:, :, :3, 3]
+        h = np.matmul(np.abs(R), np.where(np.isfinite(self._lh), self._lh, 0.0)[None, :, :, None])[..., 0]
         return c - h, c + h
 
     def _in_workspace(self, P: np.ndarray) -> np.ndarray:
@@ -118,11 +118,11 @@ class ExactChecker:
         for lk, hull in enumerate(self._hulls):
             if not len(hull):
                 continue
-            w = np.einsum("nij,vj->nvi", P[:, lk, :3, :3], hull) + P[:, lk, None, :3, 3]
+            w = np.matmul(P[:, lk, :3, :3], hull.T) + P[:, lk, :3, 3:]  # (N, 3, V) world hull vertices
             lo = self._ws_lo.copy()
             if self.base_fixed[lk]:
                 lo[2] = -np.inf
-            ok &= np.all((w >= lo) & (w <= self._ws_hi), axis=(1, 2))
+            ok &= np.all(w.min(axis=2) >= lo, axis=1) & np.all(w.max(axis=2) <= self._ws_hi, axis=1)
         return ok
 
     def _valid_poses(self, P: np.ndarray) -> np.ndarray:

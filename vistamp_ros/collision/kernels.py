@@ -14,7 +14,8 @@ Per state (link poses (L, 4, 4) -> world primitives), the state is valid iff
 1. every primitive lies inside [ws_lo, ws_hi] (a box via its world AABB, centre +- |R| h, which is exact for
    containment in an axis-aligned box), the lower z bound only where ``floor`` is set;
 2. no primitive touches a scene obstacle (grid query, first hit exits);
-3. for each pair (a, b) in ``pairs`` whose bounding balls meet, no primitive of a touches one of b.
+3. for each pair (a, b) in ``pairs`` not certified free by its table (``pair_tables.py``; ``tab_off[p] < 0`` =
+   no table) and whose bounding balls meet, no primitive of a touches one of b.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from vistamp_ros.collision.primitives import (
     sphere_triangle,
 )
 
+TWO_PI = 2.0 * np.pi
+
 __all__ = ["SceneGrid", "spheres_hit_scene", "obbs_hit_scene", "closest_point_triangle", "sphere_aabb",
            "sphere_sphere", "sphere_triangle", "sphere_obb", "obb_obb", "obb_triangle",
            "check_segments", "check_segments_parallel"]
@@ -45,21 +48,33 @@ def _xf(P, x, y, z, k):
 
 
 @njit(cache=True, inline="always")
-def _state_valid(P, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc, link_br,
-                 pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start, cell_items):
-    """One state with link poses P (L,4,4); wc (S,3), wb (B,3), wR (B,3,3) are scratch for world primitives."""
+def _table_free(q, off, k, n, qi, data):
+    """Certified-free lookup (pair_tables.py): cell of (q_j mod 2 pi) on an n^k grid."""
+    idx = 0
+    for i in range(k):
+        x = q[qi[i]]
+        x -= TWO_PI * np.floor(x / TWO_PI)
+        c = min(max(int(x * (n / TWO_PI)), 0), n - 1)
+        idx = idx * n + c
+    return data[off + idx] == 0
+
+
+@njit(cache=True)
+def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc, link_br,
+                 pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start, cell_items):
+    """One state q with link poses P (L,4,4); wc (S,3), wb (B,3), wR (B,3,3) are scratch for world primitives."""
     n_links = link_start.shape[0] - 1
     for lk in range(n_links):
-        for q in range(box_start[lk], box_start[lk + 1]):
+        for bq in range(box_start[lk], box_start[lk + 1]):
             for a in range(3):
-                wb[q, a] = _xf(P[lk], rbox_c[q, 0], rbox_c[q, 1], rbox_c[q, 2], a)
+                wb[bq, a] = _xf(P[lk], rbox_c[bq, 0], rbox_c[bq, 1], rbox_c[bq, 2], a)
                 for c in range(3):
-                    wR[q, a, c] = P[lk, a, c]
+                    wR[bq, a, c] = P[lk, a, c]
             for a in range(3):
-                e = abs(wR[q, a, 0]) * rbox_h[q, 0] + abs(wR[q, a, 1]) * rbox_h[q, 1] + abs(wR[q, a, 2]) * rbox_h[q, 2]
-                if wb[q, a] + e > ws_hi[a] or ((a < 2 or rbox_floor[q]) and wb[q, a] - e < ws_lo[a]):
+                e = abs(wR[bq, a, 0]) * rbox_h[bq, 0] + abs(wR[bq, a, 1]) * rbox_h[bq, 1] + abs(wR[bq, a, 2]) * rbox_h[bq, 2]
+                if wb[bq, a] + e > ws_hi[a] or ((a < 2 or rbox_floor[bq]) and wb[bq, a] - e < ws_lo[a]):
                     return False
-            if obb_hits_grid(wb[q], wR[q], rbox_h[q], box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+            if obb_hits_grid(wb[bq], wR[bq], rbox_h[bq], box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
                              cell_start, cell_items):
                 return False
         for s in range(link_start[lk], link_start[lk + 1]):
@@ -80,6 +95,8 @@ def _state_valid(P, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_flo
     for p in range(pairs.shape[0]):
         a = pairs[p, 0]
         b = pairs[p, 1]
+        if tab_off[p] >= 0 and _table_free(q, tab_off[p], tab_k[p], tab_n[p], tab_q[p], tab_data):
+            continue
         if not sphere_sphere(_xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 0),
                              _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 1),
                              _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 2), link_br[a],
@@ -91,23 +108,23 @@ def _state_valid(P, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_flo
             for t in range(link_start[b], link_start[b + 1]):
                 if sphere_sphere(wc[s, 0], wc[s, 1], wc[s, 2], sph[s, 3], wc[t, 0], wc[t, 1], wc[t, 2], sph[t, 3]):
                     return False
-            for q in range(box_start[b], box_start[b + 1]):
-                if sphere_obb(wc[s, 0], wc[s, 1], wc[s, 2], sph[s, 3], wb[q], wR[q], rbox_h[q]):
+            for bq in range(box_start[b], box_start[b + 1]):
+                if sphere_obb(wc[s, 0], wc[s, 1], wc[s, 2], sph[s, 3], wb[bq], wR[bq], rbox_h[bq]):
                     return False
-        for q in range(box_start[a], box_start[a + 1]):
+        for bq in range(box_start[a], box_start[a + 1]):
             for t in range(link_start[b], link_start[b + 1]):
-                if sphere_obb(wc[t, 0], wc[t, 1], wc[t, 2], sph[t, 3], wb[q], wR[q], rbox_h[q]):
+                if sphere_obb(wc[t, 0], wc[t, 1], wc[t, 2], sph[t, 3], wb[bq], wR[bq], rbox_h[bq]):
                     return False
             for u in range(box_start[b], box_start[b + 1]):
-                if obb_obb(wb[q], wR[q], rbox_h[q], wb[u], wR[u], rbox_h[u]):
+                if obb_obb(wb[bq], wR[bq], rbox_h[bq], wb[u], wR[u], rbox_h[u]):
                     return False
     return True
 
 
-def _check_segments_impl(poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
-                         link_br, pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+def _check_segments_impl(Q, poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
+                         link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
                          cell_start, cell_items, out):
-    """Segment e = states ``seg_start[e]:seg_start[e+1]`` of ``poses (N, L, 4, 4)``, checked in stored order;
+    """Segment e = states ``seg_start[e]:seg_start[e+1]`` of ``Q (N, dof)`` / ``poses (N, L, 4, 4)``, checked in stored order;
     ``out[e]`` = all of them valid (stops at the first invalid one).  Returns the number of states checked.
     ``states_valid`` passes one state per segment, ``edge_valid`` / ``edges_valid`` one edge per segment."""
     checked = 0
@@ -119,8 +136,8 @@ def _check_segments_impl(poses, seg_start, sph, floor, link_start, rbox_c, rbox_
         cnt = 0
         for n in range(seg_start[e], seg_start[e + 1]):
             cnt += 1
-            if not _state_valid(poses[n], wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start,
-                                link_bc, link_br, pairs, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris,
+            if not _state_valid(poses[n], Q[n], wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor,
+                                box_start, link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris,
                                 origin, inv, dims, cell_start, cell_items):
                 ok = False
                 break

@@ -33,7 +33,7 @@ def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, 
             continue
         ctx.counters.ik_calls += 1
         sols = ik_flashlight(ctx.robot, p, direction / norm, rng, n_base_samples=options.n_base_samples,
-                             n_roll=options.n_roll)
+                             n_roll=options.n_roll, variants="one")
         if len(sols) == 0:
             continue
         sols = sols[rng.permutation(len(sols))]

@@ -7,8 +7,10 @@ stored twice: raw ``q`` and scaled ``x = w * q``, so that the metric is plain Eu
 Nearest neighbours, two levels (no per-insert rebuild - the reference rebuilt its k-d tree on every insertion):
 a static ``cKDTree`` over the first ``n_indexed`` nodes plus a numba brute-force scan of the tail added since;
 the tree is rebuilt when the tail outgrows ``max(min_tail, rebuild_ratio * n_indexed)``, so every node is
-re-indexed O(log n) times in all (amortised O(log^2 n) per insert). Measured on 2 cores at 50k x 9-D: brute force
-~300 us per 10-NN query vs ~40 us for the tree, so the tree pays off well before the paper's roadmap sizes.
+re-indexed O(log n) times in all (amortised O(log n) work per insert). Measured (2 shared cores, uniform 9-D points,
+the worst case for a k-d tree), per 10-NN query: 50k nodes - brute force ~1.1 ms, cKDTree ~0.7 ms single / ~0.1 ms
+batched; 5k nodes - brute force ~35 us, cKDTree ~0.1 ms; a 50k-node rebuild ~25 ms. Hence brute force for a tail of
+up to ~1k nodes and the tree for the bulk, queried in batches where the planner can.
 
 Edges: adjacency dicts (neighbour -> weight) for O(1) membership plus flat arrays from which a CSR is built lazily
 for Dijkstra (numba, binary heap, stops when the first goal is settled). Components: union-find with path halving
@@ -120,7 +122,7 @@ class Roadmap:
     """Nodes (configurations), undirected weighted edges, components, caches. Ids are 0..n-1 in insertion order."""
 
     def __init__(self, dof: int, weights=None, key: str = "", capacity: int = 1024,
-                 rebuild_ratio: float = 0.25, min_tail: int = 256):
+                 rebuild_ratio: float = 0.25, min_tail: int = 1024):
         self.dof = int(dof)
         w = np.ones(self.dof) if weights is None else np.asarray(weights, dtype=np.float64).reshape(self.dof)
         if not np.all(np.isfinite(w) & (w > 0)):

@@ -285,7 +285,9 @@ class VITreeOptions:
     the same number of rays). ``tau = 0.7`` and ``min_side = 0.1`` m are the paper's leaf criteria;
     ``beam_range = 3.0`` m is the flashlight range h (Sec. V). ``pair_rays``: rays per leaf pair (1 = the paper's
     centre-to-centre ray; k > 1 adds k-1 rays between random points of the two boxes and takes the majority).
-    ``max_depth`` is a safety net only (min_side terminates the recursion).
+    ``max_depth`` is a safety net only (min_side terminates the recursion). ``first_chunk_rays`` /
+    ``rays_per_chunk``: the VI matrix is cast in chunks that start at the first size and double (early
+    termination granularity vs. per-call overhead of the occluder); they do not change the result.
     """
 
     n_samples: int = 1200
@@ -296,7 +298,8 @@ class VITreeOptions:
     pair_rays: int = 1
     prune_pairs_beyond_range: bool = True
     max_depth: int = 48
-    rays_per_chunk: int = 1 << 17
+    rays_per_chunk: int = 1 << 18
+    first_chunk_rays: int = 1 << 11
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -315,8 +318,10 @@ class VITreeOptions:
 
 
 def vi_tree_key(scene: Scene, options: VITreeOptions) -> str:
-    """Cache key: sha of the scene geometry hash and every option (including the seed)."""
-    return cache_key("vi_tree", FORMAT_VERSION, scene.content_hash(), asdict(options))
+    """Cache key: sha of the scene geometry hash and every option that affects the tree (including the seed;
+    not the ray chunk sizes)."""
+    opts = {k: v for k, v in asdict(options).items() if k not in ("rays_per_chunk", "first_chunk_rays")}
+    return cache_key("vi_tree", FORMAT_VERSION, scene.content_hash(), opts)
 
 
 @dataclass
@@ -348,6 +353,16 @@ class VITree:
     options: VITreeOptions
     stats: dict = field(default_factory=dict)
     scene: Scene | None = None  # attached after build (not saved); used to reject goal samples inside obstacles
+    _solid: tuple | None = field(default=None, init=False, repr=False, compare=False)
+
+    def solid_tester(self, scene: Scene | None = None) -> SolidTester:
+        """A (cached) ``SolidTester`` for ``scene`` (default: the attached scene)."""
+        scene = scene if scene is not None else self.scene
+        if scene is None:
+            raise ValueError("no scene: pass scene= or attach tree.scene to reject points inside obstacles")
+        if self._solid is None or self._solid[0] is not scene:
+            self._solid = (scene, SolidTester(scene))
+        return self._solid[1]
 
     @property
     def n_nodes(self) -> int:
@@ -390,9 +405,9 @@ def build_vi_tree(scene: Scene, occluder, options: VITreeOptions | None = None,
     builder = _Builder(scene, occluder, options, rng)
     builder.build_structure()
     t1 = time.perf_counter()
-    leaf_vis = builder.leaf_pair_visibility()
+    leaf_vis_packed = builder.leaf_pair_visibility()
     t2 = time.perf_counter()
-    tree = builder.finish(leaf_vis, vi_tree_key(scene, options))
+    tree = builder.finish(leaf_vis_packed, vi_tree_key(scene, options))
     tree.stats.update(time_structure=t1 - t0, time_leaf_visibility=t2 - t1, time_total=t2 - t0)
     tree.scene = scene
     return tree
@@ -491,12 +506,12 @@ class _Builder:
         n_out = len(s_out)
         all_seen = np.ones(n_out, dtype=bool)
         any_seen = np.zeros(n_out, dtype=bool)
-        start, rows = 0, 8
+        start, rays = 0, self.opt.first_chunk_rays
         while start < len(s_in):
             active = np.flatnonzero(all_seen | ~any_seen)  # settled points (seen by some, not all) need no rays
             if len(active) == 0:
                 break
-            rows = min(rows, max(1, self.opt.rays_per_chunk // len(active)))
+            rows = max(2, min(rays, self.opt.rays_per_chunk) // len(active))
             block = s_in[start : start + rows]
             starts = np.repeat(block, len(active), axis=0)
             ends = np.tile(s_out[active], (len(block), 1))
@@ -505,7 +520,7 @@ class _Builder:
             all_seen[active] &= vis.all(axis=0)
             any_seen[active] |= vis.any(axis=0)
             start += len(block)
-            rows *= 2
+            rays *= 2
             n_any = int(any_seen.sum())
             if n_any and all_seen.sum() / n_any <= self.opt.tau:
                 break
@@ -514,16 +529,18 @@ class _Builder:
 
     # ---- Alg. 1, leaf part -------------------------------------------------------------------------------------
     def leaf_pair_visibility(self) -> np.ndarray:
-        """(m, m) bool, symmetric: one (or ``pair_rays``) ray(s) per unordered pair of non-solid leaves."""
+        """(m, ceil(m/8)) uint8, the bit-packed symmetric leaf matrix: one (or ``pair_rays``) ray(s) per unordered
+        pair of non-solid leaves, both bits set when clear."""
         self._renumber()
         m = len(self.leaf_nodes_arr)
-        vis = np.zeros((m, m), dtype=bool)
+        packed = np.zeros((m, (m + 7) // 8), dtype=np.uint8)
         live = np.flatnonzero(~self.is_solid_arr[self.leaf_nodes_arr])
         pts = self.leaf_points_arr
         boxes = self.boxes_arr[self.leaf_nodes_arr]
         half_diag = 0.5 * np.linalg.norm(boxes[:, 1] - boxes[:, 0], axis=1)
         R = self.opt.beam_range
         block = max(1, (1 << 22) // max(1, len(live)))
+        self.n_visible_pairs = 0
         for s in range(0, len(live), block):
             rows = live[s : s + block]
             ii, jj = np.nonzero(live[None, :] > rows[:, None])
@@ -534,9 +551,11 @@ class _Builder:
             if len(i) == 0:
                 continue
             clear = self._pair_clear(i, j, pts, boxes)
-            vis[i[clear], j[clear]] = True
-            vis[j[clear], i[clear]] = True
-        return vis
+            i, j = i[clear], j[clear]
+            self.n_visible_pairs += len(i)
+            for a, b in ((i, j), (j, i)):
+                np.bitwise_or.at(packed, (a, b >> 3), (0x80 >> (b & 7)).astype(np.uint8))
+        return packed
 
     def _pair_clear(self, i, j, pts, boxes) -> np.ndarray:
         votes = np.zeros(len(i), dtype=np.int64)
@@ -582,18 +601,18 @@ class _Builder:
         self.leaf_nodes_arr = leaf_new[perm]
         self.leaf_points_arr = np.asarray(self.leaf_points, dtype=np.float64).reshape(-1, 3)[perm]
 
-    def finish(self, leaf_vis: np.ndarray, key: str) -> VITree:
+    def finish(self, leaf_vis_packed: np.ndarray, key: str) -> VITree:
         n, m = len(self.boxes_arr), len(self.leaf_nodes_arr)
         node_leaf = np.full(n, -1, dtype=np.int64)
         node_leaf[self.leaf_nodes_arr] = np.arange(m)
         leaf_lo, leaf_hi = _leaf_ranges(self.children_arr, node_leaf)
         stats = dict(n_nodes=n, n_leaves=m, n_solid_leaves=int(self.is_solid_arr.sum()), rays=self.rays,
-                     max_depth=int(np.max(self.depth)), n_visible_leaf_pairs=int(leaf_vis.sum()) // 2)
+                     max_depth=int(np.max(self.depth)), n_visible_leaf_pairs=int(self.n_visible_pairs))
         return VITree(boxes=self.boxes_arr, children=self.children_arr, parent=self.parent_arr,
                       split_axis=self.axis_arr, is_leaf=self.is_leaf_arr, is_solid=self.is_solid_arr,
                       score=self.score_arr, leaf_nodes=self.leaf_nodes_arr, node_leaf=node_leaf, leaf_lo=leaf_lo,
                       leaf_hi=leaf_hi, leaf_points=self.leaf_points_arr,
-                      leaf_vis_packed=np.packbits(leaf_vis, axis=1), key=key, options=self.opt, stats=stats)
+                      leaf_vis_packed=leaf_vis_packed, key=key, options=self.opt, stats=stats)
 
 
 def _leaf_ranges(children: np.ndarray, node_leaf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -671,9 +690,7 @@ def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.G
     Returns fewer than n points when rejection keeps failing for ``max_rounds`` rounds, (0,3) if nothing sees the
     target.
     """
-    scene = scene if scene is not None else tree.scene
-    if scene is None:
-        raise ValueError("sample_goal_positions needs the scene (pass scene=, or attach tree.scene)")
+    solid = tree.solid_tester(scene)
     res = result if result is not None else query(tree, sphere)
     if not res or n <= 0:
         return np.zeros((0, 3))
@@ -685,7 +702,6 @@ def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.G
     d_max = float(fov_range) - r
     if d_max < d_min:
         return np.zeros((0, 3))
-    solid = SolidTester(scene)
     out, total = [], 0
     for _ in range(max_rounds):
         k = 2 * (n - total) + 8

@@ -62,7 +62,7 @@ def vis_ik(ctx: PlanningContext, seed_q: np.ndarray, target: Sphere, alpha: floa
     for position in positions:
         ctx.counters.ik_calls += 1
         sols = ik_flashlight(ctx.robot, position, v, rng, n_base_samples=options.n_base_samples,
-                             n_roll=options.n_roll)
+                             n_roll=options.n_roll, variants="one")
         if len(sols):
             solutions.append(sols)
     if not solutions:

@@ -25,7 +25,7 @@ import numpy as np
 from vistamp_ros.robot.spec import BASE_BOX, FLASHLIGHT, RobotError
 from vistamp_ros.robot.sphere_cover import box_cover, cover_mesh
 
-_COVER_VERSION = b"cover-v1"
+_COVER_VERSION = b"cover-v1"  # bump when sphere_cover.py changes what it computes (invalidates disk caches)
 
 
 def _mesh_of_link(robot, link: str):

@@ -58,8 +58,8 @@ class RobotModel:
       base_box_size (3,) or None (box centred at (0, 0, size_z / 2) of the base frame),
       link_names (L,), link_frame (L,) chain frame index per collision link,
       chain_type, chain_qidx (J,) int64, chain_origin (J,4,4), chain_axis (J,3),
-      base_frame, armbase_frame, tool0_frame, apex_frame (chain frame indices; base_frame = armbase_frame's
-      parent for the fixed robot is the world, 0),
+      base_frame (the base box frame; 0 = world for the fixed robot), armbase_frame (base_link), tool0_frame,
+      apex_frame (chain frame indices),
       collision model: spheres_link (S,), spheres_local (S,3), spheres_radius (S,), link_meshes, link_boxes,
       self_collision_pairs (P,2) - see collision_model.py.
     """

@@ -6,18 +6,19 @@ The cell's sphere is given a centre c (an approximate minimum enclosing ball cen
 Badoiu-Clarkson iterations) and the radius ``max |corner - c| + margin``. The distance to c is a convex function,
 so its maximum over a convex polygon is reached at a corner: the sphere contains every surface point of the cell,
 not only the sampled or original vertices. The cells partition space, hence the union of the leaf spheres contains
-the whole surface. (The solid interior is covered too wherever a cell holds surface on both sides; an obstacle
-lying wholly inside a link without touching its surface is the one case left, as for mesh-mesh exact checkers.)
+the whole surface. (It is a cover of the surface: an obstacle lying wholly inside a link without touching its
+surface could be missed, exactly as by a mesh-mesh exact checker.)
 
-Greedy refinement: the leaf whose sphere has the most volume outside the mesh is split next, across whichever
-of its three principal axes (cut at the midpoint of the corners' extent) leaves the children the least outside
-volume, until the link's sphere budget is spent. Boxes are better covered by `box_cover` (a grid of circumscribed
+Greedy refinement: the leaf whose sphere has the most volume outside the mesh is split next, by the plane (normal
+one of the leaf's three principal axes or the link frame's x, y, z; through the midpoint of the corners' extent)
+that leaves the children the least outside volume, until the link's sphere budget is spent. Boxes are better covered by `box_cover` (a grid of circumscribed
 cell spheres, which bounds the protrusion beyond each face instead of the radius).
 """
 
 from __future__ import annotations
 
 import heapq
+
 import numpy as np
 from numba import njit
 
@@ -87,15 +88,6 @@ def split_polys(polys: list, normal: np.ndarray, offset: float) -> tuple[list, l
             if clipped is not None:
                 dest.append(clipped)
     return neg, pos
-
-
-def fibonacci_sphere(n: int) -> np.ndarray:
-    """n nearly uniform unit vectors (golden-angle spiral)."""
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    phi = np.pi * (1.0 + 5**0.5) * i
-    rho = np.sqrt(1.0 - z * z)
-    return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
 
 
 class OutsideVolume:

@@ -109,6 +109,16 @@ def _int_list(value, name: str) -> list[int]:
         raise PerceptionConfigError(f"parameter {name} must be a list of integers, got {value!r}") from None
 
 
+def _float(value, name: str) -> float:
+    """Numeric parameters accept integers too (`-p min_confidence:=50`)."""
+    if isinstance(value, bool):
+        raise PerceptionConfigError(f"parameter {name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise PerceptionConfigError(f"parameter {name} must be a number, got {value!r}") from None
+
+
 def _strip_frame(frame: str) -> str:
     return frame[1:] if frame.startswith("/") else frame
 
@@ -121,14 +131,27 @@ class PerceptionNode:
     """Wraps an rclpy Node (composition keeps rclpy imports inside the ROS layer and out of module import)."""
 
     def __init__(self, node_name: str = NODE_NAME, **node_kwargs):
-        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.exceptions import NameValidationException, ParameterException
         from rclpy.node import Node
+
+        self.node = Node(node_name, **node_kwargs)
+        try:
+            self._setup()
+        except (ParameterException, NameValidationException) as exc:
+            self.node.destroy_node()
+            raise PerceptionConfigError(f"{type(exc).__name__}: {exc}") from None
+        except BaseException:
+            self.node.destroy_node()
+            raise
+
+    def _setup(self) -> None:
+        from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
         from visualization_msgs.msg import Marker
         from vistamp_msgs.msg import TargetSphere
         from vistamp_msgs.srv import PlanToIlluminate
 
-        self.node = node = Node(node_name, **node_kwargs)
+        node = self.node
         self._Marker = Marker
         self._PlanToIlluminate = PlanToIlluminate
         dyn = ParameterDescriptor(dynamic_typing=True)
@@ -142,26 +165,26 @@ class PerceptionNode:
         self.message_type = p("message_type", "vistamp_msgs/msg/ObjectsStamped")
         detections_qos = p("detections_qos", "best_effort")
         self.labels = _string_list(p("labels", list(DEFAULT_LABELS), dyn), "labels")
-        self.min_confidence = float(p("min_confidence", float(DEFAULT_MIN_CONFIDENCE)))
+        self.min_confidence = _float(p("min_confidence", float(DEFAULT_MIN_CONFIDENCE), dyn), "min_confidence")
         self.tracking_states = _int_list(
             p("allowed_tracking_states", list(DEFAULT_TRACKING_STATES), dyn), "allowed_tracking_states"
         )
-        self.hold_time = float(p("hold_time", 1.0))
+        self.hold_time = _float(p("hold_time", 1.0, dyn), "hold_time")
         self.target_topic = p("target_topic", "/vistamp/target_sphere")
         self.marker_topic = p("marker_topic", "/vistamp/target_marker")
         self.frame_override = p("frame_id", "")
         self.planning_frame = p("planning_frame", "world")
         self.auto_plan = bool(p("auto_plan", False))
-        self.replan_distance = float(p("replan_distance", 0.05))
-        self.debounce = float(p("debounce", 1.0))
-        self.request_timeout = float(p("request_timeout", 120.0))
+        self.replan_distance = _float(p("replan_distance", 0.05, dyn), "replan_distance")
+        self.debounce = _float(p("debounce", 1.0, dyn), "debounce")
+        self.request_timeout = _float(p("request_timeout", 120.0, dyn), "request_timeout")
         self.planner = p("planner", "")
         self.service_name = p("service_name", "/plan_to_illuminate")
-        self.min_visible_fraction = float(p("min_visible_fraction", 0.0))
-        self.time_limit = float(p("time_limit", 0.0))
+        self.min_visible_fraction = _float(p("min_visible_fraction", 0.0, dyn), "min_visible_fraction")
+        self.time_limit = _float(p("time_limit", 0.0, dyn), "time_limit")
         self.execute = bool(p("execute", False))
         self.seed = int(p("seed", 0))
-        self.warn_period = float(p("warn_period", 5.0))
+        self.warn_period = _float(p("warn_period", 5.0, dyn), "warn_period")
         if not (np.isfinite(self.min_confidence)):
             raise PerceptionConfigError(f"min_confidence must be finite, got {self.min_confidence}")
         for name in ("replan_distance", "debounce", "hold_time", "request_timeout"):

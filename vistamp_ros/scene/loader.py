@@ -131,7 +131,8 @@ class _Parser:
         if bad.size:
             a = "xyz"[bad[0]]
             rel = ">=" if strict else ">"
-            self.fail(where, f"lo {rel} hi on {a}: {lo[bad[0]]:g} {rel} {hi[bad[0]]:g} (lo {lo.tolist()}, hi {hi.tolist()})")
+            self.fail(where, f"lo {rel} hi on {a}: {lo[bad[0]]:g} {rel} {hi[bad[0]]:g} "
+                             f"(lo {lo.tolist()}, hi {hi.tolist()})")
         return lo, hi
 
     # -- sections ------------------------------------------------------------------------------------------
@@ -233,7 +234,10 @@ class _Parser:
             pos = self.vector(e.get("position", [0, 0, 0]), where, "position")
             rpy = self.vector(e.get("rpy", [0, 0, 0]), where, "rpy")
             scale = e.get("scale", 1.0)
-            scale = self.vector(scale, where, "scale") if isinstance(scale, list) else self.number(scale, where, "scale")
+            if isinstance(scale, list):
+                scale = self.vector(scale, where, "scale")
+            else:
+                scale = self.number(scale, where, "scale")
             if np.any(np.asarray(scale) <= 0):
                 self.fail(where, f"scale must be positive, got {scale}")
             if not file.is_file():

@@ -10,6 +10,9 @@
 * ``sees_calls_per_s``: the same with ``sees`` (alpha = 0.75, early exit);
 * ``batched_cones_per_s_serial`` / ``_parallel``: ``visible_fractions`` on many cones vs one sphere.
 
+Rates are per wall-clock second; single-thread paths also get a ``..._per_cpu_s`` figure (items per CPU second of
+this process), which stays meaningful when other jobs share the machine.
+
 Run ``python -m vistamp_ros.visibility.bench`` for the synthetic scene of ``synthetic_scene()``.
 """
 
@@ -69,15 +72,16 @@ def synthetic_scene(n_boxes: int = 100, n_meshes: int = 5, rng: np.random.Genera
                  sphere_names=("s0", "s1"), meshes=tuple(meshes))
 
 
-def _rate(fn, n_items: int, min_time: float = 0.3) -> float:
+def _rate(fn, n_items: int, min_time: float = 0.3) -> tuple[float, float]:
+    """(items per wall-clock second, items per CPU second of this process)."""
     fn()  # warm-up / JIT
-    reps, t0 = 0, time.perf_counter()
+    reps, t0, c0 = 0, time.perf_counter(), time.process_time()
     while True:
         fn()
         reps += 1
         dt = time.perf_counter() - t0
         if dt >= min_time:
-            return reps * n_items / dt
+            return reps * n_items / dt, reps * n_items / max(time.process_time() - c0, 1e-9)
 
 
 def kernel_timings(scene: Scene, n_segments: int = 200_000, n_cones: int = 2000, max_length: float = 3.0,
@@ -111,23 +115,29 @@ def kernel_timings(scene: Scene, n_segments: int = 200_000, n_cones: int = 2000,
         sees(cones[next(it) % len(cones)], target, occ, 0.75, unit)
 
     fr = visible_fractions(apexes, axes, fov, target, occ, unit)
-    return {
+    res = {
         "scene": scene.name,
         "n_boxes": occ.n_boxes, "n_spheres": occ.n_spheres, "n_triangles": occ.n_triangles,
         "bvh_nodes": occ.bvh.n_nodes, "bvh_depth": occ.bvh.depth,
         "segment_clear_fraction": float(clear.mean()),
-        "segments_per_s_serial": _rate(lambda: occ.segments_clear(starts, ends, parallel=False), n_segments,
-                                       min_time),
-        "segments_per_s_parallel": _rate(lambda: occ.segments_clear(starts, ends, parallel=True), n_segments,
-                                         min_time),
-        "visible_fraction_calls_per_s": _rate(one_vf, 1, min_time),
-        "sees_calls_per_s": _rate(one_sees, 1, min_time),
         "batched_mean_fraction": float(fr.mean()),
-        "batched_cones_per_s_serial": _rate(
-            lambda: visible_fractions(apexes, axes, fov, target, occ, unit, parallel=False), n_cones, min_time),
-        "batched_cones_per_s_parallel": _rate(
-            lambda: visible_fractions(apexes, axes, fov, target, occ, unit, parallel=True), n_cones, min_time),
     }
+    timed = {
+        "segments_per_s_serial": (lambda: occ.segments_clear(starts, ends, parallel=False), n_segments),
+        "segments_per_s_parallel": (lambda: occ.segments_clear(starts, ends, parallel=True), n_segments),
+        "visible_fraction_calls_per_s": (one_vf, 1),
+        "sees_calls_per_s": (one_sees, 1),
+        "batched_cones_per_s_serial": (
+            lambda: visible_fractions(apexes, axes, fov, target, occ, unit, parallel=False), n_cones),
+        "batched_cones_per_s_parallel": (
+            lambda: visible_fractions(apexes, axes, fov, target, occ, unit, parallel=True), n_cones),
+    }
+    for key, (fn, n_items) in timed.items():
+        wall, cpu = _rate(fn, n_items, min_time)
+        res[key] = wall
+        if key.endswith("serial") or key.endswith("calls_per_s"):
+            res[key.replace("per_s", "per_cpu_s")] = cpu  # load-independent figure for single-thread paths
+    return res
 
 
 def main() -> None:  # pragma: no cover - manual tool

@@ -15,7 +15,7 @@ Semantics (the contract every caller relies on):
   (e.g. between two points that both lie on surfaces).
 * A zero-length segment is empty and therefore clear.
 
-Precision: float64 throughout, exact per-primitive predicates (see ``kernels.py``); the only slack is the
+Precision: float64 throughout, exact per-primitive predicates (see ``segment_tests.py``); the only slack is the
 1e-12 relative tolerance on triangle barycentrics (closing gaps between mesh triangles) and the padding of the
 BVH boxes, which can only add candidates, never remove hits.
 

@@ -122,7 +122,7 @@ def render_scene(scene: Scene, path, robot=None, states=(), cones=(), targets=()
     _draw_plan(ax2, scene, links, cones, targets, scene.workspace_lo, scene.workspace_hi)
     fig.suptitle(title or f"{scene.name}  ({len(scene.boxes)} boxes, {len(scene.spheres)} spheres, "
                           f"{len(scene.meshes)} meshes, {len(scene.target_regions)} target regions)")
-    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.07, top=0.92, wspace=0.08)
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.07, top=0.92, wspace=0.12)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
@@ -169,8 +169,8 @@ def _draw_3d(ax, scene, links, cones, targets, lo, hi, view):
     if polys:
         # all quads: matplotlib pads mixed-size polygon lists with uninitialised values (autoscale breaks)
         quads = np.stack([p if len(p) == 4 else np.concatenate([p, p[-1:]]) for p in polys])
-        ax.add_collection3d(Poly3DCollection(quads, facecolors=faces, edgecolors=edges, linewidths=0.3, axlim_clip=True),
-                            autolim=False)
+        coll = Poly3DCollection(quads, facecolors=faces, edgecolors=edges, linewidths=0.3, axlim_clip=True)
+        ax.add_collection3d(coll, autolim=False)
     colors = _region_colors(scene)
     for r in scene.target_regions.values():
         ax.add_collection3d(Line3DCollection(box_edges(r.lo, r.hi), colors=[colors[r.group]], linewidths=0.8,
@@ -190,12 +190,15 @@ def _draw_plan(ax, scene, links, cones, targets, lo, hi):
     top = scene.boxes[:, 1, 2] if len(scene.boxes) else np.zeros(0)
     cmap = colormaps["YlOrBr"]
     z0, z1 = scene.workspace_lo[2], scene.workspace_hi[2]
-    for i in np.argsort(top, kind="stable"):  # low boxes first, higher ones drawn over them
+    on_floor = scene.boxes[:, 0, 2] <= z0 + 0.05 if len(scene.boxes) else np.zeros(0, dtype=bool)
+    # walls hanging above the floor (lintels) first and pale, so doorways show as gaps; then low to high boxes
+    order = np.lexsort((top, ~((kinds == 1) & ~on_floor)))
+    for i in order:
         (blo, bhi), kind = scene.boxes[i], kinds[i]
         if kind == 0:
             face, edge = (0.85, 0.85, 0.85, 0.6), (0.6, 0.6, 0.6, 0.8)
         elif kind == 1:
-            face, edge = (*WALL, 1.0), (0.2, 0.2, 0.25, 1.0)
+            face, edge = ((*WALL, 1.0), (0.2, 0.2, 0.25, 1.0)) if on_floor[i] else ((*WALL, 0.3), (*WALL, 0.6))
         else:
             face, edge = cmap(0.25 + 0.75 * (top[i] - z0) / (z1 - z0)), (0.3, 0.2, 0.1, 0.9)
         ax.add_patch(Rectangle(blo[:2], *(bhi[:2] - blo[:2]), facecolor=face, edgecolor=edge, linewidth=0.4))
@@ -208,9 +211,6 @@ def _draw_plan(ax, scene, links, cones, targets, lo, hi):
     for r in scene.target_regions.values():
         ax.add_patch(Rectangle(r.lo[:2], *(r.hi[:2] - r.lo[:2]), fill=False, edgecolor=colors[r.group],
                                linestyle="--", linewidth=0.9))
-    for per_link in links:
-        tris = np.concatenate(per_link)
-        ax.add_collection(PolyCollection(tris[:, :, :2], facecolors=(*ROBOT, 0.35), edgecolors="none"))
     for apex, axis, half_angle, range_ in cones:
         from scipy.spatial import ConvexHull
 
@@ -218,6 +218,9 @@ def _draw_plan(ax, scene, links, cones, targets, lo, hi):
         hull = pts[ConvexHull(pts).vertices]
         ax.add_patch(plt.Polygon(hull, facecolor=(*CONE, 0.35), edgecolor=(0.8, 0.6, 0.0), linewidth=0.8))
         ax.plot(*apex[:2], marker="o", color=(0.8, 0.6, 0.0), markersize=3)
+    for per_link in links:  # over the cones, so the robot stays visible
+        tris = np.concatenate(per_link)
+        ax.add_collection(PolyCollection(tris[:, :, :2], facecolors=(*ROBOT, 0.5), edgecolors="none"))
     for center, radius in targets:
         ax.add_patch(Circle(center[:2], max(radius, 0.02), facecolor=(*TARGET, 0.9), edgecolor="k", linewidth=0.5))
     handles = [Patch(facecolor="none", edgecolor=colors[g], linestyle="--", label=f"targets: {g or 'regions'}")

@@ -43,6 +43,7 @@ from vistamp_ros.ros.perception import (
     TRACKING_SEARCHING,
     TRACKING_TERMINATE,
     box_corners,
+    zed_dimensions_to_half_extents,
 )
 
 OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
@@ -97,11 +98,6 @@ class PlacedObject:
     corners: np.ndarray  # (8, 3) true corners
 
 
-def _half_extents(whl) -> np.ndarray:
-    w, h, length = whl
-    return 0.5 * np.array([length, w, h])
-
-
 def _regions_of(scene, group: str):
     regs = [r for r in scene.target_regions.values() if r.group == group or r.name == group]
     return sorted(regs, key=lambda r: r.name)
@@ -126,23 +122,20 @@ def place_objects(scene, group: str, rng: np.random.Generator) -> tuple[list[Pla
     placed: list[PlacedObject] = []
     for label, spec in OBJECT_SPECS.items():
         whl = np.asarray(spec["whl"], float) + rng.uniform(-0.005, 0.005, 3)
-        half = _half_extents(whl)
+        half = zed_dimensions_to_half_extents(whl)
         radius_xy = float(np.hypot(half[0], half[1]))
+        xy_lo, xy_hi = lo[:2] + radius_xy, hi[:2] - radius_xy
+        narrow = xy_hi < xy_lo  # region narrower than the object's footprint on that axis: centre it
+        mid = 0.5 * (lo[:2] + hi[:2])
+        xy_lo, xy_hi = np.where(narrow, mid, xy_lo), np.where(narrow, mid, xy_hi)
         for _attempt in range(2000):
             yaw = float(rng.uniform(-np.pi, np.pi))
-            xy_lo = lo[:2] + radius_xy
-            xy_hi = hi[:2] - radius_xy
-            if np.any(xy_hi < xy_lo):  # region narrower than the object: centre it
-                mid = 0.5 * (lo[:2] + hi[:2])
-                xy_lo = np.minimum(xy_lo, mid)
-                xy_hi = np.maximum(xy_hi, mid)
-                xy_hi = np.maximum(xy_lo, np.minimum(xy_hi, mid))
             xy = rng.uniform(xy_lo, xy_hi)
             center = np.array([xy[0], xy[1], lo[2] + half[2]])
             ok = True
             for other in placed:
                 d = float(np.linalg.norm(center[:2] - other.center[:2]))
-                r_other = float(np.hypot(*_half_extents(other.whl)[:2]))
+                r_other = float(np.hypot(*zed_dimensions_to_half_extents(other.whl)[:2]))
                 if d < radius_xy + r_other + 0.02 or d > 0.25:
                     ok = False
             if ok:

@@ -248,7 +248,10 @@ def main(argv=None) -> int:
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--qos-depth", type=int, default=100)
     parser.add_argument("--node-name", default="vistamp_record")
-    args, ros_args = parser.parse_known_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    args = parser.parse_args(argv[:cut])
+    ros_args = argv[cut:]
     out = args.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
 
     import rclpy
@@ -259,7 +262,7 @@ def main(argv=None) -> int:
     def _on_signal(signum, _frame):
         stop["flag"] = True
 
-    rclpy.init(args=ros_args or None, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=[sys.argv[0], *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
     node = rclpy.create_node(args.node_name)

@@ -1,0 +1,92 @@
+"""Shortcutting keeps the endpoints, keeps every segment valid and does not lengthen the path."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vistamp_ros.planning.shortcut import path_length, remove_redundant, shortcut
+
+DISCS = np.array([[0.0, 0.0, 1.0], [2.5, 1.5, 0.6]])  # (cx, cy, r) obstacles in the plane
+
+
+def state_valid(q):
+    return bool(np.all(np.linalg.norm(q[:2] - DISCS[:, :2], axis=1) > DISCS[:, 2]))
+
+
+class EdgeChecker:
+    """Exact segment-vs-disc test (closest point of the segment to each centre), counting calls."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, a, b):
+        self.calls += 1
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        d = b - a
+        for cx, cy, r in DISCS:
+            c = np.array([cx, cy])
+            t = 0.0 if not d.any() else np.clip(np.dot(c - a, d) / np.dot(d, d), 0.0, 1.0)
+            if np.linalg.norm(a + t * d - c) <= r:
+                return False
+        return True
+
+
+def _detour(n=60):
+    """A valid wiggly path from (-2, 0) to (2, 0) around the unit disc above it, with many waypoints."""
+    ang = np.linspace(np.pi, 0.0, n)
+    rad = 1.6 + 0.25 * np.sin(7 * ang)
+    pts = np.stack([2.0 * np.cos(ang), rad * np.sin(ang)], axis=1)
+    pts[0], pts[-1] = [-2.0, 0.0], [2.0, 0.0]
+    return pts
+
+
+def _all_valid(path, edge):
+    return all(edge(a, b) for a, b in zip(path[:-1], path[1:]))
+
+
+def test_shortcut_keeps_endpoints_validity_and_shortens():
+    edge = EdgeChecker()
+    path = _detour()
+    assert _all_valid(path, edge)
+    out = shortcut(path, edge, np.random.default_rng(0), max_iters=300, time_budget=10.0)
+    assert np.array_equal(out[0], path[0]) and np.array_equal(out[-1], path[-1])
+    assert _all_valid(out, edge)
+    assert all(state_valid(q) for q in out)
+    assert path_length(out) < 0.9 * path_length(path)
+    assert len(out) < len(path)
+    # cannot beat the shortest path around the disc: two tangents + arc = 2 sqrt(3) + pi/3
+    assert path_length(out) >= 2 * np.sqrt(3.0) + np.pi / 3 - 1e-9
+
+
+def test_shortcut_is_deterministic_and_respects_weights():
+    path = _detour()
+    a = shortcut(path, EdgeChecker(), np.random.default_rng(5), max_iters=100)
+    b = shortcut(path, EdgeChecker(), np.random.default_rng(5), max_iters=100)
+    assert np.array_equal(a, b)
+    w = np.array([1.0, 5.0])
+    c = shortcut(path, EdgeChecker(), np.random.default_rng(5), max_iters=100, weights=w)
+    assert path_length(c, w) <= path_length(path, w)
+
+
+def test_free_space_collapses_to_a_segment_and_trivial_paths():
+    edge = EdgeChecker()
+    path = np.array([[-3.0, -3.0], [-2.0, -2.5], [-1.0, -2.8], [0.0, -2.5], [1.0, -3.0]])
+    out = shortcut(path, edge, np.random.default_rng(1), max_iters=0)  # only the redundant-waypoint pass
+    assert np.array_equal(out, path[[0, -1]])
+    two = np.array([[0.0, 2.0], [1.0, 2.0]])
+    assert np.array_equal(shortcut(two, edge, np.random.default_rng(0)), two)
+    dup = np.array([[0.0, 2.0], [0.0, 2.0], [1.0, 2.0], [1.0, 2.0]])
+    assert np.array_equal(remove_redundant(dup, edge), two)
+
+
+def test_invalid_shortcuts_are_never_taken():
+    calls = []
+
+    def never(a, b):  # only the original edges are allowed
+        calls.append(1)
+        return False
+
+    path = _detour(20)
+    out = shortcut(path, never, np.random.default_rng(2), max_iters=50)
+    assert np.array_equal(out, path)
+    assert len(calls) > 0
