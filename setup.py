@@ -42,6 +42,10 @@ setup(
             "vistamp-make-bag = vistamp_ros.ros.bags.generate:main",
             "vistamp-replay = vistamp_ros.ros.bags.replay:main",
             "vistamp-record = vistamp_ros.ros.bags.record:main",
+            "vistamp-bench = vistamp_ros.benchmark.cli:main",
+            "planner_node = vistamp_ros.ros.planner_node:main",
+            "vistamp-bringup = vistamp_ros.ros.bringup:main",
+            "vistamp-call = vistamp_ros.ros.call:main",
         ],
     },
 )

@@ -91,3 +91,15 @@ def test_bad_input_raises():
         SceneGrid(*EMPTY, [0] * 3, [1] * 3, 0.0)
     with pytest.raises(ValueError, match="empty grid"):
         SceneGrid(*EMPTY, [0] * 3, [1, 0, 1], 0.1)
+
+
+def test_chessboard_clearance_matches_brute_force():
+    rng = np.random.default_rng(6)
+    boxes, spheres, tris = _random_scene(rng, n_boxes=6, n_spheres=3, n_tris=4)
+    grid = SceneGrid(boxes, spheres, tris, [-2.5, -2.5, -2.5], [2.5, 2.5, 2.5], 0.3)
+    dims = grid.dims
+    occupied = np.argwhere((np.diff(grid.cell_start) > 0).reshape(dims))
+    cells = np.argwhere(np.ones(dims, dtype=bool))
+    ref = np.abs(cells[:, None, :] - occupied[None]).max(axis=2).min(axis=1)
+    np.testing.assert_array_equal(grid.cell_clear, ref)
+    assert ref.max() >= 3  # the scene leaves some empty space

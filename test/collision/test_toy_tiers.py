@@ -32,15 +32,16 @@ def test_fast_never_misses_exact_on_toy_robot():
     assert 0.2 < e.mean() < 0.9  # the sample exercises both outcomes
     assert np.sum(~f & e) < 0.5 * np.sum(e)  # the cover is not absurdly loose
     np.testing.assert_array_equal([fast.state_valid(q) for q in Q[:200]], f[:200])
-    np.testing.assert_array_equal(fast.states_valid(Q[:100]), f[:100])  # serial kernel == parallel kernel
-    assert fast.n_state_checks == 3000 + 200 + 100
+    assert fast.n_state_checks == 3000 + 200
+    par = FastChecker(robot, scene, fk=toy_fk, parallel_threshold=1)
+    np.testing.assert_array_equal(par.states_valid(Q), f)  # parallel kernel == serial kernel
 
 
 def test_floor_applies_to_arm_not_to_base():
     robot, scene = ToyRobot(), toy_scene()
     fast, exact = FastChecker(robot, scene, fk=toy_fk), ExactChecker(robot, scene, fk=toy_fk)
-    np.testing.assert_array_equal(fast.base_fixed, [True, False])
-    np.testing.assert_array_equal(exact.base_fixed, [True, False])
+    np.testing.assert_array_equal(fast.floor_exempt, [True, False])
+    np.testing.assert_array_equal(exact.floor_exempt, [True, False])
     up = np.array([0.0, 0, 0, 0, -0.3])  # bar raised: free although the base cover pokes below z = 0
     down = np.array([0.0, 0, 0, np.pi / 2, np.pi / 2 - 0.05])  # bar pan away from base, pitched down into floor
     for chk in (fast, exact):
@@ -108,3 +109,14 @@ def test_bad_input_raises():
         fast.edge_valid(np.zeros(5), np.ones(5), max_step=0.0)
     with pytest.raises(ValueError, match="margin"):
         FastChecker(robot, toy_scene(), margin=-1.0, fk=toy_fk)
+
+
+def test_bench_reports_every_number():
+    from vistamp_ros.collision.bench import kernel_timings
+
+    rng = np.random.default_rng(8)
+    out = kernel_timings(ToyRobot(), _cluttered_scene(rng), n_states=400, n_edges=10, fk=toy_fk)
+    for key in ("fast_us_single", "fast_us_batch", "exact_us_batch", "false_positive_rate", "fast_us_edge",
+                "exact_us_edge", "fast_states_per_edge"):
+        assert np.isfinite(out[key]) and out[key] >= 0, key
+    assert out["misses"] == 0

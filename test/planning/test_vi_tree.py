@@ -368,3 +368,24 @@ def test_stale_and_corrupt_caches_raise(wall_tree, tmp_path):
         load_vi_tree(junk, wall_tree.key)
     with pytest.raises(CorruptCacheError):
         load_vi_tree(tmp_path / "missing.npz", wall_tree.key)
+
+
+def test_several_rays_per_leaf_pair_stay_symmetric(wall_scene, wall_occluder):
+    opt = VITreeOptions(n_samples=120, min_side=0.6, pair_rays=3, seed=4)
+    tree = build_vi_tree(wall_scene, wall_occluder, opt)
+    vis = tree.leaf_visibility()
+    assert np.array_equal(vis, vis.T) and vis.any() and not vis.all()
+    single = build_vi_tree(wall_scene, wall_occluder, VITreeOptions(n_samples=120, min_side=0.6, seed=4))
+    assert np.array_equal(single.boxes, tree.boxes)  # the extra rays do not change the partition
+
+
+def test_hull_shortcut_does_not_change_the_tree(wall_scene, wall_occluder):
+    base = dict(n_samples=160, min_side=0.5, seed=6)
+    fast = build_vi_tree(wall_scene, wall_occluder, VITreeOptions(**base))
+    slow = build_vi_tree(wall_scene, wall_occluder, VITreeOptions(**base, geometric_shortcuts=False))
+    assert fast.stats["rays_saved_by_geometry"] > 0 and slow.stats["rays_saved_by_geometry"] == 0
+    assert fast.stats["rays"] < slow.stats["rays"]
+    assert np.array_equal(fast.boxes, slow.boxes)
+    assert np.array_equal(fast.leaf_vis_packed, slow.leaf_vis_packed)
+    leaves = fast.leaf_nodes  # identical leaf scores (split nodes store early-termination upper bounds)
+    assert np.array_equal(fast.score[leaves], slow.score[leaves], equal_nan=True)

@@ -86,8 +86,10 @@ BOX = ([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
     ([0.2, 0.2, 1.0], [0.8, 0.8, 1.0], False),
     # starting inside: blocked
     ([0.5, 0.5, 0.5], [0.5, 0.5, 3.0], False),
-    # zero length: clear
-    ([0.5, 0.5, 0.5], [0.5, 0.5, 0.5], True),
+    # zero length: the point itself, inside / on / outside the box
+    ([0.5, 0.5, 0.5], [0.5, 0.5, 0.5], False),
+    ([1.0, 0.5, 0.5], [1.0, 0.5, 0.5], False),
+    ([1.5, 0.5, 0.5], [1.5, 0.5, 0.5], True),
 ])
 def test_box_contacts(start, end, clear):
     scene = scene_of(boxes=[BOX])
@@ -143,6 +145,8 @@ def test_sphere_contacts():
     assert not occ.segment_clear([-2, 1.0, 0], [2, 1.0, 0])  # tangent: touches the closed ball
     assert occ.segment_clear([-2, 1.0 + 1e-9, 0], [2, 1.0 + 1e-9, 0])
     assert occ.segment_clear([-3, 0, 0], [-1.5, 0, 0])  # stops before the ball
+    assert not occ.segment_clear([0.5, 0, 0], [0.5, 0, 0])  # zero length inside
+    assert occ.segment_clear([1.5, 0, 0], [1.5, 0, 0])  # zero length outside
     # ending on the surface, from outside: clear (end contact), even for rounded surface points
     rng = np.random.default_rng(5)
     u = rng.normal(size=(300, 3))
@@ -167,7 +171,8 @@ def test_mesh_edges_vertices_and_coplanar():
         ([-1.0, 0.5, 1.0], [2.0, 0.5, 1.0], False),  # coplanar with the top face, crossing it
         ([-1.0, 1.5, 1.0], [2.0, 1.5, 1.0], True),  # coplanar, beside it
         ([0.5, 0.5, 3.0], [0.5, 0.5, 1.0], True),  # ends on the top face
-        ([0.5, 0.5, 0.5], [0.5, 0.5, 0.5], True),  # zero length
+        ([0.5, 0.5, 0.5], [0.5, 0.5, 0.5], True),  # zero length, inside the hollow surface
+        ([0.5, 0.5, 1.0], [0.5, 0.5, 1.0], False),  # zero length, on the surface
         ([0.2, 0.3, 0.4], [0.6, 0.7, 0.8], True),  # inside a hollow mesh: the surface is all there is
     ]
     for start, end, clear in cases:

@@ -73,7 +73,7 @@ def _boxes_hit(o, d, t0, t1, lo, hi):
 
 def _spheres_hit(o, d, t0, t1, sph):
     f = o - sph[:, :3]
-    t = np.clip(-(f @ d) / (d @ d), t0, t1)
+    t = np.clip(-(f @ d) / (d @ d), t0, t1) if np.any(d) else np.zeros(len(sph))
     p = f + t[:, None] * d
     return np.sum(p * p, axis=1) <= sph[:, 3] ** 2
 
@@ -101,8 +101,6 @@ def numpy_segments_clear(scene: Scene, starts, ends, eps: float = EPS, t0: float
     t1 = 1.0 - eps
     for i, (s, e) in enumerate(zip(np.asarray(starts, float), np.asarray(ends, float))):
         d = e - s
-        if not np.any(d):
-            continue
         a, b = s + t0 * d, s + t1 * d
         blocked = (len(boxes) and _boxes_hit(s, d, t0, t1, boxes[:, 0], boxes[:, 1]).any()) or \
                   (len(sph) and _spheres_hit(s, d, t0, t1, sph).any()) or \
@@ -181,7 +179,7 @@ def exact_box_hit(s, e, lo, hi, t0, t1) -> bool:
 def exact_sphere_hit(s, e, sph, t0, t1) -> bool:
     s, e, c, r = _q(s), _q(e), _q(sph[:3]), Fraction(float(sph[3]))
     d, f = _sub(e, s), _sub(s, c)
-    t = min(max(-_dot(f, d) / _dot(d, d), t0), t1)
+    t = min(max(-_dot(f, d) / _dot(d, d), t0), t1) if _dot(d, d) else Fraction(0)
     p = [f[k] + t * d[k] for k in range(3)]
     return _dot(p, p) <= r * r
 
@@ -204,8 +202,6 @@ def exact_triangle_hit(s, e, tri, t0, t1) -> bool:
 def exact_segment_blocked(scene: Scene, s, e, eps: float = EPS, t0: float = 0.0) -> bool:
     """Exact rational decision; primitives whose AABB (padded by 1e-6) misses the segment's are skipped."""
     s, e = np.asarray(s, float), np.asarray(e, float)
-    if not np.any(e - s):
-        return False
     t0, t1 = Fraction(t0), Fraction(1.0 - eps)
     slo, shi = np.minimum(s, e) - 1e-6, np.maximum(s, e) + 1e-6
     for lo, hi in scene.boxes.reshape(-1, 2, 3):

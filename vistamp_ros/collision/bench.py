@@ -3,7 +3,8 @@
 ``kernel_timings`` measures (wall clock, this process, after a warm-up that also triggers JIT):
 
 * ``fast_us_single``: ``FastChecker.state_valid`` per call (Python + FK + kernel);
-* ``fast_us_batch``: ``FastChecker.states_valid`` on N states, per state (FK batch + kernel);
+* ``fast_us_batch``: ``FastChecker.states_valid`` on N states, per state (FK batch + kernel), one core;
+  ``fast_us_batch_parallel`` the same with the prange kernel;
 * ``exact_us_batch`` / ``exact_us_single``: ``ExactChecker.states_valid`` per state, batched / one at a time;
 * ``false_positive_rate``: among states the exact tier calls free, the fraction the fast tier rejects;
   ``misses``: states fast calls free but exact does not (must be 0);
@@ -35,11 +36,24 @@ def sample_states(robot, scene, n: int, rng, inner: tuple | None = None) -> np.n
     return Q
 
 
-def _per_call_us(fn, items) -> float:
-    t = time.perf_counter()
-    for it in items:
-        fn(*it)
-    return (time.perf_counter() - t) / max(len(items), 1) * 1e6
+def _per_call_us(fn, items, repeats: int = 3) -> float:
+    """Mean time per call over ``items``, best of ``repeats`` passes (the machine may be shared)."""
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for it in items:
+            fn(*it)
+        best = min(best, time.perf_counter() - t)
+    return best / max(len(items), 1) * 1e6
+
+
+def _batch_us(fn, arg, n: int, repeats: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn(arg)
+        best = min(best, time.perf_counter() - t)
+    return best / n * 1e6
 
 
 def kernel_timings(robot, scene, n_states: int = 5000, n_edges: int = 200, edge_len: float = 0.5,
@@ -53,17 +67,15 @@ def kernel_timings(robot, scene, n_states: int = 5000, n_edges: int = 200, edge_
                  "n_spheres": int(len(robot.spheres_radius)), "grid_cell": fast.grid.cell_size,
                  "n_obstacles": fast.grid.n_objects}
 
-    t = time.perf_counter()
     f = fast.states_valid(Q)
-    out["fast_us_batch"] = (time.perf_counter() - t) / n_states * 1e6
-    t = time.perf_counter()
-    fast.states_valid(Q[:255])  # below the parallel threshold: one core
-    out["fast_us_batch_serial"] = (time.perf_counter() - t) / 255 * 1e6
+    out["fast_us_batch"] = _batch_us(fast.states_valid, Q, n_states)
+    par = FastChecker(robot, scene, fk=fk, parallel_threshold=1)
+    par.states_valid(Q[:300])
+    out["fast_us_batch_parallel"] = _batch_us(par.states_valid, Q, n_states)
     out["fast_us_single"] = _per_call_us(fast.state_valid, [(q,) for q in Q[:2000]])
-    t = time.perf_counter()
     e = exact.states_valid(Q)
-    out["exact_us_batch"] = (time.perf_counter() - t) / n_states * 1e6
-    out["exact_us_single"] = _per_call_us(exact.state_valid, [(q,) for q in Q[:300]])
+    out["exact_us_batch"] = _batch_us(exact.states_valid, Q, n_states, repeats=1)
+    out["exact_us_single"] = _per_call_us(exact.state_valid, [(q,) for q in Q[:300]], repeats=1)
     out["exact_free_fraction"] = float(e.mean())
     out["misses"] = int(np.sum(f & ~e))
     out["false_positive_rate"] = float(np.sum(~f & e) / max(np.sum(e), 1))
@@ -77,13 +89,11 @@ def kernel_timings(robot, scene, n_states: int = 5000, n_edges: int = 200, edge_
         pairs = list(zip(a, b))
         n0 = fast.n_state_checks
         out["fast_us_edge"] = _per_call_us(fast.edge_valid, pairs)
-        out["fast_states_per_edge"] = (fast.n_state_checks - n0) / len(pairs)
-        t = time.perf_counter()
-        fast.edges_valid(a, b)
-        out["fast_us_edge_batched"] = (time.perf_counter() - t) / len(pairs) * 1e6
+        out["fast_states_per_edge"] = (fast.n_state_checks - n0) / len(pairs) / 3
+        out["fast_us_edge_batched"] = _per_call_us(fast.edges_valid, [(a, b)]) / len(pairs)
         k = min(len(pairs), 40)
         n0 = exact.n_state_checks
-        out["exact_us_edge"] = _per_call_us(exact.edge_valid, pairs[:k])
+        out["exact_us_edge"] = _per_call_us(exact.edge_valid, pairs[:k], repeats=1)
         out["exact_states_per_edge"] = (exact.n_state_checks - n0) / k
         out["fast_edge_free_fraction"] = float(np.mean([fast.edge_valid(p, q) for p, q in pairs]))
     return out
@@ -95,7 +105,8 @@ def main(argv: list[str]) -> None:  # pragma: no cover - manual tool
 
     robot = load_robot(argv[0] if argv else "ur5_mobile")
     scene = load_scene(argv[1] if len(argv) > 1 else "double_room")
-    inner = (scene.workspace_lo[:2] / 2.2, scene.workspace_hi[:2] / 2.2) if robot.n_base else None
+    c, h = 0.5 * (scene.workspace_lo[:2] + scene.workspace_hi[:2]), 0.25 * (scene.workspace_hi[:2] - scene.workspace_lo[:2])
+    inner = (c - h, c + h) if robot.n_base else None  # half the bases in the central half of the workspace
     for k, v in kernel_timings(robot, scene, inner=inner).items():
         print(f"{k:28s} {v:.4g}" if isinstance(v, float) else f"{k:28s} {v}")
 

@@ -10,7 +10,7 @@ translates at most ``max_step`` m.  This is the paper's 0.01 resolution "in join
 L-infinity bound (base x/y taken together as one translation); the planners' joint weights are a
 nearest-neighbour metric and are deliberately not used to coarsen the check.
 
-Also ``base_fixed_links``, the links exempt from the floor bound in both tiers.
+Also ``floor_exempt_links``, the links exempt from the floor bound in both tiers.
 """
 
 from __future__ import annotations
@@ -81,13 +81,14 @@ def interpolate(q0: np.ndarray, q1: np.ndarray, idx: np.ndarray, n: int) -> np.n
     return out
 
 
-def base_fixed_links(robot, fk, n_samples: int = 8, seed: int = 0) -> np.ndarray:
-    """(L,) bool: links whose world pose does not change when only the arm joints move."""
+def floor_exempt_links(robot, fk, n_samples: int = 16, seed: int = 0) -> np.ndarray:
+    """(L,) bool: links whose height profile cannot change -- the third row of their world pose (R[2, :], t_z) is
+    the same in every configuration (base links; links turning only about vertical axes, e.g. the shoulder).
+
+    Their lowest point is a constant of the design (the base box stands on the floor, its cover pokes below it),
+    so both tiers skip the floor (lower z) bound for them; every other link must stay above it."""
     rng = np.random.default_rng(seed)
-    nb = int(getattr(robot, "n_base", 0))
     lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
     hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    Q = rng.uniform(lo, hi, (n_samples, robot.dof))
-    Q[:, :nb] = Q[0, :nb]
-    P = np.asarray(fk(robot, Q))
-    return np.all(np.abs(P - P[:1]) < 1e-9, axis=(0, 2, 3))
+    P = np.asarray(fk(robot, rng.uniform(lo, hi, (n_samples, robot.dof))))
+    return np.all(np.abs(P[:, :, 2, :] - P[:1, :, 2, :]) < 1e-9, axis=(0, 2))

@@ -1,6 +1,6 @@
 """Exact collision tier: coal on the robot's real link meshes; the reference the fast tier is tested against.
 
-Same notion of validity as ``fast.py`` (workspace box with the floor exemption for base-fixed links, scene
+Same notion of validity as ``fast.py`` (workspace box with the floor exemption of ``common.floor_exempt_links``, scene
 obstacles, listed self pairs), evaluated on the real geometry and independent of the fast tier's kernels:
 
 * every link mesh is a coal ``BVHModelOBBRSS`` in its link frame; scene boxes are ``coal.Box`` (solid),
@@ -10,7 +10,7 @@ obstacles, listed self pairs), evaluated on the real geometry and independent of
   AABBs overlap reach ``coal.collide`` (called with explicit transforms, so no stale-AABB pitfall of
   ``CollisionObject.setTransform``);
 * workspace: the convex-hull vertices of each link mesh in the world must lie inside the workspace box (a
-  mesh is inside a box iff its hull is), lower z skipped for base-fixed links;
+  mesh is inside a box iff its hull is), lower z skipped for floor-exempt links;
 * self: ``coal.collide`` of the two link meshes for each pair in ``robot.self_collision_pairs``.
 """
 
@@ -20,7 +20,7 @@ import coal
 import numpy as np
 import trimesh
 
-from vistamp_ros.collision.common import base_fixed_links, check_state_array, edge_steps, interpolate
+from vistamp_ros.collision.common import floor_exempt_links, check_state_array, edge_steps, interpolate
 
 
 def _default_fk():
@@ -75,7 +75,7 @@ class ExactChecker:
         self._lc = np.where(self._has_geom[:, None], 0.5 * (lo + hi), 0.0)
         self._lh = np.where(self._has_geom[:, None], 0.5 * (hi - lo), -np.inf)
         self._hulls = hulls
-        self.base_fixed = base_fixed_links(robot, self._fk)
+        self.floor_exempt = floor_exempt_links(robot, self._fk)
         self._pairs = np.asarray(getattr(robot, "self_collision_pairs", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
 
         self.obj_geoms, self.obj_tfs, olo, ohi, self.obj_names = [], [], [], [], []
@@ -113,38 +113,44 @@ class ExactChecker:
         h = np.matmul(np.abs(R), np.where(np.isfinite(self._lh), self._lh, 0.0)[None, :, :, None])[..., 0]
         return c - h, c + h
 
-    def _in_workspace(self, P: np.ndarray) -> np.ndarray:
+    def _in_workspace(self, P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Every link's hull inside the workspace box; links whose world AABB (lo, hi) is inside need no more."""
         ok = np.ones(len(P), dtype=bool)
         for lk, hull in enumerate(self._hulls):
             if not len(hull):
                 continue
-            w = np.matmul(P[:, lk, :3, :3], hull.T) + P[:, lk, :3, 3:]  # (N, 3, V) world hull vertices
-            lo = self._ws_lo.copy()
-            if self.base_fixed[lk]:
-                lo[2] = -np.inf
-            ok &= np.all(w.min(axis=2) >= lo, axis=1) & np.all(w.max(axis=2) <= self._ws_hi, axis=1)
+            wlo = self._ws_lo.copy()
+            if self.floor_exempt[lk]:
+                wlo[2] = -np.inf
+            todo = np.flatnonzero(ok & ~(np.all(lo[:, lk] >= wlo, axis=1) & np.all(hi[:, lk] <= self._ws_hi, axis=1)))
+            if not len(todo):
+                continue
+            # world coordinate k of hull vertex v = R[k] . v + t[k]: one GEMM (3n, 3) @ (3, V)
+            w = (np.ascontiguousarray(P[todo, lk, :3, :3]).reshape(-1, 3) @ hull.T).reshape(len(todo), 3, -1)
+            t = P[todo, lk, :3, 3]
+            ok[todo] = np.all(w.min(axis=2) + t >= wlo, axis=1) & np.all(w.max(axis=2) + t <= self._ws_hi, axis=1)
         return ok
 
     def _valid_poses(self, P: np.ndarray) -> np.ndarray:
-        ok = self._in_workspace(P)
         lo, hi = self._link_aabbs(P)
+        ok = self._in_workspace(P, lo, hi)
         if len(self._olo):
-            for n in np.flatnonzero(ok):
-                cand = np.all((lo[n, :, None] <= self._ohi[None]) & (hi[n, :, None] >= self._olo[None]), axis=2)
-                cand &= self._has_geom[:, None]
-                for lk, o in zip(*np.nonzero(cand)):
-                    if self._collide(self.link_geoms[lk], P[n, lk], self.obj_geoms[o], self.obj_tfs[o]):
-                        ok[n] = False
-                        break
+            idx = np.flatnonzero(ok)
+            cand = self._has_geom[None, :, None] & np.ones((len(idx), 1, 1), dtype=bool)
+            for k in range(3):  # AABB overlap, axis by axis: (n, L, O)
+                cand = cand & (lo[idx, :, None, k] <= self._ohi[None, None, :, k])
+                cand &= hi[idx, :, None, k] >= self._olo[None, None, :, k]
+            for i, lk, o in zip(*np.nonzero(cand)):
+                n = idx[i]
+                if ok[n] and self._collide(self.link_geoms[lk], P[n, lk], self.obj_geoms[o], self.obj_tfs[o]):
+                    ok[n] = False
         if len(self._pairs):
             a, b = self._pairs[:, 0], self._pairs[:, 1]
             near = np.all((lo[:, a] <= hi[:, b]) & (hi[:, a] >= lo[:, b]), axis=2)
-            near &= (self._has_geom[a] & self._has_geom[b])[None]
-            for n in np.flatnonzero(ok):
-                for p in np.flatnonzero(near[n]):
-                    if self._collide(self.link_geoms[a[p]], P[n, a[p]], self.link_geoms[b[p]], _tf(P[n, b[p]])):
-                        ok[n] = False
-                        break
+            near &= (self._has_geom[a] & self._has_geom[b])[None] & ok[:, None]
+            for n, p in zip(*np.nonzero(near)):
+                if ok[n] and self._collide(self.link_geoms[a[p]], P[n, a[p]], self.link_geoms[b[p]], _tf(P[n, b[p]])):
+                    ok[n] = False
         return ok
 
     def states_valid(self, Q) -> np.ndarray:
@@ -178,21 +184,30 @@ class ExactChecker:
         Q1 = check_state_array(self.robot, Q1, "Q1")
         return np.array([self.edge_valid(a, b, max_step) for a, b in zip(Q0, Q1)], dtype=bool)
 
-    def min_distance(self, q) -> float:
-        """Smallest coal distance between any link mesh and any scene object or listed self pair
-        (<= 0 when in contact; workspace bounds not included); +inf if there is nothing to measure."""
+    def min_distance(self, q, include_self: bool = True) -> float:
+        """Smallest coal distance between any link mesh and any scene object or listed self pair (<= 0 in
+        contact; workspace bounds not included; +inf if there is nothing to measure).  Candidates are visited in
+        order of their AABB gap (a lower bound of the distance) and the search stops once that gap exceeds the
+        best distance found."""
         Q = check_state_array(self.robot, q, "q")
-        P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)[0]
-        req, res = coal.DistanceRequest(), coal.DistanceResult()
-        best = np.inf
+        P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
+        lo, hi = self._link_aabbs(P)
+        lo, hi, P = lo[0], hi[0], P[0]
+        cands = []  # (AABB gap, link, other geometry, its transform)
         for lk, g in enumerate(self.link_geoms):
             if g is None:
                 continue
-            for og, otf in zip(self.obj_geoms, self.obj_tfs):
-                res.clear()
-                best = min(best, coal.distance(g, _tf(P[lk]), og, otf, req, res))
-        for a, b in self._pairs:
+            gaps = np.linalg.norm(np.maximum(0.0, np.maximum(self._olo - hi[lk], lo[lk] - self._ohi)), axis=1)
+            cands += [(gaps[o], lk, self.obj_geoms[o], self.obj_tfs[o]) for o in range(len(self.obj_geoms))]
+        for a, b in self._pairs if include_self else ():
             if self.link_geoms[a] is not None and self.link_geoms[b] is not None:
-                res.clear()
-                best = min(best, coal.distance(self.link_geoms[a], _tf(P[a]), self.link_geoms[b], _tf(P[b]), req, res))
+                gap = np.linalg.norm(np.maximum(0.0, np.maximum(lo[b] - hi[a], lo[a] - hi[b])))
+                cands.append((gap, a, self.link_geoms[b], _tf(P[b])))
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        best = np.inf
+        for gap, lk, g2, tf2 in sorted(cands, key=lambda c: c[0]):
+            if gap > best:
+                break
+            res.clear()
+            best = min(best, coal.distance(self.link_geoms[lk], _tf(P[lk]), g2, tf2, req, res))
         return float(best)

@@ -3,10 +3,11 @@
 A state is valid iff every robot primitive (cover ball grown by ``margin``; links that are boxes -- the mobile
 base -- as oriented boxes grown by ``margin``)
 
-* lies inside the workspace box ``[scene.workspace_lo, scene.workspace_hi]`` -- except that *base-fixed* links
-  (whose pose does not depend on the arm joints: the mobile base box and the UR base_link, or the mounted base of
-  the fixed arm) are not checked against the lower z bound: the base stands on the floor z = workspace_lo[2], its
-  cover pokes below it, and no motion changes its height.  Any other link below the floor is a collision;
+* lies inside the workspace box ``[scene.workspace_lo, scene.workspace_hi]`` -- except that *floor-exempt* links
+  (``common.floor_exempt_links``: links whose height profile no joint can change -- the mobile base box and the
+  UR base_link, and the shoulder_link that only turns about a vertical axis) are not checked against the lower z
+  bound: the base stands on the floor z = workspace_lo[2] and its cover pokes below it; any other link below the
+  floor is a collision;
 * touches no scene box (solid), sphere (solid) or mesh triangle (surface);
 * for each pair in ``robot.self_collision_pairs``: unless the pair's table certifies the joint configuration free
   (``pair_tables.py``, for pairs such as forearm - wrist_2 that sit ~1 cm apart by design), no primitive of one
@@ -28,7 +29,7 @@ import numpy as np
 
 from vistamp_ros.collision import kernels
 from vistamp_ros.collision import pair_tables as _tables_mod
-from vistamp_ros.collision.common import base_fixed_links, bisection_order, check_state_array, edge_steps, interpolate
+from vistamp_ros.collision.common import floor_exempt_links, bisection_order, check_state_array, edge_steps, interpolate
 from vistamp_ros.collision.robot_pack import pack_robot
 
 _EPS_RADIUS = 1e-9
@@ -47,29 +48,31 @@ class FastChecker:
     ``use_link_boxes``: test ``robot.link_boxes`` links as oriented boxes instead of their ball cover (tighter).
     ``pair_tables``: build certified-free tables (cached on disk) for self pairs moved by at most
     ``table_max_joints`` revolute joints whose covers overlap in more than ``table_min_overlap`` of random states.
-    ``cell_size`` of the broadphase grid defaults to twice the median ball radius, clipped to [0.05, 0.5] m.
-    Batches of at least ``parallel_threshold`` states / edges run on all cores.
+    ``self_collision=False`` skips the self pairs (diagnostics only).
+    ``cell_size`` of the broadphase grid defaults to 4x the median ball radius, clipped to [0.1, 0.5] m.
+    ``parallel_threshold``: batches of at least that many states / edges run on all cores (numba prange); None
+    (default) keeps everything on one core -- on a shared 2-core machine the threads only add contention.
     """
 
     def __init__(self, robot, scene, margin: float = 0.0, cell_size: float | None = None, fk=None,
-                 parallel_threshold: int = 256, use_link_boxes: bool = True, pair_tables: bool = True,
-                 table_max_joints: int = 2, table_min_overlap: float = 0.05):
+                 parallel_threshold: int | None = None, use_link_boxes: bool = True, pair_tables: bool = True,
+                 table_max_joints: int = 2, table_min_overlap: float = 0.05, self_collision: bool = True):
         if not (margin >= 0.0 and np.isfinite(margin)):
             raise ValueError(f"FastChecker: margin must be >= 0, got {margin}")
         self.robot = robot
         self.scene = scene
         self.margin = float(margin)
         self._fk = fk if fk is not None else _default_fk()
-        self.parallel_threshold = int(parallel_threshold)
+        self.parallel_threshold = parallel_threshold
         self.n_state_checks = 0
-        self.base_fixed = base_fixed_links(robot, self._fk)
-        self._robot = pack_robot(robot, self._fk, self.base_fixed, self.margin + _EPS_RADIUS, use_link_boxes)
-        self._pairs = self._robot["pairs"]
+        self.floor_exempt = floor_exempt_links(robot, self._fk)
+        self._robot = pack_robot(robot, self._fk, self.floor_exempt, self.margin + _EPS_RADIUS, use_link_boxes)
+        self._pairs = self._robot["pairs"] if self_collision else np.zeros((0, 2), dtype=np.int64)
 
         self._ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64).reshape(3).copy()
         self._ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64).reshape(3).copy()
         if cell_size is None:
-            cell_size = float(np.clip(2.0 * np.median(robot.spheres_radius), 0.05, 0.5))
+            cell_size = float(np.clip(4.0 * np.median(robot.spheres_radius), 0.1, 0.5))
         self.grid = kernels.SceneGrid(scene.boxes, scene.spheres, scene.all_triangles(),
                                       self._ws_lo, self._ws_hi, cell_size)
         self._tables = self._no_tables()
@@ -78,6 +81,7 @@ class FastChecker:
             which = self._pairs_needing_tables(table_max_joints, table_min_overlap)
             self._tables = _tables_mod.table_arrays(robot, self._fk, self._pairs, which)
             self.table_pairs = [tuple(int(x) for x in self._pairs[p]) for p in np.flatnonzero(self._tables[0] >= 0)]
+        self._argv = self._args()
         self._seg1 = np.array([0, 1], dtype=np.int64)
         self._out1 = np.zeros(1, dtype=np.bool_)
 
@@ -102,8 +106,9 @@ class FastChecker:
 
     def _run(self, Q: np.ndarray, seg_start: np.ndarray, out: np.ndarray, args=None) -> np.ndarray:
         poses = np.ascontiguousarray(self._fk(self.robot, Q), dtype=np.float64)
-        kern = kernels.check_segments_parallel if len(out) >= self.parallel_threshold else kernels.check_segments
-        self.n_state_checks += int(kern(Q, poses, seg_start, *(self._args() if args is None else args), out))
+        par = self.parallel_threshold is not None and len(out) >= self.parallel_threshold
+        kern = kernels.check_segments_parallel if par else kernels.check_segments
+        self.n_state_checks += int(kern(Q, poses, seg_start, *(self._argv if args is None else args), out))
         return out
 
     def _pairs_needing_tables(self, max_joints: int, min_overlap: float, n: int = 1000) -> list[int]:
@@ -132,7 +137,9 @@ class FastChecker:
         Q = check_state_array(self.robot, q, "q")
         if len(Q) != 1:
             raise ValueError(f"q: expected one state of shape ({self.robot.dof},), got {np.shape(q)}")
-        return bool(self._run(Q, self._seg1, self._out1)[0])
+        out = self._out1
+        self.n_state_checks += int(kernels.check_segments(Q, self._fk(self.robot, Q), self._seg1, *self._argv, out))
+        return bool(out[0])
 
     def states_valid(self, Q) -> np.ndarray:
         Q = check_state_array(self.robot, Q)

@@ -7,6 +7,11 @@ there, returning on the first hit.  Cell coordinates are clamped into the grid, 
 it land in border cells; the clamped index is monotone in the coordinate, hence two overlapping AABBs always
 share a cell and the grid never loses a hit.  An item listed in several visited cells may be tested more than
 once; that only costs time.
+
+Free-space shortcut: ``cell_clear[c]`` is the chessboard (L-inf) distance, in cells, from cell c to the nearest
+non-empty cell (exact two-pass 26-neighbour chamfer transform).  A query whose visited cell block lies within
+chessboard distance ``span`` of the cell of its centre, with ``cell_clear > span``, visits only empty cells and
+returns False at once.
 """
 
 from __future__ import annotations
@@ -59,6 +64,7 @@ class SceneGrid:
         obj_hi = np.concatenate([self.box_hi, self.spheres[:, :3] + self.spheres[:, 3:], self.tris.max(axis=1)])
         self.cell_start, self.cell_items = _build_csr(np.ascontiguousarray(obj_lo), np.ascontiguousarray(obj_hi),
                                                       self.origin, self.inv_cell, self.dims)
+        self.cell_clear = _chessboard_clearance(self.cell_start, self.dims)
 
     @property
     def n_objects(self) -> int:
@@ -67,7 +73,7 @@ class SceneGrid:
     def args(self) -> tuple:
         """The arrays in the order the kernels take them (``*grid.args()``)."""
         return (self.box_lo, self.box_hi, self.box_c, self.box_h, self.spheres, self.tris,
-                self.origin, self.inv_cell, self.dims, self.cell_start, self.cell_items)
+                self.origin, self.inv_cell, self.dims, self.cell_start, self.cell_items, self.cell_clear)
 
 
 @njit(cache=True, inline="always")
@@ -104,8 +110,41 @@ def _build_csr(obj_lo, obj_hi, origin, inv, dims):
     return start, items
 
 
+@njit(cache=True)
+def _chessboard_clearance(cell_start, dims):
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    big = nx + ny + nz + 1
+    d = np.empty(nx * ny * nz, dtype=np.int64)
+    for c in range(d.shape[0]):
+        d[c] = 0 if cell_start[c + 1] > cell_start[c] else big
+    for sweep in (1, -1):  # forward pass over the 13 neighbours already visited, then backward
+        for ii in range(nx):
+            i = ii if sweep == 1 else nx - 1 - ii
+            for jj in range(ny):
+                j = jj if sweep == 1 else ny - 1 - jj
+                for ll in range(nz):
+                    l = ll if sweep == 1 else nz - 1 - ll
+                    c = (i * ny + j) * nz + l
+                    best = d[c]
+                    for di in range(-1, 2):
+                        for dj in range(-1, 2):
+                            for dl in range(-1, 2):
+                                # neighbours strictly before (i, j, l) in this sweep's lexicographic order
+                                key = (di * 3 + dj) * 3 + dl
+                                if key * sweep >= 0:
+                                    continue
+                                a, b, e = i + di, j + dj, l + dl
+                                if 0 <= a < nx and 0 <= b < ny and 0 <= e < nz:
+                                    v = d[(a * ny + b) * nz + e] + 1
+                                    if v < best:
+                                        best = v
+                    d[c] = best
+    return d
+
+
 @njit(cache=True, inline="always")
-def sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items):
+def sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items,
+                     cell_clear):
     """True iff the ball touches an obstacle of the grid (early exit)."""
     nb = box_lo.shape[0]
     ns = sph.shape[0]
@@ -113,6 +152,12 @@ def sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, sph, tris, ori
     i0, i1 = _cell(cx - pad, origin[0], inv, dims[0]), _cell(cx + pad, origin[0], inv, dims[0])
     j0, j1 = _cell(cy - pad, origin[1], inv, dims[1]), _cell(cy + pad, origin[1], inv, dims[1])
     l0, l1 = _cell(cz - pad, origin[2], inv, dims[2]), _cell(cz + pad, origin[2], inv, dims[2])
+    ic = _cell(cx, origin[0], inv, dims[0])
+    jc = _cell(cy, origin[1], inv, dims[1])
+    lc = _cell(cz, origin[2], inv, dims[2])
+    span = max(ic - i0, i1 - ic, jc - j0, j1 - jc, lc - l0, l1 - lc)
+    if cell_clear[(ic * dims[1] + jc) * dims[2] + lc] > span:
+        return False
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             base = (i * dims[1] + j) * dims[2]
@@ -133,7 +178,7 @@ def sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, sph, tris, ori
 
 
 @njit(cache=True)
-def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items):
+def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items, cell_clear):
     """True iff the oriented box (centre b, axes = columns of R, half extents h) touches an obstacle."""
     nb = box_lo.shape[0]
     ns = sph.shape[0]
@@ -143,6 +188,12 @@ def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv,
     i0, i1 = _cell(b[0] - ext[0], origin[0], inv, dims[0]), _cell(b[0] + ext[0], origin[0], inv, dims[0])
     j0, j1 = _cell(b[1] - ext[1], origin[1], inv, dims[1]), _cell(b[1] + ext[1], origin[1], inv, dims[1])
     l0, l1 = _cell(b[2] - ext[2], origin[2], inv, dims[2]), _cell(b[2] + ext[2], origin[2], inv, dims[2])
+    ic = _cell(b[0], origin[0], inv, dims[0])
+    jc = _cell(b[1], origin[1], inv, dims[1])
+    lc = _cell(b[2], origin[2], inv, dims[2])
+    span = max(ic - i0, i1 - ic, jc - j0, j1 - jc, lc - l0, l1 - lc)
+    if cell_clear[(ic * dims[1] + jc) * dims[2] + lc] > span:
+        return False
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             base = (i * dims[1] + j) * dims[2]
@@ -151,8 +202,9 @@ def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv,
                     k = cell_items[t]
                     if k < nb:
                         # cheap AABB reject first: the box's world AABB vs the obstacle
-                        if (b[0] - ext[0] > box_hi[k, 0] or b[0] + ext[0] < box_lo[k, 0] or b[1] - ext[1] > box_hi[k, 1]
-                                or b[1] + ext[1] < box_lo[k, 1] or b[2] - ext[2] > box_hi[k, 2] or b[2] + ext[2] < box_lo[k, 2]):
+                        if (b[0] - ext[0] > box_hi[k, 0] or b[0] + ext[0] < box_lo[k, 0]
+                                or b[1] - ext[1] > box_hi[k, 1] or b[1] + ext[1] < box_lo[k, 1]
+                                or b[2] - ext[2] > box_hi[k, 2] or b[2] + ext[2] < box_lo[k, 2]):
                             continue
                         if obb_obb(b, R, h, box_c[k], _EYE, box_h[k]):
                             return True
@@ -166,20 +218,22 @@ def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv,
 
 
 @njit(cache=True)
-def spheres_hit_scene(centers, radii, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items):
+def spheres_hit_scene(centers, radii, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start,
+                      cell_items, cell_clear):
     """(M,) bool: ball m touches some obstacle of the grid."""
     out = np.zeros(centers.shape[0], dtype=np.bool_)
     for m in range(centers.shape[0]):
         out[m] = sphere_hits_grid(centers[m, 0], centers[m, 1], centers[m, 2], radii[m], box_lo, box_hi, box_c, box_h,
-                                  sph, tris, origin, inv, dims, cell_start, cell_items)
+                                  sph, tris, origin, inv, dims, cell_start, cell_items, cell_clear)
     return out
 
 
 @njit(cache=True)
-def obbs_hit_scene(centers, rots, halves, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items):
+def obbs_hit_scene(centers, rots, halves, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start,
+                   cell_items, cell_clear):
     """(M,) bool: oriented box m (centre (3,), rotation (3,3), half extents (3,)) touches some obstacle."""
     out = np.zeros(centers.shape[0], dtype=np.bool_)
     for m in range(centers.shape[0]):
         out[m] = obb_hits_grid(centers[m], rots[m], halves[m], box_lo, box_hi, box_c, box_h, sph, tris,
-                               origin, inv, dims, cell_start, cell_items)
+                               origin, inv, dims, cell_start, cell_items, cell_clear)
     return out

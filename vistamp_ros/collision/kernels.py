@@ -42,9 +42,9 @@ __all__ = ["SceneGrid", "spheres_hit_scene", "obbs_hit_scene", "closest_point_tr
 
 
 @njit(cache=True, inline="always")
-def _xf(P, x, y, z, k):
-    """Row k of the pose P (4,4) applied to the point (x, y, z)."""
-    return P[k, 0] * x + P[k, 1] * y + P[k, 2] * z + P[k, 3]
+def _xf(P, lk, x, y, z, k):
+    """Coordinate k of the point (x, y, z) of link lk mapped by its pose P[lk] (P: (L, 4, 4))."""
+    return P[lk, k, 0] * x + P[lk, k, 1] * y + P[lk, k, 2] * z + P[lk, k, 3]
 
 
 @njit(cache=True, inline="always")
@@ -61,27 +61,29 @@ def _table_free(q, off, k, n, qi, data):
 
 @njit(cache=True)
 def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc, link_br,
-                 pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start, cell_items):
+                 pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris,
+                 origin, inv, dims, cell_start, cell_items, cell_clear):
     """One state q with link poses P (L,4,4); wc (S,3), wb (B,3), wR (B,3,3) are scratch for world primitives."""
     n_links = link_start.shape[0] - 1
     for lk in range(n_links):
         for bq in range(box_start[lk], box_start[lk + 1]):
             for a in range(3):
-                wb[bq, a] = _xf(P[lk], rbox_c[bq, 0], rbox_c[bq, 1], rbox_c[bq, 2], a)
+                wb[bq, a] = _xf(P, lk, rbox_c[bq, 0], rbox_c[bq, 1], rbox_c[bq, 2], a)
                 for c in range(3):
                     wR[bq, a, c] = P[lk, a, c]
             for a in range(3):
-                e = abs(wR[bq, a, 0]) * rbox_h[bq, 0] + abs(wR[bq, a, 1]) * rbox_h[bq, 1] + abs(wR[bq, a, 2]) * rbox_h[bq, 2]
+                e = (abs(wR[bq, a, 0]) * rbox_h[bq, 0] + abs(wR[bq, a, 1]) * rbox_h[bq, 1]
+                     + abs(wR[bq, a, 2]) * rbox_h[bq, 2])
                 if wb[bq, a] + e > ws_hi[a] or ((a < 2 or rbox_floor[bq]) and wb[bq, a] - e < ws_lo[a]):
                     return False
             if obb_hits_grid(wb[bq], wR[bq], rbox_h[bq], box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
-                             cell_start, cell_items):
+                             cell_start, cell_items, cell_clear):
                 return False
         for s in range(link_start[lk], link_start[lk + 1]):
             r = sph[s, 3]
-            cx = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 0)
-            cy = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 1)
-            cz = _xf(P[lk], sph[s, 0], sph[s, 1], sph[s, 2], 2)
+            cx = _xf(P, lk, sph[s, 0], sph[s, 1], sph[s, 2], 0)
+            cy = _xf(P, lk, sph[s, 0], sph[s, 1], sph[s, 2], 1)
+            cz = _xf(P, lk, sph[s, 0], sph[s, 1], sph[s, 2], 2)
             wc[s, 0] = cx
             wc[s, 1] = cy
             wc[s, 2] = cz
@@ -90,19 +92,19 @@ def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_
             if cz + r > ws_hi[2] or (floor[s] and cz - r < ws_lo[2]):
                 return False
             if sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
-                                cell_start, cell_items):
+                                cell_start, cell_items, cell_clear):
                 return False
     for p in range(pairs.shape[0]):
         a = pairs[p, 0]
         b = pairs[p, 1]
         if tab_off[p] >= 0 and _table_free(q, tab_off[p], tab_k[p], tab_n[p], tab_q[p], tab_data):
             continue
-        if not sphere_sphere(_xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 0),
-                             _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 1),
-                             _xf(P[a], link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 2), link_br[a],
-                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 0),
-                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 1),
-                             _xf(P[b], link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 2), link_br[b]):
+        if not sphere_sphere(_xf(P, a, link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 0),
+                             _xf(P, a, link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 1),
+                             _xf(P, a, link_bc[a, 0], link_bc[a, 1], link_bc[a, 2], 2), link_br[a],
+                             _xf(P, b, link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 0),
+                             _xf(P, b, link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 1),
+                             _xf(P, b, link_bc[b, 0], link_bc[b, 1], link_bc[b, 2], 2), link_br[b]):
             continue
         for s in range(link_start[a], link_start[a + 1]):
             for t in range(link_start[b], link_start[b + 1]):
@@ -121,30 +123,45 @@ def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_
     return True
 
 
-def _check_segments_impl(Q, poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
-                         link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
-                         cell_start, cell_items, out):
-    """Segment e = states ``seg_start[e]:seg_start[e+1]`` of ``Q (N, dof)`` / ``poses (N, L, 4, 4)``, checked in stored order;
-    ``out[e]`` = all of them valid (stops at the first invalid one).  Returns the number of states checked.
-    ``states_valid`` passes one state per segment, ``edge_valid`` / ``edges_valid`` one edge per segment."""
+@njit(cache=True)
+def check_segments(Q, poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
+                   link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h,
+                   osph, tris, origin, inv, dims, cell_start, cell_items, cell_clear, out):
+    """Segment e = states ``seg_start[e]:seg_start[e+1]`` of ``Q (N, dof)`` / ``poses (N, L, 4, 4)``, checked in
+    stored order; ``out[e]`` = all of them valid (stops at the first invalid one).  Returns the number of states
+    checked.  ``states_valid`` passes one state per segment, ``edge_valid`` / ``edges_valid`` one edge per segment."""
     checked = 0
-    for e in prange(seg_start.shape[0] - 1):
-        wc = np.empty((sph.shape[0], 3))
-        wb = np.empty((rbox_c.shape[0], 3))
-        wR = np.empty((rbox_c.shape[0], 3, 3))
+    wc = np.empty((sph.shape[0], 3))
+    wb = np.empty((rbox_c.shape[0], 3))
+    wR = np.empty((rbox_c.shape[0], 3, 3))
+    for e in range(seg_start.shape[0] - 1):
         ok = True
-        cnt = 0
         for n in range(seg_start[e], seg_start[e + 1]):
-            cnt += 1
+            checked += 1
             if not _state_valid(poses[n], Q[n], wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor,
-                                box_start, link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi, box_c, box_h, osph, tris,
-                                origin, inv, dims, cell_start, cell_items):
+                                box_start, link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo,
+                                ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start,
+                                cell_items, cell_clear):
                 ok = False
                 break
         out[e] = ok
-        checked += cnt
     return checked
 
 
-check_segments = njit(cache=True)(_check_segments_impl)
-check_segments_parallel = njit(cache=True, parallel=True)(_check_segments_impl)
+@njit(cache=True, parallel=True)
+def check_segments_parallel(Q, poses, seg_start, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start,
+                            link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo,
+                            box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start, cell_items, cell_clear, out):
+    """``check_segments`` on chunks of segments spread over all cores (a separate function, not a second
+    compilation of the same one: numba's on-disk cache does not tell parallel and serial builds apart)."""
+    n_seg = seg_start.shape[0] - 1
+    n_chunks = min(n_seg, 64)
+    counts = np.zeros(n_chunks, dtype=np.int64)
+    for c in prange(n_chunks):
+        lo = c * n_seg // n_chunks
+        hi = (c + 1) * n_seg // n_chunks
+        counts[c] = check_segments(Q, poses, seg_start[lo:hi + 1], sph, floor, link_start, rbox_c, rbox_h, rbox_floor,
+                                   box_start, link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo,
+                                   ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start,
+                                   cell_items, cell_clear, out[lo:hi])
+    return counts.sum()

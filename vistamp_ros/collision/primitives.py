@@ -99,7 +99,8 @@ def closest_point_triangle(px, py, pz, tri):
         rx, ry, rz = ax, ay, az
         for e in range(3):
             f = (e + 1) % 3
-            sx, sy, sz = _closest_on_segment(px, py, pz, tri[e, 0], tri[e, 1], tri[e, 2], tri[f, 0], tri[f, 1], tri[f, 2])
+            sx, sy, sz = _closest_on_segment(px, py, pz, tri[e, 0], tri[e, 1], tri[e, 2],
+                                             tri[f, 0], tri[f, 1], tri[f, 2])
             dd = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
             if dd < best:
                 best = dd
@@ -145,7 +146,8 @@ def obb_obb(ca, Ra, ha, cb, Rb, hb):
         if abs(t[i]) > ha[i] + hb[0] * A[i, 0] + hb[1] * A[i, 1] + hb[2] * A[i, 2]:
             return False
     for j in range(3):  # B's face normals
-        if abs(t[0] * R[0, j] + t[1] * R[1, j] + t[2] * R[2, j]) > ha[0] * A[0, j] + ha[1] * A[1, j] + ha[2] * A[2, j] + hb[j]:
+        ra = ha[0] * A[0, j] + ha[1] * A[1, j] + ha[2] * A[2, j]
+        if abs(t[0] * R[0, j] + t[1] * R[1, j] + t[2] * R[2, j]) > ra + hb[j]:
             return False
     for i in range(3):  # edge-edge: axis a_i x b_j
         i1, i2 = (i + 1) % 3, (i + 2) % 3
@@ -188,7 +190,7 @@ def obb_triangle(b, R, h, tri):
             p0 = v[0, a1] * l1 + v[0, a2] * l2
             p1 = v[1, a1] * l1 + v[1, a2] * l2
             p2 = v[2, a1] * l1 + v[2, a2] * l2
-            rad = h[a1] * abs(l1) + h[a2] * abs(l2)
-            if min(p0, p1, p2) > rad * (1.0 + _SAT_EPS) + _SAT_EPS or max(p0, p1, p2) < -rad * (1.0 + _SAT_EPS) - _SAT_EPS:
+            rad = (h[a1] * abs(l1) + h[a2] * abs(l2)) * (1.0 + _SAT_EPS) + _SAT_EPS
+            if min(p0, p1, p2) > rad or max(p0, p1, p2) < -rad:
                 return False
     return True

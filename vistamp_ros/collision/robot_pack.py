@@ -17,7 +17,7 @@ def bounding_ball(balls: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, fl
     return c, float(r)
 
 
-def pack_robot(robot, fk, base_fixed: np.ndarray, pad: float, use_link_boxes: bool) -> dict:
+def pack_robot(robot, fk, floor_exempt: np.ndarray, pad: float, use_link_boxes: bool) -> dict:
     """Balls sorted by link (``sph (S,4)``, ``link_start (L+1,)``), link boxes (``rbox_c/rbox_h (B,3)``,
     ``box_start``), floor flags, per-link bounding balls and the self pairs; every size grown by ``pad``."""
     link = np.asarray(robot.spheres_link, dtype=np.int64)
@@ -36,12 +36,12 @@ def pack_robot(robot, fk, base_fixed: np.ndarray, pad: float, use_link_boxes: bo
     order = np.argsort(link[keep], kind="stable")
     sl = link[keep][order]
     out = {"sph": np.ascontiguousarray(np.c_[local[keep][order], radius[keep][order] + pad]),
-           "floor": np.ascontiguousarray(~base_fixed[sl]),
+           "floor": np.ascontiguousarray(~floor_exempt[sl]),
            "link_start": np.searchsorted(sl, np.arange(n_links + 1)).astype(np.int64)}
     bl = np.array(sorted(link_boxes), dtype=np.int64)
     out["rbox_c"] = np.array([link_boxes[k][0] for k in bl], dtype=np.float64).reshape(-1, 3)
     out["rbox_h"] = np.array([link_boxes[k][1] for k in bl], dtype=np.float64).reshape(-1, 3) + pad
-    out["rbox_floor"] = np.ascontiguousarray(~base_fixed[bl]) if len(bl) else np.zeros(0, dtype=np.bool_)
+    out["rbox_floor"] = np.ascontiguousarray(~floor_exempt[bl]) if len(bl) else np.zeros(0, dtype=np.bool_)
     out["box_start"] = np.searchsorted(bl, np.arange(n_links + 1)).astype(np.int64)
 
     bc, br = np.zeros((n_links, 3)), np.zeros(n_links)

@@ -12,7 +12,7 @@ import numpy as np
 
 from vistamp_ros.collision.fast import FastChecker
 from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
-from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays
+from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
 from vistamp_ros.visibility.fov import ball_samples, visible_fraction, visible_fraction_exact
@@ -66,6 +66,8 @@ class PlanningContext:
         self.alpha_samples = ball_samples(ALPHA_TEST_POINTS, np.random.default_rng(20240611))
         self.counters = Counters()
         self.trusted_start: np.ndarray | None = None
+        self.stow_arm: np.ndarray | None = None
+        self.stow_fraction = 0.25
         self.exact = None
         self.lower = np.asarray(robot.lower, dtype=np.float64)
         self.upper = np.asarray(robot.upper, dtype=np.float64)
@@ -81,7 +83,21 @@ class PlanningContext:
 
     # ----- C-space -----------------------------------------------------------------------------------------------
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
+        """Uniform samples of the sampling box; for a mobile robot a share ``stow_fraction`` of them keeps the arm
+        at the stow pose (the start's arm joints), so base motions through doors and passages are sampled in the
+        3-D base space instead of the 9-D one. Every planner gets the same sampler."""
+        q = rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
+        if self.stow_arm is not None and self.stow_fraction > 0:
+            stow = rng.random(n) < self.stow_fraction
+            q[stow, self.robot.n_base:] = self.stow_arm
+        return q
+
+    def set_stow_arm(self, q: np.ndarray | None) -> None:
+        """Arm joints used by the stow share of the samples (None: plain uniform sampling)."""
+        if q is None or not self.robot.n_base:
+            self.stow_arm = None
+        else:
+            self.stow_arm = np.array(q[self.robot.n_base:], dtype=np.float64)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return self.robot.distance(a, b)
@@ -117,6 +133,10 @@ class PlanningContext:
 
     def beams(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return flashlight_rays(self.robot, qs)
+
+    def arm_mount(self, q: np.ndarray) -> np.ndarray:
+        """World position of the arm's base_link frame (the shoulder axis foot)."""
+        return frame_poses_batch(self.robot, np.asarray(q)[None], [self.robot.armbase_frame])[0, 0, :3, 3]
 
     def fraction(self, q: np.ndarray, target: Sphere) -> float:
         """The alpha-relaxed test of the paper: visible share of 100 fixed points of the ball."""

@@ -4,6 +4,10 @@ An RRT from the start with the usual Voronoi bias (uniform samples, nearest node
 extension that adds c', the beam apex p = FK(c') is computed and rays are shot from p to the target's sample points;
 when at least ``n_visibility`` of them are clear ("is close"), VisIK turns c' into a nearby state t that verifiably
 sees the target, and the tree is extended directly to t. Success when that edge is free.
+
+Beyond the paper: the oracle also tries a few *glance points* that the arm of c' can reach without moving the base
+(above the arm's mount, and leaning towards the target), because a flashlight held low behind a container wall
+has no line of sight although the same base pose could look over it. VisIK then starts its look-at line there.
 """
 
 from __future__ import annotations
@@ -28,6 +32,9 @@ class FOVRRTOptions:
     # "is close": share of the 100 target points with a clear, in-range line of sight from the apex. The authors
     # used the same 0.75 as the goal test.
     n_visibility: float = 0.75
+    # Heights above the arm mount and horizontal leans towards the target of the extra glance points (m).
+    glance_heights: tuple = (0.45, 0.85)
+    glance_leans: tuple = (0.35, 0.65)
     vis_ik: VisIKOptions = VisIKOptions()
 
 
@@ -41,11 +48,11 @@ def plan_fov_rrt(ctx: PlanningContext, start: np.ndarray, target: Sphere, alpha:
         c = tree.node(i)
         if i == 0 and ctx.sees(c, target, alpha):
             return 0
-        apex = ctx.beam(c).apex
-        if ctx.line_of_sight_fraction(apex, target) < options.n_visibility:
+        eye = _first_glance(ctx, c, target, options)
+        if eye is None:
             return None
         vis_ik_calls += 1
-        t = vis_ik(ctx, c, target, alpha, rng, options.vis_ik)
+        t = vis_ik(ctx, c, target, alpha, rng, options.vis_ik, eye=eye)
         if t is None or not ctx.edge_valid(c, t):
             return None
         return tree.add(t, i)
@@ -58,3 +65,29 @@ def plan_fov_rrt(ctx: PlanningContext, start: np.ndarray, target: Sphere, alpha:
             f"FOV-RRT found no state that sees the target in time ({tree.size} tree nodes, "
             f"{vis_ik_calls} VisIK calls)", **stats)
     return SearchOutcome.found(tree.path_to(goal), **stats)
+
+
+def glance_points(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions) -> np.ndarray:
+    """The beam apex FK(q), then points above the arm mount and leaning towards the target (reachable by the arm)."""
+    apex = ctx.beam(q).apex
+    mount = ctx.arm_mount(q)
+    points = [apex]
+    towards = target.center[:2] - mount[:2]
+    norm = float(np.linalg.norm(towards))
+    if norm > ctx.fov.range + 1.0:  # nothing the arm can reach from this base is within beam range
+        return np.asarray(points)
+    direction = np.zeros(3)
+    if norm > 1e-9:
+        direction[:2] = towards / norm
+    for h in options.glance_heights:
+        up = mount + np.array([0.0, 0.0, h])
+        points.append(up)
+        points += [up + lean * direction for lean in options.glance_leans if lean < norm]
+    return np.asarray(points)
+
+
+def _first_glance(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions):
+    for p in glance_points(ctx, q, target, options):
+        if ctx.line_of_sight_fraction(p, target) >= options.n_visibility:
+            return p
+    return None

@@ -2,6 +2,10 @@
 
 Algorithm 5 of the paper differs from the RRT baseline only in what happens after a node is added, so the loop is
 written once and each planner passes its ``on_new_node`` hook: it returns a goal node index or None.
+
+With ``greedy`` the extension is RRT-Connect's CONNECT (Kuffner & LaValle 2000): keep stepping towards the sample
+until it is reached or a step collides, every step becoming a node (and being offered to the hook). It keeps the
+Voronoi bias of the sampling and explores long free stretches (corridors, doorways) in far fewer iterations.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from vistamp_ros.planning.tree import SearchTree, steer
 
 def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Generator, deadline: float,
                     max_extension: float, on_new_node: Callable[[SearchTree, int], int | None],
-                    max_nodes: int = 200_000) -> tuple[SearchTree, int | None, bool]:
+                    greedy: bool = True, max_nodes: int = 200_000) -> tuple[SearchTree, int | None, bool]:
     """Grow a tree from ``start`` until ``on_new_node`` reports a goal, time runs out or the tree is full.
 
     Returns (tree, goal index or None, timed_out).
@@ -31,9 +35,14 @@ def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Gene
             return tree, None, False
         q_rand = ctx.sample(rng, 1)[0]
         near = tree.nearest(q_rand)
-        q_near = tree.node(near)
-        q_new = steer(q_near, q_rand, float(ctx.distance(q_near, q_rand)), max_extension)
-        if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
-            continue
-        goal = on_new_node(tree, tree.add(q_new, near))
+        while goal is None:
+            q_near = tree.node(near)
+            dist = float(ctx.distance(q_near, q_rand))
+            q_new = steer(q_near, q_rand, dist, max_extension)
+            if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
+                break
+            near = tree.add(q_new, near)
+            goal = on_new_node(tree, near)
+            if not greedy or dist <= max_extension or time.perf_counter() >= deadline:
+                break
     return tree, goal, False

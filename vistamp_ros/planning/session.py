@@ -164,6 +164,7 @@ class PlanningSession:
         rng = np.random.default_rng(seed)
         self.ctx.counters = type(self.ctx.counters)()
         self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)
+        self.ctx.set_stow_arm(start)
         # Keep a little of the budget for shortcutting and the exact verification.
         reserve = min(0.5, 0.1 * time_limit)
         deadline = t0 + time_limit - reserve

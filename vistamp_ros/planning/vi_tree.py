@@ -14,8 +14,9 @@ Deviations from the paper, all of them documented improvements:
 * in-samples that fall inside an obstacle are dropped (a sensor cannot be there, and a point inside a box would
   see nothing, driving every box that touches a wall down to ``min_side``); out-samples inside obstacles are dropped
   too (no ray reaches them, so they never count - dropping them only saves rays);
-* a box contained in one obstacle box/sphere, or whose in-samples are all inside obstacles, becomes a *solid* leaf
-  with an empty visibility list and is never split;
+* a box contained in one obstacle box/sphere, or whose in-samples are all inside obstacles (64 samples for a box
+  already below ``min_side``), becomes a *solid* leaf with an empty visibility list and is never split; a free
+  pocket smaller than ~1/n_inside of such a box is ignored;
 * the VI is evaluated with early termination: ``|seen by all|`` only shrinks and ``|seen by any|`` only grows as
   in-samples are added, so the running ratio is an upper bound of the final one and the node is split as soon as it
   drops to ``tau``. The decision is identical to the full computation; the stored score of a split node is that
@@ -49,6 +50,7 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 
+import numba as nb
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
@@ -138,7 +140,9 @@ class SolidTester:
 
     def __init__(self, scene: Scene):
         self.boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
-        self.spheres = np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)
+        self.boxes_lo = np.ascontiguousarray(self.boxes[:, 0])
+        self.boxes_hi = np.ascontiguousarray(self.boxes[:, 1])
+        self.spheres = np.ascontiguousarray(np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4))
         self.meshes = []  # (bounds (2,3), triangles (F,3,3)) of the closed meshes
         for mesh in scene.meshes:
             faces = np.asarray(mesh.faces, dtype=np.int64)
@@ -151,19 +155,8 @@ class SolidTester:
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) bool: the point lies in (or on the boundary of) some box / ball, or inside a closed mesh."""
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        inside = np.zeros(len(pts), dtype=bool)
-        n_prim = max(1, len(self.boxes) + len(self.spheres))
-        rows = max(1, (1 << 18) // n_prim)
-        for s in range(0, len(pts), rows):
-            p = pts[s : s + rows, None, :]
-            hit = np.zeros(len(p), dtype=bool)
-            if len(self.boxes):
-                hit |= np.any(np.all((p >= self.boxes[None, :, 0]) & (p <= self.boxes[None, :, 1]), axis=2), axis=1)
-            if len(self.spheres):
-                d = p - self.spheres[None, :, :3]
-                hit |= np.any(np.einsum("nsk,nsk->ns", d, d) <= self.spheres[None, :, 3] ** 2, axis=1)
-            inside[s : s + rows] = hit
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        inside = _in_boxes_or_balls(pts, self.boxes_lo, self.boxes_hi, self.spheres)
         for bounds, tris in self.meshes:
             cand = np.flatnonzero(~inside & np.all((pts >= bounds[0]) & (pts <= bounds[1]), axis=1))
             if len(cand):
@@ -180,6 +173,25 @@ class SolidTester:
             if np.any(np.einsum("ij,ij->i", far, far) <= self.spheres[:, 3] ** 2):
                 return True
         return False
+
+
+@nb.njit(cache=True)
+def _in_boxes_or_balls(pts, blo, bhi, sph):
+    out = np.zeros(pts.shape[0], dtype=np.bool_)
+    for i in range(pts.shape[0]):
+        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
+        for b in range(blo.shape[0]):
+            if blo[b, 0] <= x <= bhi[b, 0] and blo[b, 1] <= y <= bhi[b, 1] and blo[b, 2] <= z <= bhi[b, 2]:
+                out[i] = True
+                break
+        if out[i]:
+            continue
+        for b in range(sph.shape[0]):
+            dx, dy, dz = x - sph[b, 0], y - sph[b, 1], z - sph[b, 2]
+            if dx * dx + dy * dy + dz * dz <= sph[b, 3] * sph[b, 3]:
+                out[i] = True
+                break
+    return out
 
 
 def _parity_inside(pts: np.ndarray, tris: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
@@ -270,6 +282,105 @@ def _box_sphere_dist2(lo: np.ndarray, hi: np.ndarray, c: np.ndarray) -> np.ndarr
     return np.sum(d * d, axis=-1)
 
 
+@nb.njit(cache=True)
+def _hull_free(x, alo, ahi, olo, ohi, n_slices):
+    """For each point x_i: True if the convex hull of x_i and the box [alo, ahi] meets no obstacle AABB.
+
+    The hull is the union over t in [0, 1] of the boxes (1 - t) x + t [alo, ahi], whose corners move linearly in t,
+    so over a slice [t_k, t_k+1] it lies in the AABB of the two end boxes. A point whose K slice boxes overlap no
+    obstacle AABB (closed test) is seen by every point of [alo, ahi]: no ray is needed.
+    """
+    n, m = x.shape[0], olo.shape[0]
+    out = np.ones(n, dtype=np.bool_)
+    slo = np.empty(3)
+    shi = np.empty(3)
+    for i in range(n):
+        for k in range(n_slices):
+            t0 = k / n_slices
+            t1 = (k + 1) / n_slices
+            for a in range(3):
+                l0 = (1.0 - t0) * x[i, a] + t0 * alo[a]
+                l1 = (1.0 - t1) * x[i, a] + t1 * alo[a]
+                h0 = (1.0 - t0) * x[i, a] + t0 * ahi[a]
+                h1 = (1.0 - t1) * x[i, a] + t1 * ahi[a]
+                slo[a] = min(l0, l1)
+                shi[a] = max(h0, h1)
+            for b in range(m):
+                if (slo[0] <= ohi[b, 0] and olo[b, 0] <= shi[0] and slo[1] <= ohi[b, 1] and olo[b, 1] <= shi[1]
+                        and slo[2] <= ohi[b, 2] and olo[b, 2] <= shi[2]):
+                    out[i] = False
+                    break
+            if not out[i]:
+                break
+    return out
+
+
+_SHADOW_S_MARGIN = 1e-6  # crossing parameter kept away from the segment ends (the occluder's end margins)
+_SHADOW_XY_MARGIN = 1e-9  # crossing region kept strictly inside the blocking box (rounding of the occluder)
+
+
+@nb.njit(cache=True)
+def _shadow_blocked(x, alo, ahi, blo, bhi):
+    """For each point x_i: True if one obstacle box blocks every segment from x_i to every point of [alo, ahi].
+
+    Sufficient condition: for some box O, axis k and plane c in {O.lo_k, O.hi_k} lying strictly between x_k and
+    the whole of A = [alo, ahi] along k, every segment x -> a crosses the plane at x + s (a - x), s = (c - x_k) /
+    (a_k - x_k); along each other axis j the crossing coordinate x_j + s (a_j - x_j) is monotone in a_j and in a_k,
+    so its range over A is spanned by A's corners. If that range lies inside O's extent on both other axes, every
+    crossing point is in O, and the segment is blocked.
+    """
+    n, m = x.shape[0], blo.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for b in range(m):
+            for k in range(3):
+                for side in range(2):
+                    c = blo[b, k] if side == 0 else bhi[b, k]
+                    if x[i, k] < c and c < alo[k]:
+                        pass
+                    elif x[i, k] > c and c > ahi[k]:
+                        pass
+                    else:
+                        continue
+                    ok = True
+                    for j in range(3):
+                        if j == k:
+                            continue
+                        lo_j = np.inf
+                        hi_j = -np.inf
+                        for ck in range(2):
+                            ak = alo[k] if ck == 0 else ahi[k]
+                            sk = (c - x[i, k]) / (ak - x[i, k])
+                            if sk < _SHADOW_S_MARGIN or sk > 1.0 - _SHADOW_S_MARGIN:
+                                ok = False
+                            for cj in range(2):
+                                aj = alo[j] if cj == 0 else ahi[j]
+                                p = x[i, j] + sk * (aj - x[i, j])
+                                lo_j = min(lo_j, p)
+                                hi_j = max(hi_j, p)
+                        if not (ok and lo_j >= blo[b, j] + _SHADOW_XY_MARGIN and hi_j <= bhi[b, j] - _SHADOW_XY_MARGIN):
+                            ok = False
+                            break
+                    if ok:
+                        out[i] = True
+                        break
+                if out[i]:
+                    break
+            if out[i]:
+                break
+    return out
+
+
+def _obstacle_aabbs(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (B,3), hi (B,3)): boxes, ball AABBs and whole-mesh AABBs (each contains its obstacle)."""
+    boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
+    sph = np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)
+    meshes = np.array([m.bounds for m in scene.meshes], dtype=np.float64).reshape(-1, 2, 3)
+    lo = np.concatenate([boxes[:, 0], sph[:, :3] - sph[:, 3:], meshes[:, 0]])
+    hi = np.concatenate([boxes[:, 1], sph[:, :3] + sph[:, 3:], meshes[:, 1]])
+    return np.ascontiguousarray(lo), np.ascontiguousarray(hi)
+
+
 # --------------------------------------------------------------------------------------------------------------
 # The tree
 # --------------------------------------------------------------------------------------------------------------
@@ -287,7 +398,10 @@ class VITreeOptions:
     centre-to-centre ray; k > 1 adds k-1 rays between random points of the two boxes and takes the majority).
     ``max_depth`` is a safety net only (min_side terminates the recursion). ``first_chunk_rays`` /
     ``rays_per_chunk``: the VI matrix is cast in chunks that start at the first size and double (early
-    termination granularity vs. per-call overhead of the occluder); they do not change the result.
+    termination granularity vs. per-call overhead of the occluder); they do not change the result. ``geometric_shortcuts``:
+    out-samples whose hull with the in-samples' AABB provably meets no obstacle (``_hull_free``, ``hull_slices``
+    slices) are counted as seen by all, and those provably hidden behind one obstacle box (``_shadow_blocked``) as
+    seen by none, without casting rays - exact for an exact occluder, so they do not change the result.
     """
 
     n_samples: int = 1200
@@ -300,6 +414,8 @@ class VITreeOptions:
     max_depth: int = 48
     rays_per_chunk: int = 1 << 18
     first_chunk_rays: int = 1 << 11
+    geometric_shortcuts: bool = True
+    hull_slices: int = 8
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -317,10 +433,13 @@ class VITreeOptions:
         return max(1, self.n_samples - self.n_inside)
 
 
+_NOT_IN_KEY = ("rays_per_chunk", "first_chunk_rays", "geometric_shortcuts", "hull_slices")
+
+
 def vi_tree_key(scene: Scene, options: VITreeOptions) -> str:
     """Cache key: sha of the scene geometry hash and every option that affects the tree (including the seed;
     not the ray chunk sizes)."""
-    opts = {k: v for k, v in asdict(options).items() if k not in ("rays_per_chunk", "first_chunk_rays")}
+    opts = {k: v for k, v in asdict(options).items() if k not in _NOT_IN_KEY}
     return cache_key("vi_tree", FORMAT_VERSION, scene.content_hash(), opts)
 
 
@@ -417,12 +536,16 @@ class _Builder:
     def __init__(self, scene, occluder, options: VITreeOptions, rng):
         self.scene, self.occluder, self.opt, self.rng = scene, occluder, options, rng
         self.solid = SolidTester(scene)
+        self.obst_lo, self.obst_hi = _obstacle_aabbs(scene)
+        boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
+        self.boxes_lo, self.boxes_hi = np.ascontiguousarray(boxes[:, 0]), np.ascontiguousarray(boxes[:, 1])
         self.ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64)
         self.ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64)
         self.boxes, self.children, self.parent, self.axis = [], [], [], []
         self.is_leaf, self.is_solid, self.score, self.depth = [], [], [], []
         self.leaf_nodes, self.leaf_points = [], []
         self.rays = 0
+        self.hull_skipped = 0
 
     # ---- Alg. 2 ------------------------------------------------------------------------------------------------
     def build_structure(self) -> None:
@@ -476,8 +599,8 @@ class _Builder:
             return True, False, np.nan, rep
         s_out = self._sample_outside(lo, hi)
         if len(s_out) == 0:
-            # nothing of the workspace outside the box is within range (only the root can be like this when the
-            # workspace is not occupied): split unless the outside region is genuinely empty of free space
+            # no free point outside the box within beam range: the root (whose outside is empty) must split; any
+            # other box then sees nothing outside, i.e. all its points see the same (empty) set: VI := 1, a leaf
             if np.all(lo <= self.ws_lo) and np.all(hi >= self.ws_hi):
                 return False, False, np.nan, rep
             return True, False, 1.0, rep
@@ -506,9 +629,23 @@ class _Builder:
         n_out = len(s_out)
         all_seen = np.ones(n_out, dtype=bool)
         any_seen = np.zeros(n_out, dtype=bool)
+        if self.opt.geometric_shortcuts:  # provably seen by every in-sample: settled "seen by all" without rays
+            free = _hull_free(s_out, s_in.min(axis=0), s_in.max(axis=0), self.obst_lo, self.obst_hi,
+                              self.opt.hull_slices)
+            any_seen |= free
+            self.hull_skipped += int(free.sum()) * len(s_in)
+            # provably hidden from every in-sample by one obstacle box: settled "seen by none" without rays
+            hidden = ~free & _shadow_blocked(s_out, s_in.min(axis=0), s_in.max(axis=0), self.boxes_lo,
+                                             self.boxes_hi)
+            all_seen &= ~hidden
+            self.hull_skipped += int(hidden.sum()) * len(s_in)
+        else:
+            hidden = np.zeros(n_out, dtype=bool)
+        pending = ~any_seen & ~hidden  # the ray loop only handles the rest
         start, rays = 0, self.opt.first_chunk_rays
         while start < len(s_in):
-            active = np.flatnonzero(all_seen | ~any_seen)  # settled points (seen by some, not all) need no rays
+            # settled points - seen by some but not all, or hull-free - need no rays
+            active = np.flatnonzero(pending & (all_seen | ~any_seen))
             if len(active) == 0:
                 break
             rows = max(2, min(rays, self.opt.rays_per_chunk) // len(active))
@@ -522,7 +659,7 @@ class _Builder:
             start += len(block)
             rays *= 2
             n_any = int(any_seen.sum())
-            if n_any and all_seen.sum() / n_any <= self.opt.tau:
+            if n_any and np.count_nonzero(all_seen & any_seen) / n_any <= self.opt.tau:
                 break
         n_any = int(any_seen.sum())
         return 1.0 if n_any == 0 else float(np.count_nonzero(all_seen & any_seen)) / n_any
@@ -607,7 +744,7 @@ class _Builder:
         node_leaf[self.leaf_nodes_arr] = np.arange(m)
         leaf_lo, leaf_hi = _leaf_ranges(self.children_arr, node_leaf)
         stats = dict(n_nodes=n, n_leaves=m, n_solid_leaves=int(self.is_solid_arr.sum()), rays=self.rays,
-                     max_depth=int(np.max(self.depth)), n_visible_leaf_pairs=int(self.n_visible_pairs))
+                     rays_saved_by_geometry=self.hull_skipped, max_depth=int(np.max(self.depth)), n_visible_leaf_pairs=int(self.n_visible_pairs))
         return VITree(boxes=self.boxes_arr, children=self.children_arr, parent=self.parent_arr,
                       split_axis=self.axis_arr, is_leaf=self.is_leaf_arr, is_solid=self.is_solid_arr,
                       score=self.score_arr, leaf_nodes=self.leaf_nodes_arr, node_leaf=node_leaf, leaf_lo=leaf_lo,

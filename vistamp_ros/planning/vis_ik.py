@@ -42,9 +42,14 @@ def look_at_segment(apex: np.ndarray, target: Sphere, half_angle: float, beam_ra
 
 
 def vis_ik(ctx: PlanningContext, seed_q: np.ndarray, target: Sphere, alpha: float,
-           rng: np.random.Generator, options: VisIKOptions = VisIKOptions()) -> np.ndarray | None:
-    """A collision-free state near ``seed_q`` whose beam sees at least ``alpha`` of ``target``, or None."""
-    apex = ctx.beam(seed_q).apex
+           rng: np.random.Generator, options: VisIKOptions = VisIKOptions(),
+           eye: np.ndarray | None = None) -> np.ndarray | None:
+    """A collision-free state near ``seed_q`` whose beam sees at least ``alpha`` of ``target``, or None.
+
+    ``eye`` is the point with a line of sight to the target that defines the look-at line; by default the seed's
+    beam apex FK(g), as in the paper.
+    """
+    apex = ctx.beam(seed_q).apex if eye is None else np.asarray(eye, dtype=np.float64)
     to_target = target.center - apex
     dist = float(np.linalg.norm(to_target))
     if dist < 1e-9:

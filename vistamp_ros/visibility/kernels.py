@@ -116,8 +116,6 @@ def segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack):
 @njit(cache=True, inline="always")
 def _clear_one(geom, s, e, t0, t1, stack):
     dx, dy, dz = e[0] - s[0], e[1] - s[1], e[2] - s[2]
-    if dx == 0.0 and dy == 0.0 and dz == 0.0:
-        return True  # an empty open segment meets nothing
     return not segment_blocked(geom, s[0], s[1], s[2], dx, dy, dz, t0, t1, stack)
 
 

@@ -13,7 +13,7 @@ Semantics (the contract every caller relies on):
   apex) is kept closed, which is conservative (an apex touching a surface is blocked there) and matches
   ``planning/verify.py``'s reference test; pass ``start_margin=end_margin`` for a symmetric, open-ended test
   (e.g. between two points that both lie on surfaces).
-* A zero-length segment is empty and therefore clear.
+* A zero-length segment is the point ``s``: blocked iff ``s`` lies in an obstacle.
 
 Precision: float64 throughout, exact per-primitive predicates (see ``segment_tests.py``); the only slack is the
 1e-12 relative tolerance on triangle barycentrics (closing gaps between mesh triangles) and the padding of the

@@ -63,6 +63,8 @@ def seg_sphere(ox, oy, oz, dx, dy, dz, t0, t1, cx, cy, cz, r):
     a = dx * dx + dy * dy + dz * dz
     b = dx * fx + dy * fy + dz * fz
     g = fx * fx + fy * fy + fz * fz - r * r
+    if a == 0.0:  # a point
+        return g <= 0.0
     disc = b * b - a * g
     if disc < 0.0:
         return False

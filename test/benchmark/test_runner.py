@@ -1,0 +1,116 @@
+"""The harness end to end on the tiny scene: well-formed trials.jsonl / summary.md / PNGs / machine.json, resume
+skips finished trials and keeps a PRM roadmap, summary numbers equal a direct computation, crashes are reported."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from vistamp_ros.benchmark.cli import main
+from vistamp_ros.benchmark.report import write_reports
+
+TINY = ["--experiment", "sim", "--sim-scene", "tiny", "--time-limit", "3", "--no-progress"]
+KEYS = {"experiment", "planner", "scene", "trial", "region", "group", "target", "status", "success", "planning_time",
+        "phase_times", "build_times", "path_length", "visible_fraction", "verified", "roadmap", "within_cap", "seed"}
+
+
+def _records(out):
+    return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "run"
+    assert main(TINY + ["--planners", "fov_rrt,ompl_rrtconnect", "--trials", "2", "--workers", "1",
+                        "--out", str(out)]) == 0
+    return out
+
+
+def test_outputs_well_formed(tiny_run):
+    recs = _records(tiny_run)
+    assert sorted((r["planner"], r["trial"]) for r in recs) == [
+        ("fov_rrt", 0), ("fov_rrt", 1), ("ompl_rrtconnect", 0), ("ompl_rrtconnect", 1)]
+    problems = json.loads((tiny_run / "problems_sim.json").read_text())["trials"]
+    for r in recs:
+        assert KEYS <= set(r)
+        assert r["scene"] == "tiny" and r["seed"] == r["trial"]
+        assert r["target"]["radius"] == problems[r["trial"]]["radius"]
+        assert r["success"] == (r["status"] == "SUCCESS" and r["verified"] and r["planning_time"] <= 3.0)
+        assert all(isinstance(v, float) and v >= 0 for v in r["phase_times"].values())
+        if r["success"]:
+            assert r["path_length"] > 0 and r["visible_fraction"] >= 0.75 and r["n_waypoints"] >= 2
+    summary = (tiny_run / "summary.md").read_text()
+    assert "| Algorithm | n | All % |" in summary and "| fov_rrt | 2 |" in summary
+    assert "| ompl_rrtconnect | 2 |" in summary and "Where the time goes" in summary
+    for name in ("amortized.png", "success_vs_budget.png"):
+        data = (tiny_run / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 2000
+    m = json.loads((tiny_run / "machine.json").read_text())
+    assert {"cpu_model", "cores", "loadavg", "python", "numpy", "git_commit"} <= set(m["start"])
+    assert "loadavg" in m["end"]
+
+
+def _row(summary: str, planner: str) -> list[str]:
+    line = next(ln for ln in summary.splitlines() if ln.startswith(f"| {planner} | ") and "±" in ln + "–")
+    return [c.strip() for c in line.strip("|").split("|")]
+
+
+def test_summary_equals_direct_computation(tiny_run):
+    recs = _records(tiny_run)
+    summary = (tiny_run / "summary.md").read_text()
+    header = next(ln for ln in summary.splitlines() if ln.startswith("| Algorithm"))
+    cols = [c.strip() for c in header.strip("|").split("|")]
+    for planner in ("fov_rrt", "ompl_rrtconnect"):
+        mine = [r for r in recs if r["planner"] == planner]
+        row = dict(zip(cols, _row(summary, planner)))
+        assert float(row["All %"]) == pytest.approx(100 * np.mean([r["success"] for r in mine]), abs=0.05)
+        for g in {r["group"] for r in mine}:
+            sub = [r for r in mine if r["group"] == g]
+            rate, n = re.match(r"([\d.]+) \((\d+)\)", row[f"{g.capitalize()} %"]).groups()
+            assert int(n) == len(sub) and float(rate) == pytest.approx(100 * np.mean([r["success"] for r in sub]),
+                                                                      abs=0.05)
+        t = np.array([r["planning_time"] for r in mine if r["success"]])
+        if len(t) == 0:
+            assert row["Med. (s)"] == "–"
+            continue
+        mean, std = (float(x) for x in row["Mean ± std (s)"].split("±"))
+        assert mean == pytest.approx(t.mean(), abs=0.006)
+        assert std == pytest.approx(t.std(ddof=1) if len(t) > 1 else 0.0, abs=0.006)
+        assert float(row["Med. (s)"]) == pytest.approx(np.median(t), abs=0.006)
+        assert float(row["Min. (s)"]) == pytest.approx(t.min(), abs=0.006)
+        assert float(row["Max. (s)"]) == pytest.approx(t.max(), abs=0.006)
+
+
+def test_refuses_to_overwrite_without_resume(tiny_run):
+    with pytest.raises(SystemExit):
+        main(TINY + ["--planners", "fov_rrt", "--trials", "2", "--out", str(tiny_run)])
+
+
+def test_resume_skips_finished_trials_and_keeps_the_roadmap(tmp_path):
+    out = tmp_path / "r"
+    args = TINY + ["--planners", "prm", "--workers", "1", "--out", str(out)]
+    assert main(args + ["--trials", "2"]) == 0
+    first = _records(out)
+    assert main(args + ["--trials", "3", "--resume"]) == 0
+    recs = _records(out)
+    assert recs[:2] == first  # untouched
+    assert [(r["planner"], r["trial"]) for r in recs] == [("prm", 0), ("prm", 1), ("prm", 2)]
+    # the resumed worker loaded the saved roadmap: it starts from at least the size the first session left
+    assert recs[2]["roadmap"]["nodes"] >= first[1]["roadmap"]["nodes"] > 0
+    assert json.loads((out / "run.json").read_text())["sessions"] == 2
+    write_reports(out)  # regenerating from the files works too
+    assert "| prm | 3 |" in (out / "summary.md").read_text()
+
+
+def test_worker_crash_is_reported_and_other_tasks_finish(tmp_path):
+    out = tmp_path / "c"
+    # a 200 deg beam is rejected by FieldOfView when the worker builds its session: that worker dies
+    assert main(TINY + ["--planners", "rrt@200,fov_rrt", "--trials", "1", "--workers", "2", "--out", str(out)]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert [c["task"] for c in run["crashes"]] == ["sim/rrt@200"]
+    assert "ValueError" in run["crashes"][0]["error"]
+    assert [r["planner"] for r in _records(out)] == ["fov_rrt"]
+    assert "Worker crash" in (out / "summary.md").read_text()

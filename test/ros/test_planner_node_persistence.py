@@ -1,0 +1,131 @@
+"""planner_node persistence across restarts: save on SIGTERM, autosave, reload (same roadmap node count), and a
+truncated roadmap file detected, logged and rebuilt while the node keeps serving."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+
+def _harness():
+    spec = importlib.util.spec_from_file_location("_planner_node_harness", Path(__file__).with_name(
+        "test_planner_node.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+H = _harness()
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def ros():
+    r = H.ModuleRos()
+    yield r
+    r.close()
+
+
+def _params(cache: Path, autosave: float) -> dict:
+    return {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(cache), "autosave_period": autosave,
+            "prebuild": False, "default_planner": "prm"}
+
+
+def _probe(peer):
+    """A request rejected before planning: its answer still carries the prm roadmap's statistics."""
+    from vistamp_ros.planning.status import Status
+
+    resp = peer.call(H.make_request(radius=0.0, start=H.START, planner="prm"))
+    assert resp.result_code == Status.INVALID_TARGET, resp.message
+    return resp
+
+
+def _plan(peer, seed: int):
+    from vistamp_ros.planning.status import Status
+
+    resp = peer.call(H.make_request(start=H.START, planner="prm", seed=seed, time_limit=60.0), timeout=120.0)
+    assert resp.result_code == Status.SUCCESS, resp.message
+    return resp
+
+
+def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
+    cache = tmp_path / "cache"
+    roadmap = cache / "roadmap_prm.npz"
+
+    # 1. plan, SIGTERM: the roadmap is saved on shutdown (autosave off)
+    proc, peer = H.start_and_connect(ros, tmp_path / "run1.log", _params(cache, 0.0), "test_persist_1")
+    try:
+        assert _probe(peer).roadmap_nodes == 0
+        n1 = _plan(peer, seed=1).roadmap_nodes
+        assert n1 > 0
+        assert not roadmap.exists()  # nothing written before shutdown
+    finally:
+        peer.close()
+        rc = proc.terminate(signal.SIGTERM)
+    out = proc.output()
+    assert rc == 0, out
+    assert re.search(rf"saved 1 cache file\(s\) to .*\(shutdown; prm {n1} nodes", out), out
+    assert roadmap.is_file()
+
+    # 2. restart: loaded with the same node count, plans again, autosave writes the grown roadmap
+    proc, peer = H.start_and_connect(ros, tmp_path / "run2.log", _params(cache, 1.0), "test_persist_2")
+    try:
+        assert f"loaded prm roadmap ({n1} nodes)" in proc.output(), proc.output()
+        assert _probe(peer).roadmap_nodes == n1
+        resp = _plan(peer, seed=2)
+        n2 = resp.roadmap_nodes
+        assert n2 >= n1
+        assert H.wait_until(lambda: f"(autosave; prm {n2} nodes" in proc.output(), 20.0), proc.output()
+    finally:
+        peer.close()
+        rc = proc.terminate(signal.SIGINT)
+    assert rc == 0, proc.output()
+
+    # 3. a truncated file: detected and logged at start, the node serves from an empty roadmap and saves a good one
+    data = roadmap.read_bytes()
+    roadmap.write_bytes(data[: len(data) // 2])
+    proc, peer = H.start_and_connect(ros, tmp_path / "run3.log", _params(cache, 0.0), "test_persist_3")
+    try:
+        out = proc.output()
+        assert "discarded prm roadmap cache" in out and str(roadmap) in out, out
+        assert "WARN" in out.split("discarded prm roadmap cache")[0].rsplit("\n", 1)[-1]
+        assert _probe(peer).roadmap_nodes == 0
+        n3 = _plan(peer, seed=3).roadmap_nodes
+        assert n3 > 0
+    finally:
+        peer.close()
+        rc = proc.terminate(signal.SIGTERM)
+    assert rc == 0, proc.output()
+    with np.load(roadmap, allow_pickle=False) as npz:  # a complete, readable file again
+        assert str(npz["kind"]) == "roadmap"
+
+    # 4. and that file is reloaded as it was saved
+    proc, peer = H.start_and_connect(ros, tmp_path / "run4.log", _params(cache, 0.0), "test_persist_4")
+    try:
+        assert f"loaded prm roadmap ({n3} nodes)" in proc.output(), proc.output()
+        assert _probe(peer).roadmap_nodes == n3
+    finally:
+        peer.close()
+        assert proc.terminate() == 0
+
+
+def test_bad_robot_or_scene_file_is_fatal_with_exit_code_2(ros, tmp_path):
+    bad = tmp_path / "broken_scene.yaml"
+    bad.write_text("name: broken\nworkspace: {lo: [0, 0, 0]}\nboxes: [{name: b, lo: [1, 1, 1]}]\n")
+    for params, fragment in ((dict(scene=str(bad)), "cannot load scene"),
+                             (dict(scene="ur5_cell", robot=str(tmp_path / "missing_robot.yaml")),
+                              "cannot load robot"),
+                             (dict(scene="ur5_cell", velocity_scale=1.5), "velocity_scale")):
+        proc = H.PlannerProcess(ros.env, tmp_path / "bad.log", {**params, "cache_dir": str(tmp_path / "c")})
+        try:
+            rc = proc.proc.wait(timeout=60)
+        finally:
+            proc.kill()
+        out = proc.output()
+        assert rc == 2, out
+        assert "FATAL" in out and fragment in out, out

@@ -1,0 +1,113 @@
+"""``vistamp-bench``: the paper's experiments (Table II, Table III, Fig. 6) plus kernel micro-benchmarks.
+
+Examples::
+
+    vistamp-bench --quick                      # ~10-20 min here: 20 sim trials (10 per room), 6 cell trials
+    vistamp-bench --paper --out out/bench/paper
+    vistamp-bench --paper --out out/bench/paper --resume
+    vistamp-bench --experiment sim --planners fov_rrt,ompl_rrtconnect --trials 10 --time-limit 5
+    vistamp-bench --report --out out/bench/<dir>  # rebuild summary.md and the plots from trials.jsonl
+
+Defaults: 200 sim trials at 12 s, 20 cell trials at 60 s. ``--paper``: 200 sim trials at the paper's 120 s, 20
+cell trials at 60 s. ``--quick``: 20 sim trials (10 per room, the first of each room in the 200-trial set) at
+12 s and 6 cell trials at 20 s (the paper's 60 s would not fit). ``--time-limit`` / ``--trials`` override
+both experiments, ``--cell-time-limit`` / ``--cell-trials`` the cell only. The cell runs the ``--planners`` plus
+``prm@30`` (PRM with a 30 deg beam, Table III) unless ``--cell-planners`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+PLANNERS = "fov_prm,fov_rrt,prm,rrt,vir,ompl_rrtconnect"
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="vistamp-bench", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("--experiment", default="all", choices=["sim", "cell", "kernels", "all"])
+    p.add_argument("--planners", default=PLANNERS, help="comma list; name@deg overrides the beam aperture")
+    p.add_argument("--cell-planners", default=None, help="default: --planners plus prm@30 when prm is listed")
+    p.add_argument("--trials", type=int, default=None)
+    p.add_argument("--cell-trials", type=int, default=None)
+    p.add_argument("--time-limit", type=float, default=None, help="s per trial (default 12 sim, 60 cell)")
+    p.add_argument("--cell-time-limit", type=float, default=None)
+    p.add_argument("--alpha", type=float, default=0.75)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2, help="processes, one per (planner, scene) task at a time")
+    p.add_argument("--out", type=Path, default=None, help="default out/bench/<timestamp>")
+    p.add_argument("--resume", action="store_true", help="skip trials already in trials.jsonl")
+    p.add_argument("--report", action="store_true", help="only rebuild the reports of --out")
+    p.add_argument("--paper", action="store_true")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--balanced", action="store_true", help="sim: equal trials per room (implied by --quick)")
+    p.add_argument("--sim-scene", default="double_room")
+    p.add_argument("--sim-robot", default="ur5_mobile")
+    p.add_argument("--cell-scene", default="ur5_cell")
+    p.add_argument("--cell-robot", default="ur5_fixed")
+    p.add_argument("--inline", action="store_true", help="run tasks in this process (debugging)")
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    if args.paper and args.quick:
+        p.error("--paper and --quick are exclusive")
+    return args
+
+
+def build_config(args: argparse.Namespace, argv: list[str]):
+    from vistamp_ros.benchmark.runner import ExperimentSpec, RunConfig
+
+    sim_n, sim_t, cell_n, cell_t, balanced = 200, 12.0, 20, 60.0, args.balanced
+    if args.paper:
+        sim_t = 120.0
+    if args.quick:
+        sim_n, cell_n, cell_t, balanced = 20, 6, 20.0, True
+    if args.trials is not None:
+        sim_n = cell_n = args.trials
+    if args.time_limit is not None:
+        sim_t = cell_t = args.time_limit
+    cell_n = args.cell_trials if args.cell_trials is not None else cell_n
+    cell_t = args.cell_time_limit if args.cell_time_limit is not None else cell_t
+    planners = [x.strip() for x in args.planners.split(",") if x.strip()]
+    if args.cell_planners is not None:
+        cell_planners = [x.strip() for x in args.cell_planners.split(",") if x.strip()]
+    else:
+        cell_planners = planners + (["prm@30"] if "prm" in planners and "prm@30" not in planners else [])
+    exps = []
+    if args.experiment in ("sim", "all"):
+        exps.append(ExperimentSpec("sim", "sim", args.sim_robot, args.sim_scene, planners, sim_n, sim_t, balanced))
+    if args.experiment in ("cell", "all"):
+        exps.append(ExperimentSpec("cell", "cell", args.cell_robot, args.cell_scene, cell_planners, cell_n, cell_t))
+    out = args.out or Path("out/bench") / time.strftime("%Y%m%d-%H%M%S")
+    return RunConfig(out=out, experiments=exps, alpha=args.alpha, seed=args.seed, workers=args.workers,
+                     resume=args.resume, kernels=args.experiment in ("kernels", "all"), inline=args.inline,
+                     progress=not args.no_progress, argv=["vistamp-bench", *argv])
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parse_args(argv)
+    if args.report:
+        if args.out is None:
+            print("--report needs --out DIR", file=sys.stderr)
+            return 2
+        from vistamp_ros.benchmark.report import write_reports
+
+        for path in write_reports(args.out):
+            print(path)
+        return 0
+    from vistamp_ros.benchmark.runner import run
+
+    cfg = build_config(args, argv)
+    t0 = time.time()
+    info = run(cfg)
+    print((cfg.out / "summary.md").read_text())
+    print(f"wrote {cfg.out} in {time.time() - t0:.0f} s; crashes: {json.dumps(info['crashes'])}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

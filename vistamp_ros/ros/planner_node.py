@@ -1,0 +1,459 @@
+"""planner_node: the `plan_to_illuminate` service (vistamp_msgs/srv/PlanToIlluminate) over one PlanningSession.
+
+    ros2 run vistamp_ros planner_node --ros-args --params-file config/planner_double_room.yaml
+    .venv/bin/planner_node --ros-args -p scene:=ur5_cell -p robot:=ur5_fixed -p driver_joint_prefix:=ur_
+
+A thin layer: `requests.parse_request` validates and converts the request, `PlanningSession.plan` plans,
+shortcuts and verifies (exact meshes + reference visibility) every result, `time_parameterize` turns the verified
+path into a trajectory, and this node publishes and persists.
+
+Parameters (defaults in brackets):
+  scene [double_room] (a built-in name or a yaml path), robot [""] (= the scene's default_robot; `ur5_mobile`,
+  `ur5_fixed` or a yaml path), planning_frame [world] (requests in another frame: FRAME_MISMATCH; there is no TF
+  lookup), fov_aperture_deg [0.0] / fov_range [0.0] (full beam aperture in degrees / range in metres; 0 = the
+  robot's default beam), default_planner [fov_prm], default_alpha [0.75], default_time_limit [12.0 s],
+  max_time_limit [600.0 s], joint_states_topic [/joint_states], driver_topic
+  [/scaled_joint_trajectory_controller/joint_trajectory] (the six arm joints, named as the UR driver names them:
+  driver_joint_prefix [""] + shoulder_pan_joint ...), full_plan_topic [/vistamp/planned_trajectory] (every joint,
+  base included, unprefixed model names), marker_topic [/vistamp/markers] (MarkerArray: target, goal cone, apex
+  path), cache_dir [""] (VI-tree and roadmap files; "" = $ROS_HOME/vistamp/<scene>-<robot>, ROS_HOME defaulting to
+  ~/.ros), autosave_period [300.0 s] (0 = only on shutdown), velocity_scale [0.5], acceleration_scale [0.5]
+  (fractions of the robot's limits for the time parameterisation, in (0, 1]), prebuild [false] (load or build the
+  VI-tree right after start; requests wait for it), base_fallback [last_or_scene_start] (how a mobile robot's
+  base pose is found when the start state lacks base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py).
+
+Concurrency: the service and the autosave/prebuild timers share one mutually exclusive callback group (one request
+at a time, never a save while planning); /joint_states has its own group; the node runs in a MultiThreadedExecutor.
+Persistence: roadmaps (and the VI-tree) are loaded at start when their cache keys match (stale or corrupt files are
+logged and rebuilt), saved atomically every autosave_period when they changed, and on SIGINT/SIGTERM.
+A bad robot/scene file or parameter is a fatal log line and exit code 2.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+NODE_NAME = "planner_node"
+SERVICE_NAME = "plan_to_illuminate"
+EXIT_CONFIG_ERROR = 2
+
+
+class PlannerConfigError(RuntimeError):
+    pass
+
+
+def default_cache_dir(scene_name: str, robot_name: str) -> Path:
+    home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    return Path(home) / "vistamp" / f"{scene_name}-{robot_name}"
+
+
+def _float_param(value, name: str) -> float:
+    if isinstance(value, bool):
+        raise PlannerConfigError(f"parameter {name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise PlannerConfigError(f"parameter {name} must be a number, got {value!r}") from None
+
+
+class PlannerNode:
+    """Wraps an rclpy Node (composition, as perception_node does); `close()` saves the caches."""
+
+    def __init__(self, node_name: str = NODE_NAME, **node_kwargs):
+        from rclpy.exceptions import ParameterException
+        from rclpy.node import Node
+
+        self.node = Node(node_name, **node_kwargs)
+        self._closed = False
+        try:
+            self._setup()
+        except ParameterException as exc:
+            self.node.destroy_node()
+            raise PlannerConfigError(f"{type(exc).__name__}: {exc}") from None
+        except BaseException:
+            self.node.destroy_node()
+            raise
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _setup(self) -> None:
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+        from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+        from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
+        from visualization_msgs.msg import MarkerArray
+        from vistamp_msgs.srv import PlanToIlluminate
+
+        from vistamp_ros.geometry.primitives import FieldOfView
+        from vistamp_ros.planning.problem import DEFAULT_ALPHA
+        from vistamp_ros.planning.session import PLANNERS, ROADMAP_PLANNERS, PlanningSession, SessionOptions
+        from vistamp_ros.robot.model import load_robot
+        from vistamp_ros.robot.spec import RobotError
+        from vistamp_ros.ros.requests import BASE_FALLBACKS, JointStateCache, config_for
+        from vistamp_ros.scene.loader import SceneError, load_scene
+
+        node = self.node
+        log = node.get_logger()
+        self._PlanToIlluminate = PlanToIlluminate
+        num = ParameterDescriptor(dynamic_typing=True)  # `-p default_time_limit:=10` (an int) must work too
+
+        def p(name, default, descriptor=None):
+            if descriptor is None:
+                return node.declare_parameter(name, default).value
+            return node.declare_parameter(name, default, descriptor).value
+
+        scene_name = str(p("scene", "double_room"))
+        robot_name = str(p("robot", ""))
+        self.planning_frame = str(p("planning_frame", "world"))
+        aperture = _float_param(p("fov_aperture_deg", 0.0, num), "fov_aperture_deg")
+        fov_range = _float_param(p("fov_range", 0.0, num), "fov_range")
+        default_planner = str(p("default_planner", "fov_prm"))
+        default_alpha = _float_param(p("default_alpha", DEFAULT_ALPHA, num), "default_alpha")
+        default_time_limit = _float_param(p("default_time_limit", 12.0, num), "default_time_limit")
+        max_time_limit = _float_param(p("max_time_limit", 600.0, num), "max_time_limit")
+        joint_states_topic = str(p("joint_states_topic", "/joint_states"))
+        driver_topic = str(p("driver_topic", "/scaled_joint_trajectory_controller/joint_trajectory"))
+        self.driver_prefix = str(p("driver_joint_prefix", ""))
+        full_plan_topic = str(p("full_plan_topic", "/vistamp/planned_trajectory"))
+        marker_topic = str(p("marker_topic", "/vistamp/markers"))
+        cache_dir = str(p("cache_dir", ""))
+        self.autosave_period = _float_param(p("autosave_period", 300.0, num), "autosave_period")
+        self.velocity_scale = _float_param(p("velocity_scale", 0.5, num), "velocity_scale")
+        self.acceleration_scale = _float_param(p("acceleration_scale", 0.5, num), "acceleration_scale")
+        prebuild = bool(p("prebuild", False))
+        base_fallback = str(p("base_fallback", "last_or_scene_start"))
+
+        problems = []
+        if default_planner not in PLANNERS:
+            problems.append(f"default_planner {default_planner!r} is not one of {', '.join(PLANNERS)}")
+        if not (0.0 < default_alpha <= 1.0):
+            problems.append(f"default_alpha must be in (0, 1], got {default_alpha}")
+        if not (np.isfinite(max_time_limit) and max_time_limit > 0):
+            problems.append(f"max_time_limit must be > 0 s, got {max_time_limit}")
+        if not (0.0 < default_time_limit <= max_time_limit):
+            problems.append(f"default_time_limit must be in (0, max_time_limit = {max_time_limit}] s, "
+                            f"got {default_time_limit}")
+        for name, value in (("velocity_scale", self.velocity_scale), ("acceleration_scale", self.acceleration_scale)):
+            if not (0.0 < value <= 1.0):
+                problems.append(f"{name} must be in (0, 1], got {value}")
+        if not (np.isfinite(self.autosave_period) and self.autosave_period >= 0):
+            problems.append(f"autosave_period must be >= 0 s, got {self.autosave_period}")
+        if base_fallback not in BASE_FALLBACKS:
+            problems.append(f"base_fallback must be one of {', '.join(BASE_FALLBACKS)}, got {base_fallback!r}")
+        if not (np.isfinite(aperture) and 0.0 <= aperture < 180.0):
+            problems.append(f"fov_aperture_deg must be in [0, 180) deg (0 = robot default), got {aperture}")
+        if not (np.isfinite(fov_range) and fov_range >= 0.0):
+            problems.append(f"fov_range must be >= 0 m (0 = robot default), got {fov_range}")
+        if problems:
+            raise PlannerConfigError("; ".join(problems))
+
+        try:
+            self.scene = load_scene(scene_name)
+        except (SceneError, OSError, ValueError) as exc:
+            raise PlannerConfigError(f"cannot load scene {scene_name!r}: {exc}") from None
+        robot_name = robot_name or self.scene.default_robot
+        if not robot_name:
+            raise PlannerConfigError(f"parameter robot is empty and scene {scene_name!r} names no default_robot")
+        try:
+            self.robot = load_robot(robot_name)
+        except (RobotError, OSError, ValueError) as exc:
+            raise PlannerConfigError(f"cannot load robot {robot_name!r}: {exc}") from None
+        robot = self.robot
+
+        fov = None
+        if aperture > 0 or fov_range > 0:
+            try:
+                fov = FieldOfView(half_angle=np.deg2rad(aperture) / 2 if aperture > 0 else robot.fov.half_angle,
+                                  range=fov_range if fov_range > 0 else robot.fov.range)
+            except ValueError as exc:
+                raise PlannerConfigError(f"bad beam: {exc}") from None
+        self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir(self.scene.name, robot.name)
+        try:
+            self.cache_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise PlannerConfigError(f"cannot create cache_dir {self.cache_dir}: {exc}") from None
+        options = SessionOptions(default_planner=default_planner, default_alpha=default_alpha,
+                                 default_time_limit=default_time_limit, max_time_limit=max_time_limit)
+        self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
+        self.fov = self.session.fov
+        self.req_config = config_for(robot, self.scene, self.planning_frame, default_planner, PLANNERS,
+                                     arm_prefix=self.driver_prefix, base_fallback=base_fallback,
+                                     max_time_limit=max_time_limit)
+        self.joint_cache = JointStateCache()
+        self._lock = threading.Lock()  # the session: plans, saves and the prebuild never overlap
+        self._events_logged = 0
+        self._saved_signature = None
+        self.n_requests = 0
+
+        log.info(f"scene '{self.scene.name}' ({self.scene.source}), robot '{robot.name}' ({robot.dof} joints: "
+                 f"{', '.join(robot.joint_names)}), beam aperture {np.rad2deg(2 * self.fov.half_angle):.1f} deg, "
+                 f"range {self.fov.range:g} m, planning frame '{self.planning_frame}'")
+        log.info(f"cache dir {self.cache_dir}")
+        for planner in ROADMAP_PLANNERS:  # cheap: load the roadmaps whose files exist (stale/corrupt -> events)
+            if (self.cache_dir / f"roadmap_{planner}.npz").exists():
+                self.session.roadmap(planner)
+        if not any((self.cache_dir / f"roadmap_{p}.npz").exists() for p in ROADMAP_PLANNERS):
+            log.info("no roadmap cache yet: roadmaps grow from empty")
+        self._log_events()
+        self._saved_signature = self._signature()
+
+        self.service_group = MutuallyExclusiveCallbackGroup()
+        self.state_group = ReentrantCallbackGroup()
+        self.state_sub = node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 50,
+                                                  callback_group=self.state_group)
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.driver_pub = node.create_publisher(JointTrajectory, driver_topic, reliable)
+        self.full_plan_pub = node.create_publisher(JointTrajectory, full_plan_topic, latched)
+        self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
+        self.service = node.create_service(PlanToIlluminate, SERVICE_NAME, self._on_plan,
+                                           callback_group=self.service_group)
+        self.autosave_timer = None
+        if self.autosave_period > 0:
+            self.autosave_timer = node.create_timer(self.autosave_period, self._on_autosave,
+                                                    callback_group=self.service_group)
+        self.prebuild_timer = None
+        if prebuild:
+            self.prebuild_timer = node.create_timer(0.01, self._on_prebuild, callback_group=self.service_group)
+        log.info(f"serving /{SERVICE_NAME} (default planner {default_planner}, alpha {default_alpha:g}, time limit "
+                 f"{default_time_limit:g} s); start states from {joint_states_topic}; arm trajectories to "
+                 f"{driver_topic} (joint prefix '{self.driver_prefix}'), full plans to {full_plan_topic}, markers to "
+                 f"{marker_topic}; autosave every {self.autosave_period:g} s"
+                 + ("; building the VI-tree first" if prebuild else ""))
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _log_events(self) -> None:
+        events = self.session.events
+        log = self.node.get_logger()
+        for text in events[self._events_logged:]:
+            if text.startswith("discarded"):
+                log.warning(f"cache: {text} (rebuilding)")
+            else:
+                log.info(f"cache: {text}")
+        self._events_logged = len(events)
+
+    def _signature(self):
+        s = self.session
+        built = sum(1 for e in s.events if e.startswith("built VI-tree"))
+        return built, tuple(sorted((k, v["nodes"], v["edges"]) for k, v in s.stats().items()))
+
+    def save(self, reason: str, force: bool = False) -> list[Path]:
+        """Save the caches when they changed since the last save (or `force`). Caller holds no lock."""
+        with self._lock:
+            return self._save_locked(reason, force)
+
+    def _shutdown_logger(self):
+        """After SIGINT/SIGTERM the context is down: log under a name without a rosout publisher."""
+        if self.node.context.ok():
+            return self.node.get_logger()
+        from rclpy.logging import get_logger
+
+        return get_logger(f"{self.node.get_name()}_shutdown")
+
+    def _save_locked(self, reason: str, force: bool = False) -> list[Path]:
+        log = self._shutdown_logger()
+        sig = self._signature()
+        if not force and sig == self._saved_signature:
+            return []
+        t0 = time.perf_counter()
+        try:
+            written = self.session.save()
+        except Exception as exc:  # noqa: BLE001 - a full disk must not kill the node
+            log.error(f"saving the caches to {self.cache_dir} failed ({reason}): {type(exc).__name__}: {exc}")
+            return []
+        self._saved_signature = sig
+        stats = ", ".join(f"{k} {v['nodes']} nodes/{v['edges']} edges" for k, v in self.session.stats().items())
+        log.info(f"saved {len(written)} cache file(s) to {self.cache_dir} ({reason}; {stats or 'no roadmap'}) "
+                 f"in {time.perf_counter() - t0:.2f} s")
+        return written
+
+    def _on_autosave(self) -> None:
+        try:
+            self.save("autosave")
+        except Exception as exc:  # noqa: BLE001
+            self.node.get_logger().error(f"autosave failed: {type(exc).__name__}: {exc}")
+
+    def _on_prebuild(self) -> None:
+        self.prebuild_timer.cancel()
+        log = self.node.get_logger()
+        try:
+            with self._lock:
+                t0 = time.perf_counter()
+                log.info("prebuild: loading or building the VI-tree")
+                self.session.vi_tree()
+                self._log_events()
+                log.info(f"prebuild: VI-tree ready after {time.perf_counter() - t0:.1f} s")
+                self._save_locked("after prebuild")
+        except Exception as exc:  # noqa: BLE001
+            log.error(f"prebuild failed (fov_prm will retry on demand): {type(exc).__name__}: {exc}")
+
+    def _on_joint_state(self, msg) -> None:
+        error = self.joint_cache.update(msg)
+        if error is not None:
+            self.node.get_logger().warning(f"ignoring malformed {error}", throttle_duration_sec=5.0)
+
+    # ------------------------------------------------------------------------------------------------------------
+    def _on_plan(self, request, response):
+        self.n_requests += 1
+        t0 = time.perf_counter()
+        try:
+            return self._serve(request, response, t0)
+        except BaseException as exc:  # noqa: BLE001 - nothing may escape the callback
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            self.node.get_logger().error(f"request {self.n_requests} failed with an internal error:\n"
+                                         f"{traceback.format_exc()}")
+            fresh = self._PlanToIlluminate.Response()
+            fresh.result_code = int(-99)
+            fresh.message = f"internal error: {type(exc).__name__}: {exc}"
+            fresh.planner = str(getattr(request, "planner", "")) or self.req_config.default_planner
+            fresh.planning_time = time.perf_counter() - t0
+            return fresh
+
+    def _serve(self, request, response, t0: float):
+        from vistamp_ros.planning.status import Status
+        from vistamp_ros.planning.trajectory import time_parameterize
+        from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays
+        from vistamp_ros.ros import conversions as conv
+        from vistamp_ros.ros.markers import plan_markers
+        from vistamp_ros.ros.requests import RequestError, parse_request
+
+        log = self.node.get_logger()
+        robot = self.robot
+        parsed = parse_request(request, self.req_config, self.joint_cache)
+        if isinstance(parsed, RequestError):
+            response.result_code = int(parsed.status)
+            response.message = parsed.message
+            response.planner = str(request.planner).strip() or self.req_config.default_planner
+            response.planning_time = time.perf_counter() - t0
+            self._fill_roadmap_stats(response, response.planner)
+            log.warning(f"request {self.n_requests} rejected: {parsed.status.name}: {parsed.message}")
+            return response
+
+        now = self.node.get_clock().now()
+        response.planner = parsed.planner
+        response.planned_target = conv.sphere_to_msg(parsed.target, frame_id=self.planning_frame, stamp=now)
+        c = parsed.target.center
+        log.info(f"request {self.n_requests}: {parsed.planner} for target [{c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}] r "
+                 f"{parsed.target.radius:.3f} m ({parsed.target_source}), start from {parsed.start_source}, alpha "
+                 f"{parsed.alpha if parsed.alpha is not None else 'default'}, time limit "
+                 f"{parsed.time_limit if parsed.time_limit is not None else 'default'}, seed {parsed.seed}"
+                 + (", execute" if parsed.execute else ""))
+        with self._lock:
+            result = self.session.plan(parsed.start_q, parsed.target, planner=parsed.planner, alpha=parsed.alpha,
+                                       time_limit=parsed.time_limit, seed=parsed.seed)
+            self._log_events()
+            self._fill_roadmap_stats(response, parsed.planner)
+        response.planning_time = float(result.planning_time)
+        if not result.success:
+            response.result_code = int(result.status)
+            response.message = f"{parsed.planner}: {result.message}"
+            log.warning(f"request {self.n_requests}: {Status(result.status).name}: {result.message} "
+                        f"({result.planning_time:.2f} s)")
+            self.marker_pub.publish(plan_markers(parsed.target, self.planning_frame, now, ok=False))
+            return response
+
+        times, positions = time_parameterize(result.path, robot.velocity_limits, robot.acceleration_limits,
+                                             self.velocity_scale, self.acceleration_scale)
+        names = tuple(robot.joint_names)
+        response.trajectory = conv.trajectory_to_msg(times, positions, names)
+        response.goal_state = conv.config_to_joint_state(result.goal, names, stamp=now)
+        response.visible_fraction = float(result.visible_fraction)
+        response.path_length = float(result.stats.get("path_length", 0.0))
+        response.result_code = int(Status.SUCCESS)
+        summary = (f"{result.message}; {len(result.path)} waypoints, {len(times)} trajectory points over "
+                   f"{times[-1]:.2f} s; target from {parsed.target_source}; start from {parsed.start_source}")
+        if parsed.execute:
+            if len(times) < 2:
+                summary += "; execute: the start already sees the target, nothing sent"
+            else:
+                self.driver_pub.publish(conv.trajectory_to_msg(times, positions, names,
+                                                               select_names=robot.arm_joint_names,
+                                                               prefix=self.driver_prefix))
+                self.full_plan_pub.publish(response.trajectory)
+                summary += f"; sent to the driver ({len(robot.arm_joint_names)} arm joints) and the full plan topic"
+        response.message = summary
+        apexes, _axes = flashlight_rays(robot, positions)
+        self.marker_pub.publish(plan_markers(parsed.target, self.planning_frame, now,
+                                             goal_ray=flashlight_ray(robot, result.goal), fov=self.fov,
+                                             apex_path=apexes))
+        log.info(f"request {self.n_requests}: SUCCESS in {result.planning_time:.2f} s, visible fraction "
+                 f"{result.visible_fraction:.3f}, path length {response.path_length:.3f}, {len(times)} points, "
+                 f"roadmap {response.roadmap_nodes} nodes")
+        return response
+
+    def _fill_roadmap_stats(self, response, planner: str) -> None:
+        st = self.session.stats().get(planner)
+        if st:
+            response.roadmap_nodes = int(st["nodes"])
+            response.roadmap_edges = int(st["edges"])
+            response.roadmap_components = int(st["components"])
+
+    # ------------------------------------------------------------------------------------------------------------
+    def close(self, timeout: float | None = None) -> None:
+        """Final save (waits for a request in flight, at most `timeout` s, default max_time_limit + 30 s)."""
+        if self._closed:
+            return
+        self._closed = True
+        for timer in (self.autosave_timer, self.prebuild_timer):
+            if timer is not None:
+                timer.cancel()
+        wait = timeout if timeout is not None else self.session.options.max_time_limit + 30.0
+        log = self._shutdown_logger()
+        if not self._lock.acquire(timeout=wait):
+            log.error(f"shutdown: a request is still planning after {wait:g} s; caches not saved")
+            return
+        try:
+            self._save_locked("shutdown", force=False)
+        finally:
+            self._lock.release()
+
+
+def run_nodes(nodes, executor=None) -> None:
+    """Spin rclpy nodes in a MultiThreadedExecutor until SIGINT/SIGTERM (rclpy's handlers shut the context down)."""
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+    executor = executor or MultiThreadedExecutor(num_threads=4)
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+def main(argv=None) -> int:
+    import rclpy
+    from rclpy.logging import get_logger
+
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    pn = None
+    try:
+        try:
+            pn = PlannerNode()
+        except PlannerConfigError as exc:
+            get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
+            return EXIT_CONFIG_ERROR
+        try:
+            run_nodes([pn.node])
+        finally:
+            pn.close()
+            pn._shutdown_logger().info("planner_node stopped")
+            pn.node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
