@@ -139,6 +139,7 @@ def test_cell_pairs_stand_on_their_surface_and_sphere_encloses_them():
             assert b[0][2] == pytest.approx(reg.lo[2])
             assert np.all(b[0][:2] >= reg.lo[:2] - 1e-12) and np.all(b[1][:2] <= reg.hi[:2] + 1e-12)
         a, b = boxes
+        assert np.linalg.norm(a.mean(axis=0)[:2] - b.mean(axis=0)[:2]) <= ps.meta["max_gap"]
         assert np.any((a[1] <= b[0]) | (b[1] <= a[0]))  # separated along some axis
         corners = np.array([[bx[i][0], bx[j][1], bx[k][2]] for bx in boxes for i in (0, 1) for j in (0, 1)
                             for k in (0, 1)])

@@ -114,3 +114,15 @@ def test_worker_crash_is_reported_and_other_tasks_finish(tmp_path):
     assert "ValueError" in run["crashes"][0]["error"]
     assert [r["planner"] for r in _records(out)] == ["fov_rrt"]
     assert "Worker crash" in (out / "summary.md").read_text()
+
+
+def test_kernel_table_in_summary(tmp_path):
+    from vistamp_ros.benchmark.kernels import run_kernels
+
+    k = run_kernels(quick=True)
+    assert k["headline"]["fast tier misses (must be 0)"] == 0
+    assert all(v > 0 for key, v in k["headline"].items() if key.endswith("/s") or "/s (" in key)
+    (tmp_path / "kernels.json").write_text(json.dumps(k))
+    write_reports(tmp_path)
+    text = (tmp_path / "summary.md").read_text()
+    assert "## kernels: ur5_mobile / double_room" in text and "occlusion segments/s (serial)" in text

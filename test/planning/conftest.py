@@ -39,7 +39,7 @@ def small_options():
     from vistamp_ros.planning.vi_tree import VITreeOptions
 
     # fewer samples and a coarser min_side than the paper's defaults, to keep the test tree small
-    return VITreeOptions(n_samples=240, min_side=0.3, seed=3)
+    return VITreeOptions(n_samples=400, min_side=0.2, seed=3)
 
 
 @pytest.fixture(scope="session")

@@ -8,12 +8,9 @@ import pytest
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
 from vistamp_ros.planning.problem import PlanResult, Problem, validate_problem, validate_start
 from vistamp_ros.planning.status import Status
+from vistamp_ros.robot.model import OutOfBounds
 
 from .conftest import wall_window_scene
-
-
-class OutOfBounds(ValueError):
-    """Stand-in for vistamp_ros.robot.model.OutOfBounds (matched by name)."""
 
 
 class FakeRobot:
@@ -110,3 +107,24 @@ def test_plan_result_failure_helper():
     r = PlanResult.failure(Status.TIMED_OUT, "late", dof=9, n_nodes=5)
     assert r.path.shape == (0, 9) and r.stats == {"n_nodes": 5} and np.isnan(r.visible_fraction)
     assert PlanResult(Status.SUCCESS).success
+
+
+def test_validate_start_with_the_real_robot_and_checker(scene):
+    from vistamp_ros.collision.fast import FastChecker
+    from vistamp_ros.robot.model import load_robot
+
+    robot = load_robot("ur5_mobile")
+    checker = FastChecker(robot, scene)
+    q = np.zeros(robot.dof)
+    q[:2], q[4] = [1.0, 2.0], -1.57  # base in the free half of the room, arm up
+
+    def problem(start):
+        return Problem(robot, scene, start, Sphere([1.0, 2.0, 1.2], 0.1), robot.fov)
+
+    assert validate_problem(problem(q)) is None and validate_start(problem(q), checker) is None
+    in_wall = q.copy()
+    in_wall[:2] = [2.0, 0.5]
+    assert validate_start(problem(in_wall), checker).status == Status.START_STATE_IN_COLLISION
+    beyond = q.copy()
+    beyond[2] = robot.upper[2] + 0.1
+    assert validate_start(problem(beyond), checker).status == Status.START_STATE_OUT_OF_BOUNDS

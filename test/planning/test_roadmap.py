@@ -159,3 +159,25 @@ def test_save_load_round_trip(tmp_path):
     (tmp_path / "cut.npz").write_bytes(data[:-40])
     with pytest.raises(CorruptCacheError):
         Roadmap.load(tmp_path / "cut.npz", "abc")
+
+
+def test_roadmap_key_depends_on_scene_robot_and_extra(tmp_path):
+    from types import SimpleNamespace
+
+    from vistamp_ros.planning.roadmap import roadmap_key
+    from vistamp_ros.planning.vi_tree import load_vi_tree
+
+    from .conftest import wall_window_scene
+
+    robot = SimpleNamespace(name="r", lower=np.zeros(2), upper=np.ones(2), joint_weights=np.ones(2))
+    other = SimpleNamespace(name="r", lower=np.zeros(2), upper=np.full(2, 2.0), joint_weights=np.ones(2))
+    scene = wall_window_scene()
+    k = roadmap_key(scene, robot, "prm|0.01")
+    assert k == roadmap_key(wall_window_scene(), robot, "prm|0.01")
+    assert len({k, roadmap_key(scene, other, "prm|0.01"), roadmap_key(scene, robot, "prm|0.02"),
+                roadmap_key(wall_window_scene(extra_boxes=[[[0, 0, 0], [0.1, 0.1, 0.1]]]), robot, "prm|0.01")}) == 4
+    rm = Roadmap(2, key=k)
+    rm.add_nodes([[0.0, 0.0]])
+    rm.save(tmp_path / "rm.npz")
+    with pytest.raises(CorruptCacheError):  # a roadmap is not a VI-tree
+        load_vi_tree(tmp_path / "rm.npz", k)

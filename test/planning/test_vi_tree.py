@@ -144,8 +144,13 @@ def _alg1_reference(tree):
     return lists
 
 
-def test_visibility_lists_equal_algorithm_1(wall_tree):
-    ref = _alg1_reference(wall_tree)
+@pytest.fixture(scope="module")
+def alg1_lists(wall_tree):
+    return _alg1_reference(wall_tree)
+
+
+def test_visibility_lists_equal_algorithm_1(wall_tree, alg1_lists):
+    ref = alg1_lists
     lists = [set(visibility_list(wall_tree, v).tolist()) for v in range(wall_tree.n_nodes)]
     assert lists == ref
     assert any(lists[v] for v in np.flatnonzero(~wall_tree.is_leaf))  # internal nodes do get entries
@@ -237,6 +242,53 @@ def test_query_target_spanning_leaves(wall_tree):
     full = np.flatnonzero(np.all(vis[:, touched], axis=1))
     for li in full:
         assert res[int(t.leaf_nodes[li])] == pytest.approx(1.0, abs=1e-9)
+
+
+def _alg3_reference(tree, lists, s):
+    """Literal recursive transcription of Algorithm 3 over the reference lists."""
+    res = {}
+
+    def inside_ball(box):
+        far = np.maximum(np.abs(box[0] - s.center), np.abs(box[1] - s.center))
+        return far @ far <= s.radius**2
+
+    def meets_ball(box):
+        d = np.maximum(np.maximum(box[0] - s.center, s.center - box[1]), 0.0)
+        return d @ d <= s.radius**2
+
+    def rec(v):
+        if inside_ball(tree.boxes[v]) or tree.is_leaf[v]:
+            frac = box_ball_fractions(tree.boxes[v][None], s)[0]
+            for u in lists[v]:
+                res[u] = res.get(u, 0.0) + frac
+            return
+        for c in tree.children[v]:
+            if meets_ball(tree.boxes[c]):
+                rec(c)
+
+    rec(0)
+    return {k: v for k, v in res.items() if v > 0}
+
+
+@pytest.mark.parametrize("center, radius", [([1.0, 2.0, 1.2], 0.45), ([3.0, 1.0, 1.0], 1.1), ([2.0, 2.0, 1.2], 0.3),
+                                            ([0.2, 3.8, 2.3], 0.6)])
+def test_query_equals_literal_algorithm_3(wall_tree, alg1_lists, center, radius):
+    s = Sphere(center, radius)
+    ref = _alg3_reference(wall_tree, alg1_lists, s)
+    res = query(wall_tree, s)
+    assert res.keys() == ref.keys() and len(res) > 0
+    assert np.allclose([res[k] for k in ref], list(ref.values()), atol=1e-12)
+
+
+def test_large_target_uses_internal_nodes_inside_the_ball(wall_tree):
+    s = Sphere([3.0, 1.0, 1.0], 1.1)
+    internal_inside = [v for v in np.flatnonzero(~wall_tree.is_leaf)
+                       if np.all(np.linalg.norm(_corners(wall_tree.boxes[v]) - s.center, axis=1) <= s.radius)]
+    assert internal_inside  # the base case "box inside the ball" of Alg. 3 is exercised
+
+
+def _corners(box):
+    return np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
 def test_query_outside_everything_is_empty(wall_tree):

@@ -118,6 +118,9 @@ class Peer:
             raise TimeoutError(f"no answer from /plan_to_illuminate within {timeout} s")
         return future.result()
 
+    def call_async(self, request):
+        return self.client.call_async(request)
+
     def publisher(self, msg_type, topic: str):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 

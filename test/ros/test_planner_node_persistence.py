@@ -86,7 +86,8 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
         rc = proc.terminate(signal.SIGINT)
     assert rc == 0, proc.output()
 
-    # 3. a truncated file: detected and logged at start, the node serves from an empty roadmap and saves a good one
+    # 3. a truncated file: detected and logged at start, the node serves from an empty roadmap; a SIGTERM while it
+    #    plans waits for that plan and saves the result
     data = roadmap.read_bytes()
     roadmap.write_bytes(data[: len(data) // 2])
     proc, peer = H.start_and_connect(ros, tmp_path / "run3.log", _params(cache, 0.0), "test_persist_3")
@@ -95,12 +96,21 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
         assert "discarded prm roadmap cache" in out and str(roadmap) in out, out
         assert "WARN" in out.split("discarded prm roadmap cache")[0].rsplit("\n", 1)[-1]
         assert _probe(peer).roadmap_nodes == 0
-        n3 = _plan(peer, seed=3).roadmap_nodes
-        assert n3 > 0
+        # a ball reaching into the east wall can never be fully seen: with alpha = 1 prm searches its whole budget
+        peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
+                                       min_visible_fraction=1.0, seed=3, time_limit=5.0))
+        assert H.wait_until(lambda: "request 2: prm" in proc.output(), 30.0), proc.output()
     finally:
+        rc = proc.terminate(signal.SIGTERM, timeout=120.0)
         peer.close()
-        rc = proc.terminate(signal.SIGTERM)
-    assert rc == 0, proc.output()
+    out = proc.output()
+    assert rc == 0, out
+    assert "signal SIGTERM: saving and stopping" in out and "waiting for the request in flight" in out, out
+    assert out.index("signal SIGTERM") < out.index("request 2: TIMED_OUT") < out.index("(shutdown; prm"), out
+    m = re.search(r"saved 1 cache file\(s\) to .*\(shutdown; prm (\d+) nodes", out)
+    assert m, out
+    n3 = int(m.group(1))
+    assert n3 > 0
     with np.load(roadmap, allow_pickle=False) as npz:  # a complete, readable file again
         assert str(npz["kind"]) == "roadmap"
 
@@ -115,11 +125,18 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
 
 
 def test_bad_robot_or_scene_file_is_fatal_with_exit_code_2(ros, tmp_path):
+    from vistamp_ros.paths import config_dir
+
     bad = tmp_path / "broken_scene.yaml"
     bad.write_text("name: broken\nworkspace: {lo: [0, 0, 0]}\nboxes: [{name: b, lo: [1, 1, 1]}]\n")
+    robot_text = (config_dir() / "robots" / "ur5_fixed.yaml").read_text()
+    assert "velocity_limit: 3.15" in robot_text
+    bad_robot = tmp_path / "broken_robot.yaml"
+    bad_robot.write_text(robot_text.replace("velocity_limit: 3.15", "velocity_limit: fast"))
     for params, fragment in ((dict(scene=str(bad)), "cannot load scene"),
+                             (dict(scene="ur5_cell", robot=str(bad_robot)), "arm.velocity_limit"),
                              (dict(scene="ur5_cell", robot=str(tmp_path / "missing_robot.yaml")),
-                              "cannot load robot"),
+                              "robot file not found"),
                              (dict(scene="ur5_cell", velocity_scale=1.5), "velocity_scale")):
         proc = H.PlannerProcess(ros.env, tmp_path / "bad.log", {**params, "cache_dir": str(tmp_path / "c")})
         try:

@@ -49,6 +49,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--sim-robot", default="ur5_mobile")
     p.add_argument("--cell-scene", default="ur5_cell")
     p.add_argument("--cell-robot", default="ur5_fixed")
+    p.add_argument("--structures", type=Path, default=None,
+                   help="share VI-trees across runs in this dir (their build is then not in trial 0's time)")
     p.add_argument("--inline", action="store_true", help="run tasks in this process (debugging)")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
@@ -84,6 +86,7 @@ def build_config(args: argparse.Namespace, argv: list[str]):
     out = args.out or Path("out/bench") / time.strftime("%Y%m%d-%H%M%S")
     return RunConfig(out=out, experiments=exps, alpha=args.alpha, seed=args.seed, workers=args.workers,
                      resume=args.resume, kernels=args.experiment in ("kernels", "all"), inline=args.inline,
+                     structures=args.structures,
                      progress=not args.no_progress, argv=["vistamp-bench", *argv])
 
 

@@ -3,10 +3,11 @@
 For each trial, within the same time cap as our planners (everything counts: goal sampling, RRTConnect, OMPL's
 path simplifier, the exact verification):
 
-1. **Goals by rejection sampling.** Apex positions uniform in direction around the target and in distance
-   ``[d_lo, range]`` from its centre, ``d_lo = max(r + 0.05, 0.7 r / tan(theta))`` (closer than ~0.75 r / tan(theta)
-   the beam cannot cover 75 % of the ball), beam axis towards the centre; apexes outside the arm's reach band
-   (``ctx.reach()``) are skipped; the beam is tested with the same alpha visibility test as our planners' goal
+1. **Goals by rejection sampling.** Apex positions at distance ``[d_lo, range]`` from the target centre,
+   ``d_lo = max(r + 0.05, 0.7 r / tan(theta))`` (closer than ~0.75 r / tan(theta) the beam cannot cover 75 % of the
+   ball), beam axis towards the centre. Mobile robot: uniform in direction and distance around the target, skipping
+   apexes outside the arm's height band (``ctx.reach()``); fixed robot: the apex of a random configuration (the
+   only reachable places), kept when within that distance range; the beam is tested with the same alpha visibility test as our planners' goal
    acceptance (``ctx.sees``: the 100-point alpha test, then ``visible_fraction_exact``) - once per apex, as the
    cone does not depend on the roll or the base; ``ik_flashlight`` then gives all joint solutions (sampled base
    poses and rolls) and one of those valid for the same ``FastChecker`` (random) becomes a goal. Sampling stops after ``max_goals`` goals or ``goal_share`` of the budget (if it has at least one goal).
@@ -57,28 +58,38 @@ class OMPLRRTConnect:
         self.w = np.asarray(self.robot.joint_weights, dtype=np.float64)
 
     # ----- goals -------------------------------------------------------------------------------------------------
+    def _apex(self, target: Sphere, d_lo: float, rng: np.random.Generator) -> np.ndarray | None:
+        """One candidate apex within [d_lo, range] of the target centre, or None (rejected)."""
+        fov, c = self.session.fov, target.center
+        if self.robot.n_base:  # around the target; the IK samples the base
+            u = rng.normal(size=3)
+            apex = c + rng.uniform(d_lo, fov.range) * u / np.linalg.norm(u)
+            return apex if bool(self.ctx.reach().contains(apex[None])[0]) else None
+        # fixed base: the apex of a random configuration (reachable by construction)
+        apex = self.ctx.beam(self.ctx.sample(rng, 1)[0]).apex
+        d = np.linalg.norm(apex - c)
+        return apex if d_lo <= d <= fov.range else None
+
     def sample_goals(self, target: Sphere, alpha: float, rng: np.random.Generator, soft_deadline: float,
                      hard_deadline: float, stats: dict) -> list[np.ndarray]:
         """Visibility goals by rejection sampling (see the module docstring)."""
         ctx, fov, r = self.ctx, self.session.fov, target.radius
         d_lo = min(fov.range, max(r + 0.05, 0.7 * r / np.tan(fov.half_angle)))
-        reach = ctx.reach()
         goals: list[np.ndarray] = []
         while len(goals) < self.max_goals:
             now = time.perf_counter()
             if now > hard_deadline or (goals and now > soft_deadline):
                 break
-            u = rng.normal(size=3)
-            u /= np.linalg.norm(u)
-            apex = target.center + rng.uniform(d_lo, fov.range) * u
             stats["apex_samples"] += 1
-            if not bool(reach.contains(apex[None])[0]):
+            apex = self._apex(target, d_lo, rng)
+            if apex is None:
                 continue
+            axis = (target.center - apex) / np.linalg.norm(target.center - apex)
             # The beam is symmetric about its axis: every IK solution (any roll, any base) of this apex and axis
             # has the same cone, so the visibility test is done once per apex, before the IK.
-            if not self._cone_sees(Cone(apex, -u, fov), target, alpha):
+            if not self._cone_sees(Cone(apex, axis, fov), target, alpha):
                 continue
-            sols = ik_flashlight(self.robot, apex, -u, rng)
+            sols = ik_flashlight(self.robot, apex, axis, rng)
             stats["ik_calls"] += 1
             if len(sols):
                 sols = sols[ctx.valid_many(sols)]

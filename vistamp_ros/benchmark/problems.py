@@ -18,8 +18,9 @@ Simulated double room (Table II), ``generate_sim_problems``:
 Physical cell (Table III), ``generate_cell_problems``: a mug (0.08 x 0.08 x 0.10 m) and a pen holder
 (0.07 x 0.07 x 0.11 m) standing upright on the same surface (table or one of the three shelf tiers, uniform),
 footprints inside the region's xy box, not overlapping each other, clear of the scene's boxes, the pen holder's
-centre within ``max_gap`` (0.25 m, horizontal) of the mug's - the paper gives no distribution; this keeps the pair
-inside what a 10 deg beam can light from the arm's reach. Target = minimum enclosing sphere of the 16 corners.
+centre within ``max_gap`` (0.15 m, horizontal) of the mug's - the paper gives no distribution. The gap bounds the
+enclosing ball's radius (about 0.10-0.125 m): a 10 deg beam covers 75 % of a ball of radius r only from about
+8 r away, and the fixed arm's apex cannot get much farther than ~1.2 m from targets on the table or the shelves. Target = minimum enclosing sphere of the 16 corners.
 The objects are not added to the scene as obstacles. Every planner starts from ``home``.
 
 Randomness: trial i uses generators seeded by ``SeedSequence(seed, spawn_key=(i, k))``, so trial i is the same
@@ -220,7 +221,7 @@ def _draw_pair(scene, regions, rng, max_gap: float, solid):
 
 
 def generate_cell_problems(robot, scene, n: int, seed: int, start: str | None = "home",
-                           max_gap: float = 0.25) -> ProblemSet:
+                           max_gap: float = 0.15) -> ProblemSet:
     """``n`` cell trials: mug + pen holder on one surface, target = their minimum enclosing sphere."""
     from vistamp_ros.planning.vi_tree import SolidTester
 

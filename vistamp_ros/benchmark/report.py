@@ -16,6 +16,9 @@ from vistamp_ros.benchmark.problems import is_roadmap_planner
 from vistamp_ros.benchmark.runner import read_records
 
 
+ORDER: dict[str, list[str]] = {}  # experiment -> planners in the order they were asked for (set from run.json)
+
+
 def _f(x, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
@@ -37,7 +40,7 @@ def experiments_in(records: list[dict]) -> list[str]:
 
 def table2(records: list[dict], experiment: str) -> list[str]:
     """Markdown lines laid out like the paper's Table II (success %, time over successful trials)."""
-    per = S.by_planner(records, experiment)
+    per = S.by_planner(records, experiment, ORDER.get(experiment))
     names = S.groups([r for v in per.values() for r in v])
     head = ["Algorithm", "n", "All %"] + [f"{g.capitalize()} %" for g in names] + [
         "Mean ± std (s)", "Med. (s)", "Min. (s)", "Max. (s)", f"Med. after {S.AMORTIZE_AFTER} (s)"]
@@ -56,7 +59,7 @@ def table2(records: list[dict], experiment: str) -> list[str]:
 
 def table3(records: list[dict], experiment: str) -> list[str]:
     """Table III layout: one success-rate row over the planners (plus counts)."""
-    per = S.by_planner(records, experiment)
+    per = S.by_planner(records, experiment, ORDER.get(experiment))
     planners = list(per)
     lines = ["| | " + " | ".join(planners) + " |", "|---|" + "---|" * len(planners)]
     lines.append("| Suc. rate (%) | " + " | ".join(_f(S.rate(per[p]), 0) for p in planners) + " |")
@@ -69,7 +72,7 @@ def table3(records: list[dict], experiment: str) -> list[str]:
 
 def phase_table(records: list[dict], experiment: str) -> list[str]:
     """Where the time goes: mean seconds per trial by phase, and mean counters, per planner."""
-    per = S.by_planner(records, experiment)
+    per = S.by_planner(records, experiment, ORDER.get(experiment))
     means = {p: S.phase_means(r) for p, r in per.items()}
     phases = sorted({k for m in means.values() for k in m["phases"]})
     counters = [c for c in ("state_checks", "edge_checks", "fov_checks", "ik_calls", "goals_found", "tree_nodes")
@@ -86,7 +89,7 @@ def phase_table(records: list[dict], experiment: str) -> list[str]:
 
 
 def status_table(records: list[dict], experiment: str) -> list[str]:
-    per = S.by_planner(records, experiment)
+    per = S.by_planner(records, experiment, ORDER.get(experiment))
     lines = ["| planner | statuses | over cap | unverified successes |", "|---|---|---|---|"]
     for p, recs in per.items():
         counts: dict[str, int] = {}
@@ -111,15 +114,17 @@ def plot_amortized(records: list[dict], path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     exps = experiments_in(records)
     fig, axes = plt.subplots(1, max(1, len(exps)), figsize=(6 * max(1, len(exps)), 4), squeeze=False)
     for ax, exp in zip(axes[0], exps):
-        for p, recs in S.by_planner(records, exp).items():
+        for p, recs in S.by_planner(records, exp, ORDER.get(exp)).items():
             if is_roadmap_planner(p):
                 cum = S.cumulative_runtime(recs)
                 ax.plot(np.arange(1, len(cum) + 1), cum, marker=".", label=p)
-        ax.set(title=f"{exp}: amortized runtime (PRM variants)", xlabel="trial", ylabel="cumulative runtime (s)")
+        ax.set(title=f"{exp}: amortized runtime (PRM variants)", xlabel="queries", ylabel="cumulative runtime (s)")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend()
@@ -137,7 +142,7 @@ def plot_success_vs_budget(records: list[dict], path: Path) -> None:
     exps = experiments_in(records)
     fig, axes = plt.subplots(1, max(1, len(exps)), figsize=(6 * max(1, len(exps)), 4), squeeze=False)
     for ax, exp in zip(axes[0], exps):
-        per = S.by_planner(records, exp)
+        per = S.by_planner(records, exp, ORDER.get(exp))
         cap = max(r["time_limit"] for recs in per.values() for r in recs)
         budgets = np.linspace(0.0, cap, 400)
         for p, recs in per.items():
@@ -154,6 +159,7 @@ def plot_success_vs_budget(records: list[dict], path: Path) -> None:
 def summary_markdown(out: Path, records: list[dict]) -> str:
     run, mach, kern = _load(out / "run.json"), _load(out / "machine.json"), _load(out / "kernels.json")
     specs = {e["name"]: e for e in run.get("experiments", [])}
+    ORDER.update({name: list(e.get("planners", [])) for name, e in specs.items()})
     lines = ["# vistamp-bench summary", ""]
     start = mach.get("start", {})
     if start:
@@ -173,6 +179,15 @@ def summary_markdown(out: Path, records: list[dict]) -> str:
         lines += table2(records, exp) + ["", "Statuses:", ""] + status_table(records, exp) + ["", "Where the time "
                   "goes (mean s per trial; build_* = VI-tree / VIR construction, counted in the trial that "
                   "built it):", ""] + phase_table(records, exp) + [""]
+    tasks = run.get("tasks", {})
+    if tasks:
+        lines += ["## tasks (one worker process each)", "", "| task | setup (s) | elapsed (s) | session events |",
+                  "|---|---|---|---|"]
+        for key, t in tasks.items():
+            ready, done = t.get("ready", {}), t.get("done", {})
+            lines.append(f"| {key} | {_f(ready.get('setup_time'), 1)} | {_f(done.get('elapsed'), 0)} | "
+                         f"{'; '.join(done.get('events', ready.get('events', [])))} |")
+        lines.append("")
     for c in run.get("crashes", []):
         lines.append(f"**Worker crash**: {c['task']} exit code {c['exitcode']} after {c['trials_done']} of "
                      f"{c['trials_planned']} trials {c.get('error', '')}")

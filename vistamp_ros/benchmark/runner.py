@@ -29,7 +29,7 @@ from pathlib import Path
 
 from vistamp_ros.benchmark import machine
 from vistamp_ros.benchmark.problems import ProblemSet, balanced_indices
-from vistamp_ros.benchmark.worker import Task, run_task
+from vistamp_ros.benchmark.worker import Task, run_task, split_planner
 
 
 @dataclass
@@ -56,6 +56,7 @@ class RunConfig:
     resume: bool = False
     kernels: bool = False
     inline: bool = False  # run tasks in this process (debugging); no crash isolation
+    structures: Path | None = None  # VI-trees shared across runs (<dir>/<scene>/vi_tree.npz); builds then not timed
     progress: bool = True
     argv: list = field(default_factory=list)
 
@@ -130,6 +131,23 @@ def build_tasks(cfg: RunConfig, prepared: dict, done: set) -> list[Task]:
                 tasks.append(Task(spec.name, planner, spec.robot, spec.scene, str(path), todo, spec.time_limit,
                                   cfg.alpha, cfg.seed, state_dir=str(cfg.out / "state" / tag)))
     return tasks
+
+
+def share_structures(tasks: list[Task], cfg: RunConfig, before: bool) -> None:
+    """``--structures DIR``: seed each FOV-PRM task's state with a cached VI-tree (before), or store the VI-tree a
+    task built (after). The session checks the cache key (scene geometry + options) and rebuilds on a mismatch."""
+    if cfg.structures is None:
+        return
+    import shutil
+
+    for t in tasks:
+        if split_planner(t.planner)[0] != "fov_prm" or not t.state_dir:
+            continue
+        shared, local = Path(cfg.structures) / t.scene / "vi_tree.npz", Path(t.state_dir) / "vi_tree.npz"
+        src, dst = (shared, local) if before else (local, shared)
+        if src.exists() and not dst.exists():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
 
 
 # ----- execution -----------------------------------------------------------------------------------------------
@@ -245,10 +263,12 @@ def run(cfg: RunConfig) -> dict:
     done = {(r["experiment"], r["planner"], r["trial"]) for r in read_records(trials_path)}
     tasks = build_tasks(cfg, prepared, done)
     sink = _Sink(cfg, sum(len(t.indices) for t in tasks))
+    share_structures(tasks, cfg, before=True)
     try:
         crashes = execute(tasks, cfg, sink)
     finally:
         sink.close()
+    share_structures(tasks, cfg, before=False)
     prev_run = _read_json(cfg.out / "run.json") if cfg.resume else {}
     run_info = {
         "argv": cfg.argv, "alpha": cfg.alpha, "seed": cfg.seed, "workers": cfg.workers,

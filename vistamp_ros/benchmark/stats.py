@@ -20,13 +20,15 @@ import numpy as np
 AMORTIZE_AFTER = 50
 
 
-def by_planner(records: list[dict], experiment: str) -> dict[str, list[dict]]:
-    """Records of one experiment per planner (insertion order of first appearance), each sorted by trial."""
+def by_planner(records: list[dict], experiment: str, order: list[str] | None = None) -> dict[str, list[dict]]:
+    """Records of one experiment per planner, each sorted by trial; planners in ``order`` first, then the others
+    in order of first appearance."""
     out: dict[str, list[dict]] = defaultdict(list)
     for r in records:
         if r["experiment"] == experiment:
             out[r["planner"]].append(r)
-    return {k: sorted(v, key=lambda r: r["trial"]) for k, v in out.items()}
+    names = [p for p in (order or []) if p in out] + [p for p in out if p not in (order or [])]
+    return {k: sorted(out[k], key=lambda r: r["trial"]) for k in names}
 
 
 def groups(records: list[dict]) -> list[str]:

@@ -142,7 +142,7 @@ def run_task(task: Task, emit) -> None:
             _save_state(session, base, Path(task.state_dir), full=not saved_once or bool(new_builds))
             saved_once = True
         emit("trial", _record(task, trial, start, result, wall, new_builds, verdict, roadmap))
-    emit("done", {"task": task.key, "elapsed": time.perf_counter() - t0})
+    emit("done", {"task": task.key, "elapsed": time.perf_counter() - t0, "events": list(session.events)})
 
 
 def _save_state(session, planner: str, state_dir: Path, full: bool) -> None:

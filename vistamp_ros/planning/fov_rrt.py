@@ -83,7 +83,10 @@ def glance_points(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: 
         up = mount + np.array([0.0, 0.0, h])
         points.append(up)
         points += [up + lean * direction for lean in options.glance_leans if lean < norm]
-    return np.asarray(points)
+    points = np.asarray(points)
+    # The arm gets there only if nothing stands between its mount and the point (e.g. not inside a container).
+    reachable = ctx.occluder.segments_clear_from(mount, points[1:])
+    return np.concatenate([points[:1], points[1:][reachable]])
 
 
 def _first_glance(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions):

@@ -13,6 +13,7 @@ import numpy as np
 
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
 from vistamp_ros.planning.status import Status
+from vistamp_ros.robot.model import OutOfBounds
 
 DEFAULT_ALPHA = 0.75  # the authors' experiments: success when >= 75 % of the target's sample points are lit
 MAX_TARGET_RADIUS = 2.0  # metres; anything larger is not an object to illuminate (the beam range is 3 m)
@@ -115,19 +116,9 @@ def validate_start(problem: Problem, checker) -> PlanResult | None:
                                   f"start must be a finite vector of {dof} joint values, got shape {start.shape}", dof)
     try:
         q = problem.robot.clamp(start)
-    except Exception as exc:  # OutOfBounds lives in vistamp_ros.robot.model; matched by name to avoid a hard import
-        if type(exc).__name__ == "OutOfBounds" or isinstance(exc, _out_of_bounds_type()):
-            return PlanResult.failure(Status.START_STATE_OUT_OF_BOUNDS, f"start state out of bounds: {exc}", dof)
-        raise
+    except OutOfBounds as exc:
+        return PlanResult.failure(Status.START_STATE_OUT_OF_BOUNDS, f"start state out of bounds: {exc}", dof)
     if not checker.state_valid(q):
         return PlanResult.failure(Status.START_STATE_IN_COLLISION, "start state is in collision", dof)
     return None
 
-
-def _out_of_bounds_type() -> type:
-    try:
-        from vistamp_ros.robot.model import OutOfBounds  # type: ignore[attr-defined]
-
-        return OutOfBounds
-    except ImportError:
-        return ()  # type: ignore[return-value]

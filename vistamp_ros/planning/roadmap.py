@@ -29,6 +29,7 @@ from scipy.spatial import cKDTree
 from vistamp_ros.planning.vi_tree import cache_key, load_npz_checked, save_npz_atomic, CorruptCacheError
 
 FORMAT_KIND = "roadmap"
+FORMAT_VERSION = 1
 
 
 def roadmap_key(scene, robot, extra: str = "") -> str:
@@ -269,7 +270,8 @@ class Roadmap:
         self._adj[i][j] = w
         self._adj[j][i] = w
         if self._m == len(self._eu):
-            self._eu, self._ev, self._ew = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew))
+            grown = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew))
+            self._eu, self._ev, self._ew = grown
         self._eu[self._m], self._ev[self._m], self._ew[self._m] = i, j, w
         self._m += 1
         self._csr = None
@@ -365,7 +367,7 @@ class Roadmap:
         """Atomic npz: nodes, flashlight caches, edges, named caches, weights, key."""
         names = sorted(self._caches)
         save_npz_atomic(path, dict(
-            kind=np.str_(FORMAT_KIND), format_version=np.int64(1), key=np.str_(self.key),
+            kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
             eu=self._eu[: self._m], ev=self._ev[: self._m], ew=self._ew[: self._m],
             cache_names=np.str_(json.dumps(names)),
@@ -375,7 +377,7 @@ class Roadmap:
     @classmethod
     def load(cls, path, expected_key: str) -> "Roadmap":
         """Inverse of ``save``; ``StaleCacheError`` on key mismatch, ``CorruptCacheError`` on a bad file."""
-        a = load_npz_checked(path, expected_key, FORMAT_KIND)
+        a = load_npz_checked(path, expected_key, FORMAT_KIND, FORMAT_VERSION)
         try:
             dof = int(a["dof"])
             q, apex, axis = a["q"], a["apex"], a["axis"]

@@ -67,7 +67,8 @@ def main(argv=None) -> int:
     from rclpy.logging import get_logger
 
     from vistamp_ros.ros.perception_node import PerceptionConfigError, PerceptionNode
-    from vistamp_ros.ros.planner_node import EXIT_CONFIG_ERROR, PlannerConfigError, PlannerNode, run_nodes
+    from vistamp_ros.ros.planner_node import (EXIT_CONFIG_ERROR, PlannerConfigError, PlannerNode, exit_watchdog,
+                                              init_ros, run_nodes)
 
     log = get_logger("vistamp_bringup")
     try:
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
         ros_args = ["--ros-args"]
     for f in files:
         ros_args += ["--params-file", str(f)]
-    rclpy.init(args=["vistamp-bringup", *ros_args])
+    stop = init_ros(["vistamp-bringup", *ros_args])
     planner = perception = None
     try:
         try:
@@ -101,10 +102,11 @@ def main(argv=None) -> int:
         log.info(f"running planner_node{' and perception_node' if perception else ''} in one process "
                  f"(params: {', '.join(map(str, files))})")
         try:
-            run_nodes([planner.node] + ([perception.node] if perception else []))
+            run_nodes([planner.node] + ([perception.node] if perception else []), stop)
         finally:
-            planner.close()
-            log.info("stopped")
+            planner.close(abort=stop.force)
+            planner._shutdown_logger().info("vistamp-bringup stopped")
+            exit_watchdog(15.0)
             if perception is not None:
                 perception.node.destroy_node()
             planner.node.destroy_node()

@@ -32,6 +32,7 @@ A bad robot/scene file or parameter is a fatal log line and exit code 2.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 import time
@@ -85,7 +86,7 @@ class PlannerNode:
     def _setup(self) -> None:
         from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-        from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
         from visualization_msgs.msg import MarkerArray
@@ -158,6 +159,8 @@ class PlannerNode:
             self.scene = load_scene(scene_name)
         except (SceneError, OSError, ValueError) as exc:
             raise PlannerConfigError(f"cannot load scene {scene_name!r}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - anything else from a broken file is still a config error
+            raise PlannerConfigError(f"cannot load scene {scene_name!r}: {type(exc).__name__}: {exc}") from None
         robot_name = robot_name or self.scene.default_robot
         if not robot_name:
             raise PlannerConfigError(f"parameter robot is empty and scene {scene_name!r} names no default_robot")
@@ -165,6 +168,8 @@ class PlannerNode:
             self.robot = load_robot(robot_name)
         except (RobotError, OSError, ValueError) as exc:
             raise PlannerConfigError(f"cannot load robot {robot_name!r}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001
+            raise PlannerConfigError(f"cannot load robot {robot_name!r}: {type(exc).__name__}: {exc}") from None
         robot = self.robot
 
         fov = None
@@ -181,7 +186,11 @@ class PlannerNode:
             raise PlannerConfigError(f"cannot create cache_dir {self.cache_dir}: {exc}") from None
         options = SessionOptions(default_planner=default_planner, default_alpha=default_alpha,
                                  default_time_limit=default_time_limit, max_time_limit=max_time_limit)
-        self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
+        try:
+            self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
+        except Exception as exc:  # noqa: BLE001 - e.g. a scene mesh the collision library rejects
+            raise PlannerConfigError(f"cannot set up planning for robot {robot.name!r} in scene "
+                                     f"{self.scene.name!r}: {type(exc).__name__}: {exc}") from None
         self.fov = self.session.fov
         self.req_config = config_for(robot, self.scene, self.planning_frame, default_planner, PLANNERS,
                                      arm_prefix=self.driver_prefix, base_fallback=base_fallback,
@@ -206,7 +215,9 @@ class PlannerNode:
 
         self.service_group = MutuallyExclusiveCallbackGroup()
         self.state_group = ReentrantCallbackGroup()
-        self.state_sub = node.create_subscription(JointState, joint_states_topic, self._on_joint_state, 50,
+        # best effort matches reliable and best-effort publishers alike; only the newest state matters
+        state_qos = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.state_sub = node.create_subscription(JointState, joint_states_topic, self._on_joint_state, state_qos,
                                                   callback_group=self.state_group)
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -306,13 +317,13 @@ class PlannerNode:
         t0 = time.perf_counter()
         try:
             return self._serve(request, response, t0)
-        except BaseException as exc:  # noqa: BLE001 - nothing may escape the callback
-            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
-                raise
+        except Exception as exc:  # noqa: BLE001 - nothing may escape the callback
+            from vistamp_ros.planning.status import Status
+
             self.node.get_logger().error(f"request {self.n_requests} failed with an internal error:\n"
                                          f"{traceback.format_exc()}")
             fresh = self._PlanToIlluminate.Response()
-            fresh.result_code = int(-99)
+            fresh.result_code = int(Status.INTERNAL_ERROR)
             fresh.message = f"internal error: {type(exc).__name__}: {exc}"
             fresh.planner = str(getattr(request, "planner", "")) or self.req_config.default_planner
             fresh.planning_time = time.perf_counter() - t0
@@ -398,8 +409,9 @@ class PlannerNode:
             response.roadmap_components = int(st["components"])
 
     # ------------------------------------------------------------------------------------------------------------
-    def close(self, timeout: float | None = None) -> None:
-        """Final save (waits for a request in flight, at most `timeout` s, default max_time_limit + 30 s)."""
+    def close(self, timeout: float | None = None, abort: threading.Event | None = None) -> None:
+        """Final save. Waits for a request in flight (at most `timeout` s, default max_time_limit + 30 s, or until
+        `abort` is set - a second SIGINT/SIGTERM)."""
         if self._closed:
             return
         self._closed = True
@@ -408,36 +420,91 @@ class PlannerNode:
                 timer.cancel()
         wait = timeout if timeout is not None else self.session.options.max_time_limit + 30.0
         log = self._shutdown_logger()
-        if not self._lock.acquire(timeout=wait):
-            log.error(f"shutdown: a request is still planning after {wait:g} s; caches not saved")
-            return
+        deadline = time.monotonic() + wait
+        told = False
+        while not self._lock.acquire(timeout=0.2):
+            if not told:
+                log.info("shutdown: waiting for the request in flight before saving (signal again to skip)")
+                told = True
+            if time.monotonic() > deadline or (abort is not None and abort.is_set()):
+                log.error("shutdown: a request is still planning; caches NOT saved")
+                return
         try:
             self._save_locked("shutdown", force=False)
         finally:
             self._lock.release()
 
 
-def run_nodes(nodes, executor=None) -> None:
-    """Spin rclpy nodes in a MultiThreadedExecutor until SIGINT/SIGTERM (rclpy's handlers shut the context down)."""
+class StopSignal:
+    """SIGINT / SIGTERM -> an event (our own handlers instead of rclpy's, see `main`). A second signal sets
+    `force`: stop waiting for a request in flight before the final save."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.force = threading.Event()
+        self.signum: int | None = None
+
+    def install(self) -> "StopSignal":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, _frame) -> None:
+        if self.event.is_set():
+            self.force.set()
+        self.signum = signum
+        self.event.set()
+
+
+def run_nodes(nodes, stop: StopSignal, num_threads: int = 4) -> None:
+    """Spin the nodes in one MultiThreadedExecutor until `stop` fires or the context is shut down.
+
+    The loop wakes every 0.25 s to look at `stop` (Python signal handlers only run between the executor's waits).
+    """
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
-    executor = executor or MultiThreadedExecutor(num_threads=4)
+    context = nodes[0].context
+    executor = MultiThreadedExecutor(num_threads=num_threads, context=context)
     for n in nodes:
         executor.add_node(n)
     try:
-        executor.spin()
+        while not stop.event.is_set() and context.ok():
+            executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        executor.shutdown(timeout_sec=1.0)
+        executor.shutdown(timeout_sec=2.0)
+
+
+def exit_watchdog(seconds: float, code: int = 0) -> None:
+    """After the caches are saved nothing important is left: if tearing down the middleware hangs for `seconds`,
+    dump every thread's stack to stderr (for the bug report) and leave with `code`."""
+    import faulthandler
+
+    def _watch():
+        time.sleep(seconds)
+        sys.stderr.write(f"planner_node: shutdown still not finished after {seconds:g} s; stacks:\n")
+        faulthandler.dump_traceback(all_threads=True)
+        sys.stderr.flush()
+        os._exit(code)
+
+    threading.Thread(target=_watch, name="exit_watchdog", daemon=True).start()
+
+
+def init_ros(args) -> StopSignal:
+    """rclpy.init without rclpy's signal handlers, and ours installed (SIGINT and SIGTERM both save and stop)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    return StopSignal().install()
 
 
 def main(argv=None) -> int:
     import rclpy
     from rclpy.logging import get_logger
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    pn = None
+    stop = init_ros(argv if argv is not None else sys.argv)
     try:
         try:
             pn = PlannerNode()
@@ -445,10 +512,13 @@ def main(argv=None) -> int:
             get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
             return EXIT_CONFIG_ERROR
         try:
-            run_nodes([pn.node])
+            run_nodes([pn.node], stop)
         finally:
-            pn.close()
+            if stop.signum is not None:
+                pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: saving and stopping")
+            pn.close(abort=stop.force)
             pn._shutdown_logger().info("planner_node stopped")
+            exit_watchdog(15.0)
             pn.node.destroy_node()
     finally:
         rclpy.try_shutdown()
