@@ -161,25 +161,35 @@ class PlanningSession:
             failure.planning_time = time.perf_counter() - t0
             return failure
         start = self.robot.clamp(problem.start)
+        # Pre-processing (VI-tree, VIR clusters) is built once per session, before the query's clock starts: its
+        # time is reported in stats["build_*"] and in planning_time of that first query (as the paper counts it),
+        # but it does not eat the search's time limit.
+        t_build = time.perf_counter()
+        if planner == "fov_prm":
+            self.vi_tree()
+        elif planner == "vir":
+            self.vir_clusters()
+        build_time = time.perf_counter() - t_build
         rng = np.random.default_rng(seed)
         self.ctx.counters = type(self.ctx.counters)()
         self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)
         self.ctx.set_stow_arm(start)
         # Keep a little of the budget for shortcutting and the exact verification.
         reserve = min(0.5, 0.1 * time_limit)
-        deadline = t0 + time_limit - reserve
+        t_search = t0 + build_time
+        deadline = t_search + time_limit - reserve
         try:
             outcome = self._search(planner, start, target, alpha, rng, deadline)
         except Exception as exc:  # a bug must not take the node down; report it
             log.exception("planner %s failed", planner)
             return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}", dof)
-        stats = {**outcome.stats, **self.ctx.counters.as_dict(), **{f"build_{k}": v for k, v in
+        stats = {**outcome.stats, **self.ctx.counters.as_dict(), "time_build": build_time, **{f"build_{k}": v for k, v in
                                                                     self.build_times.items()}}
         if outcome.status != Status.SUCCESS:
             result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
             result.planning_time = time.perf_counter() - t0
             return result
-        return self._finish(outcome, problem, start, rng, t0, t0 + time_limit, stats)
+        return self._finish(outcome, problem, start, rng, t0, t_search + time_limit, stats)
 
     def _search(self, planner: str, start, target, alpha, rng, deadline) -> SearchOutcome:
         ctx, o = self.ctx, self.options

@@ -408,15 +408,16 @@ class VITreeOptions:
       per-call overhead), ``geometric_shortcuts`` / ``hull_slices`` (the exact ``_hull_free`` / ``_shadow_blocked``
       tests that settle out-samples without rays).
 
-    Cost with the defaults (2 shared cores, this repo's Occluder): 4 x 4 x 2.5 m wall-with-window scene -> 4.6k
-    leaves, ~1e8 rays, ~80 s; a 10 x 10 x 2.5 m two-room scene with 19 boxes -> 18k leaves, 2.4e8 rays, ~220 s.
-    ``min_side = 0.2`` cuts the latter to 5.3k leaves and ~60 s.
+    Measured cost with the defaults (2 shared, loaded cores; this repo's Occluder): 4 x 4 x 2.5 m wall-with-window
+    test scene -> 4.6k leaves, 1.0e8 rays, ~80 s; ``config/scenes/double_room`` (90 boxes) -> 27.7k leaves,
+    4.8e8 rays, ~530 s (of which 134 s leaf pairs), 7 MB npz, query ~25 ms. ``min_side = 0.2`` on the double room:
+    6.6k leaves, 7.6e7 rays, ~100 s, query ~5 ms.
     """
 
-    n_samples: int = 1200
+    n_samples: int = 600  # reference: ~1200 on a GPU; 600 gives the same leaf count within ~4 % (measured)
     inside_fraction: float = 0.25
     tau: float = 0.7
-    min_side: float = 0.1
+    min_side: float = 0.2  # paper: 0.1 m; 0.2 m keeps double_room at ~6.4k leaves / ~36 s on 2 CPU cores
     beam_range: float = 3.0
     pair_rays: int = 1
     prune_pairs_beyond_range: bool = True
@@ -792,17 +793,10 @@ def visibility_list(tree: VITree, v: int) -> np.ndarray:
     return np.flatnonzero(covered)
 
 
-def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
-    """Algorithm 3: {node id: estimated fraction of the target's volume seen from that node's box}.
-
-    Recurse from the root into children meeting the ball; at a leaf, or at a node whose box lies inside the ball,
-    add vol(box & ball) / vol(ball) to every node of its visibility list. The visited base-case boxes are disjoint,
-    so every value is <= 1, and the values contributed by the leaves covering the ball sum to 1.
-    """
+def query_arrays(tree: VITree, sphere: Sphere, n_grid: int = 128) -> tuple[np.ndarray, np.ndarray]:
+    """Algorithm 3 as arrays: (node ids (k,) ascending, fractions (k,) > 0). See ``query``."""
     c, r = sphere.center, sphere.radius
-    res: dict[int, float] = {}
-    stack = [0]
-    base = []
+    stack, base = [0], []
     while stack:
         v = stack.pop()
         lo, hi = tree.boxes[v]
@@ -813,15 +807,24 @@ def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
         for ch in tree.children[v]:
             if _box_sphere_dist2(tree.boxes[ch, 0], tree.boxes[ch, 1], c) <= r * r:
                 stack.append(int(ch))
-    if not base:
-        return res
-    fracs = box_ball_fractions(tree.boxes[base], sphere, n_grid)
-    for v, frac in zip(base, fracs):
-        if frac <= 0.0 or tree.is_solid[v]:
-            continue
-        for u in visibility_list(tree, v):
-            res[int(u)] = res.get(int(u), 0.0) + float(frac)
-    return res
+    acc = np.zeros(tree.n_nodes)
+    if base:
+        for v, frac in zip(base, box_ball_fractions(tree.boxes[base], sphere, n_grid)):
+            if frac > 0.0 and not tree.is_solid[v]:
+                acc[visibility_list(tree, v)] += frac  # a list holds each node once: no np.add.at needed
+    ids = np.flatnonzero(acc > 0.0)
+    return ids, acc[ids]
+
+
+def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
+    """Algorithm 3: {node id: estimated fraction of the target's volume seen from that node's box}.
+
+    Recurse from the root into children meeting the ball; at a leaf, or at a node whose box lies inside the ball,
+    add vol(box & ball) / vol(ball) to every node of its visibility list. The visited base-case boxes are disjoint,
+    so every value is <= 1, and the values contributed by the leaves covering the ball sum to 1.
+    """
+    ids, fracs = query_arrays(tree, sphere, n_grid)
+    return dict(zip(ids.tolist(), fracs.tolist()))
 
 
 def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.Generator, fov_range: float,

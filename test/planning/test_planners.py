@@ -1,0 +1,146 @@
+"""End-to-end planner tests on the real robot models, scenes, checkers and occluder (no mocks).
+
+Known-feasible queries: targets right in front of (or a short move away from) the scene's start beam, so every
+planner can solve them within the limits below; the checks are on what comes back (verified, deterministic, honest
+failures), not on speed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.session import PLANNERS, PlanningSession, SessionOptions
+from vistamp_ros.planning.status import Status
+from vistamp_ros.planning.verify import reference_visible_fraction, verify_plan
+from vistamp_ros.planning.vi_tree import VITreeOptions
+from vistamp_ros.robot.kinematics import flashlight_ray
+from vistamp_ros.robot.model import load_robot
+from vistamp_ros.scene.loader import load_scene
+
+FAST_TREE = VITreeOptions(n_samples=300, min_side=0.3)
+
+
+def _session(scene_name: str, tmp_path=None) -> PlanningSession:
+    scene = load_scene(scene_name)
+    robot = load_robot(scene.default_robot)
+    return PlanningSession(robot, scene, cache_dir=tmp_path, options=SessionOptions(vi_tree=FAST_TREE))
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return _session("tiny")
+
+
+def _ahead_target(session: PlanningSession, distance: float, lateral: float = 0.0, radius: float = 0.08) -> Sphere:
+    """A target `distance` m along the start beam, shifted sideways by `lateral` m (so it is not yet seen)."""
+    start = next(iter(session.scene.start_states.values())).q
+    apex, axis = flashlight_ray(session.robot, start)
+    side = np.cross(axis, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    return Sphere(apex + distance * axis + lateral * side, radius), start
+
+
+def _assert_verified(session: PlanningSession, result, target: Sphere, start: np.ndarray, alpha: float = 0.75):
+    assert result.status == Status.SUCCESS, result.message
+    np.testing.assert_allclose(result.path[0], start, atol=1e-9)
+    np.testing.assert_array_equal(result.goal, result.path[-1])
+    verdict = verify_plan(session.robot, session.scene, session.exact, result.path, target, alpha, session.fov)
+    assert verdict.ok, verdict.message
+    apex, axis = flashlight_ray(session.robot, result.goal)
+    assert reference_visible_fraction(apex, axis, session.fov, target, session.scene) >= alpha
+    assert result.visible_fraction >= alpha
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_every_planner_solves_a_feasible_query_in_tiny(tiny, planner):
+    target, start = _ahead_target(tiny, 1.2, lateral=0.9)
+    result = tiny.plan(start, target, planner, time_limit=30.0, seed=3)
+    _assert_verified(tiny, result, target, start)
+
+
+@pytest.mark.parametrize("planner", ["fov_rrt", "rrt", "fov_prm"])
+def test_same_seed_same_plan(planner):
+    target = None
+    paths = []
+    for _ in range(2):
+        session = _session("tiny")  # fresh session: the roadmap starts empty both times
+        target, start = _ahead_target(session, 1.2, lateral=0.9)
+        result = session.plan(start, target, planner, time_limit=30.0, seed=11)
+        assert result.status == Status.SUCCESS, result.message
+        paths.append(result.path)
+    np.testing.assert_array_equal(paths[0], paths[1])
+
+
+def test_unseeable_target_fails_cleanly_at_the_time_limit():
+    """A ball sealed inside a hollow box: the centre is free, but no ray reaches it. Never a false success."""
+    scene = load_scene("tiny")
+    c = np.array([0.6, -1.2, 1.2])
+    t = 0.02
+    lo, hi = c - 0.2, c + 0.2
+    plates = []
+    for axis in range(3):
+        for side in (0, 1):
+            plo, phi = lo.copy(), hi.copy()
+            if side == 0:
+                phi[axis] = lo[axis] + t
+            else:
+                plo[axis] = hi[axis] - t
+            plates.append([plo, phi])
+    boxes = np.concatenate([scene.boxes, np.asarray(plates)])
+    sealed = dataclasses.replace(scene, boxes=boxes, box_names=scene.box_names + tuple(f"seal{i}" for i in range(6)))
+    robot = load_robot(scene.default_robot)
+    session = PlanningSession(robot, sealed, options=SessionOptions(vi_tree=FAST_TREE))
+    start = next(iter(scene.start_states.values())).q
+    for planner in ("fov_rrt", "fov_prm"):
+        result = session.plan(start, Sphere(c, 0.1), planner, time_limit=2.0, seed=1)
+        assert result.status == Status.TIMED_OUT, (planner, result.status, result.message)
+        assert len(result.path) == 0
+        # the limit is honoured: the search stops at the limit (minus the verification reserve), plus slack
+        assert result.planning_time - result.stats.get("time_build", 0.0) <= 2.0 + 0.2
+
+
+def test_bad_requests_return_specific_codes(tiny):
+    start = next(iter(tiny.scene.start_states.values())).q
+    ok = Sphere([1.0, 0.0, 1.0], 0.1)
+    cases = [
+        (dict(target=Sphere([np.nan, 0, 1], 0.1)), Status.INVALID_TARGET),
+        (dict(target=Sphere([1, 0, 1], -0.1)), Status.INVALID_TARGET),
+        (dict(target=Sphere([50, 0, 1], 0.1)), Status.TARGET_OUTSIDE_WORKSPACE),
+        (dict(planner="astar"), Status.UNKNOWN_PLANNER),
+        (dict(alpha=1.5), Status.INVALID_ALPHA),
+        (dict(time_limit=-1.0), Status.INVALID_TIME_LIMIT),
+        (dict(start_q=start + 10.0), Status.START_STATE_OUT_OF_BOUNDS),
+    ]
+    for kwargs, code in cases:
+        args = dict(start_q=start, target=ok, planner="fov_rrt", time_limit=5.0)
+        args.update(kwargs)
+        assert tiny.plan(**args).status == code, kwargs
+    # a hair outside the limits is clamped, not refused
+    hair = start.copy()
+    hair[-1] = tiny.robot.upper[-1] + 5e-4
+    target, _ = _ahead_target(tiny, 1.2)
+    result = tiny.plan(hair, target, "fov_rrt", time_limit=10.0, seed=0)
+    assert result.status == Status.SUCCESS, result.message
+    assert result.path[0][-1] == pytest.approx(tiny.robot.upper[-1])
+
+
+def test_roadmap_persists_and_later_queries_reuse_it(tmp_path):
+    session = _session("tiny", tmp_path)
+    start = next(iter(session.scene.start_states.values())).q
+    results = []
+    for i in range(3):
+        target, _ = _ahead_target(session, 1.0 + 0.3 * i, lateral=0.8 - 0.4 * i)
+        results.append(session.plan(start, target, "fov_prm", time_limit=30.0, seed=i))
+        assert results[-1].status == Status.SUCCESS, results[-1].message
+    sizes = [r.stats["roadmap_nodes"] for r in results]
+    assert sizes == sorted(sizes)  # aggregated, never reset
+    written = session.save()
+    assert {p.name for p in written} >= {"vi_tree.npz", "roadmap_fov_prm.npz"}
+    reloaded = _session("tiny", tmp_path)
+    assert reloaded.roadmap("fov_prm").n_nodes == session.roadmap("fov_prm").n_nodes
+    reloaded.vi_tree()
+    assert any(e.startswith("loaded VI-tree") for e in reloaded.events), reloaded.events
