@@ -15,10 +15,11 @@ for one plan with that exact message as target, the node's latest /joint_states 
 fixed seed and execute=true. perception_node subscribes `reliable` (the bag's recorded publishers were reliable)
 so the last detection cannot be lost.
 
-Planner: fov_rrt (no VI-tree: fov_prm's build for ur5_cell takes ~1.5 min per fresh process; `vistamp-demo` and
-test_demo.py exercise fov_prm end to end). Beam: the robot's default 10 deg cannot reach the required visible
-fraction on the bag's target (the MES of mug + pen holder, r ~0.15 m, a quarter of it inside the table), so the
-planner runs with fov_aperture_deg 30 as vistamp-demo does; FOV and alpha for the checks come from the same params.
+Planners: the determinism test runs for fov_rrt and for fov_prm (each run has a fresh cache dir: an empty roadmap
+and a VI-tree built on the first request, so the same seed must give the same plan); the malformed-bag run uses
+fov_rrt. Beam: the robot's default 10 deg cannot reach the required visible fraction on the bag's target (the MES
+of mug + pen holder, r ~0.15 m, a quarter of it inside the table), so the planner runs with fov_aperture_deg 30 as
+vistamp-demo does; FOV and alpha for the checks come from the same params.
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ from __future__ import annotations
 import importlib.util
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -48,10 +48,9 @@ OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
 JOINT_TOPIC = "/joint_states"
 DISCOVERY = 15.0
 APERTURE_DEG = 30.0
-PLANNER = "fov_rrt"
-# FOV-RRT with this seed finds a goal with margin (the lit share is ~0.81 >= 0.75). Some seeds (7, 9, 11 on this bag)
-# end in INVALID_MOTION_PLAN: the planner's goal test accepts a state that the independent verification (2048 rays)
-# finds just below alpha, and the planner does not try another goal (reported; a planner issue, not a pipeline one).
+# With this seed both planners find a goal with margin (lit share ~0.79-0.81 >= 0.75). Some seeds (fov_rrt: 7, 9, 11;
+# fov_prm: 1 on this bag) end in INVALID_MOTION_PLAN: the planner's goal test accepts a state that the independent
+# verification (2048 rays) finds just below alpha, and no other goal is tried (a planner issue, reported).
 SEED = 10
 
 
@@ -143,7 +142,7 @@ class Pipeline:
     def fail(self, what: str):
         pytest.fail(f"{what}\n{self.logs()}")
 
-    def run(self, seed: int = SEED):
+    def run(self, planner: str, seed: int = SEED):
         from vistamp_msgs.msg import TargetSphere
         from vistamp_msgs.srv import PlanToIlluminate
         from trajectory_msgs.msg import JointTrajectory
@@ -194,11 +193,11 @@ class Pipeline:
 
         req = PlanToIlluminate.Request()
         req.target = target
-        req.planner = PLANNER
+        req.planner = planner
         req.seed = seed
         req.time_limit = 30.0
         req.execute = True  # start_state empty: the node's latest /joint_states, i.e. the bag's last one
-        resp = peer.call(req, timeout=180.0)
+        resp = peer.call(req, timeout=400.0)  # fov_prm: the VI-tree is built first (seconds to minutes)
 
         rec = self.procs["record"]
         try:
@@ -233,7 +232,7 @@ def read_recording(path: Path) -> dict[str, list[bytes]]:
     return out
 
 
-def run_and_check(ros, workdir: Path, bag: Path, seed: int = SEED):
+def run_and_check(ros, workdir: Path, bag: Path, planner: str, seed: int = SEED):
     """One pipeline run and every per-run check; returns ({topic: [decoded messages]}, replay log)."""
     from rclpy.serialization import deserialize_message
     from trajectory_msgs.msg import JointTrajectory
@@ -249,7 +248,7 @@ def run_and_check(ros, workdir: Path, bag: Path, seed: int = SEED):
 
     pipe = Pipeline(ros, workdir, bag)
     try:
-        resp, target_msg, bag_start, detections = pipe.run(seed)
+        resp, target_msg, bag_start, detections = pipe.run(planner, seed)
         assert resp.result_code == Status.SUCCESS, f"{resp.result_code}: {resp.message}\n{pipe.logs()}"
         assert "sent to the driver" in resp.message, resp.message
     finally:
@@ -303,18 +302,19 @@ def run_and_check(ros, workdir: Path, bag: Path, seed: int = SEED):
     return {DRIVER_TOPIC: [driver], FULL_PLAN_TOPIC: [full]}, pipe.replay_log
 
 
-def test_replayed_bag_gives_a_recorded_plan_that_sees_the_target_twice_identically(tmp_path):
+@pytest.mark.parametrize("planner", ["fov_rrt", "fov_prm"])
+def test_replayed_bag_gives_a_recorded_plan_that_sees_the_target_twice_identically(planner, tmp_path):
     ros = H.ModuleRos()
     try:
-        first, _ = run_and_check(ros, tmp_path / "run1", FIXTURES / "table_s1")
+        first, _ = run_and_check(ros, tmp_path / "run1", FIXTURES / "table_s1", planner)
     finally:
         ros.close()
     ros = H.ModuleRos()  # a fresh domain too: nothing can leak from the first run's processes
     try:
-        second, _ = run_and_check(ros, tmp_path / "run2", FIXTURES / "table_s1")
+        second, _ = run_and_check(ros, tmp_path / "run2", FIXTURES / "table_s1", planner)
     finally:
         ros.close()
-    assert first == second, "same bag, same seed, fresh processes: the recorded trajectories differ"
+    assert first == second, f"{planner}: same bag, same seed, fresh processes: the recorded trajectories differ"
 
 
 def test_pipeline_survives_the_malformed_bag(tmp_path):
@@ -323,7 +323,7 @@ def test_pipeline_survives_the_malformed_bag(tmp_path):
 
     ros = H.ModuleRos()
     try:
-        _rec, log = run_and_check(ros, tmp_path / "run", FIXTURES / "malformed_s4")
+        _rec, log = run_and_check(ros, tmp_path / "run", FIXTURES / "malformed_s4", "fov_rrt")
     finally:
         ros.close()
     assert f"skipping topic {gen.UNKNOWN_TOPIC}: type {gen.UNKNOWN_TYPE}" in log, log

@@ -20,6 +20,13 @@ from vistamp_ros.visibility.raycast import Occluder
 
 # The authors' alpha-relaxed test draws 100 points in the target ball (reference implementation notes).
 ALPHA_TEST_POINTS = 100
+# Goals are accepted on the planners' dense sample with this margin above alpha, so that the verifier's own,
+# independent dense sample (2048 points: sampling std ~0.01) confirms them instead of rejecting borderline goals.
+ACCEPT_MARGIN = 0.02
+
+
+def acceptance_threshold(alpha: float) -> float:
+    return min(1.0, alpha + ACCEPT_MARGIN)
 
 
 @dataclass
@@ -149,7 +156,7 @@ class PlanningContext:
         self.counters.fov_checks += 1
         if visible_fraction(cone, target, self.occluder, self.alpha_samples) < alpha - 0.15:
             return False
-        return visible_fraction_exact(cone, target, self.occluder) >= alpha
+        return visible_fraction_exact(cone, target, self.occluder) >= acceptance_threshold(alpha)
 
     def exact_fraction(self, q: np.ndarray, target: Sphere) -> float:
         return visible_fraction_exact(self.beam(q), target, self.occluder)

@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.status import Status
@@ -87,7 +87,8 @@ def goals_among(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target:
     coarse = sees_many(roadmap.apex[ids], roadmap.axis[ids], ctx.fov, target, ctx.occluder, alpha - 0.1,
                        ctx.alpha_samples)
     out = [i for i in ids[coarse]
-           if visible_fraction_exact(Cone(roadmap.apex[i], roadmap.axis[i], ctx.fov), target, ctx.occluder) >= alpha]
+           if visible_fraction_exact(Cone(roadmap.apex[i], roadmap.axis[i], ctx.fov), target, ctx.occluder)
+           >= acceptance_threshold(alpha)]
     return np.asarray(out, dtype=np.int64)
 
 
