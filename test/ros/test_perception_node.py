@@ -6,6 +6,7 @@ This test process is the other side (its own rclpy context on the domain leased 
 from __future__ import annotations
 
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -15,20 +16,11 @@ import pytest
 import yaml
 
 from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
+from vistamp_ros.ros.background import BackgroundNode
 from vistamp_ros.ros.perception import TRACKING_SEARCHING, target_sphere_from_objects
 
-
-def _load_helpers():
-    """make_msg/make_object of test_perception.py, loaded by path (works with and without test packages)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("_perception_msg_helpers", Path(__file__).with_name("test_perception.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.make_msg, module.make_object
-
-
-make_msg, make_object = _load_helpers()
+from ros.helpers import ros_args, wait_until
+from ros.test_perception import make_msg, make_object
 
 pytestmark = pytest.mark.ros
 
@@ -39,36 +31,8 @@ TARGET = "/vistamp/target_sphere"
 MARKER = "/vistamp/target_marker"
 
 
-class Peer:
-    """A node of this test process, spun by a multi-threaded executor in a background thread."""
-
-    def __init__(self, domain_id: int, name: str):
-        import rclpy
-        from rclpy.executors import MultiThreadedExecutor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - shutdown races
-            pass
-
-    def close(self):
-        self.executor.shutdown(timeout_sec=2.0)
-        self.node.destroy_node()
-        self.context.try_shutdown()
-        self._thread.join(timeout=5.0)
-
-
 class Collector:
-    def __init__(self, peer: Peer, topic: str, msg_type):
+    def __init__(self, peer: BackgroundNode, topic: str, msg_type):
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
         self.msgs = []
@@ -87,26 +51,9 @@ class Collector:
             return list(self.msgs)
 
 
-def wait_until(pred, timeout: float, period: float = 0.05) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(period)
-    return bool(pred())
-
-
 class NodeProcess:
     def __init__(self, env, log_path: Path, params: dict, module="vistamp_ros.ros.perception_node"):
-        import sys
-
-        args = [sys.executable, "-m", module, "--ros-args"]
-        for k, v in params.items():
-            if isinstance(v, bool):
-                v = "true" if v else "false"
-            elif isinstance(v, (list, tuple)):
-                v = "[" + ", ".join(str(x) for x in v) + "]"
-            args += ["-p", f"{k}:={v}"]
+        args = [sys.executable, "-m", module, *ros_args(params)]
         self.log_path = log_path
         self._log = open(log_path, "w")
         self.proc = subprocess.Popen(args, env=env, stdout=self._log, stderr=subprocess.STDOUT)
@@ -128,7 +75,7 @@ class NodeProcess:
 
 @pytest.fixture
 def peer(ros_env):
-    p = Peer(ros_env.domain_id, "perception_test_peer")
+    p = BackgroundNode(ros_env.domain_id, "perception_test_peer", num_threads=3)
     try:
         yield p
     finally:

@@ -3,7 +3,6 @@ command-line overrides; and the launch file compiles."""
 
 from __future__ import annotations
 
-import importlib.util
 import py_compile
 import subprocess
 import sys
@@ -12,18 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ros import helpers as H
+
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _harness():
-    spec = importlib.util.spec_from_file_location("_planner_node_harness", Path(__file__).with_name(
-        "test_planner_node.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-H = _harness()
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
 

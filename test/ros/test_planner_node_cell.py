@@ -3,37 +3,21 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-
-def _harness():
-    spec = importlib.util.spec_from_file_location("_planner_node_harness", Path(__file__).with_name(
-        "test_planner_node.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from ros import helpers as H
 
 
-H = _harness()
 pytestmark = pytest.mark.ros
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])  # the scene's start state: wrist pointing down
 TABLE_TARGET = (0.55, 0.0, 0.85)  # on the table in front of the robot: the beam must turn up and forward
 START_JSON = json.dumps(dict(zip(H.UR, HOME.tolist())))
-
-
-@pytest.fixture(scope="module")
-def ros():
-    r = H.ModuleRos()
-    yield r
-    r.close()
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@ truncated roadmap file detected, logged and rebuilt while the node keeps serving
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import signal
 from pathlib import Path
@@ -11,24 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-
-def _harness():
-    spec = importlib.util.spec_from_file_location("_planner_node_harness", Path(__file__).with_name(
-        "test_planner_node.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from ros import helpers as H
 
 
-H = _harness()
 pytestmark = pytest.mark.ros
-
-
-@pytest.fixture(scope="module")
-def ros():
-    r = H.ModuleRos()
-    yield r
-    r.close()
 
 
 def _params(cache: Path, autosave: float) -> dict:

@@ -24,7 +24,6 @@ vistamp-demo does; FOV and alpha for the checks come from the same params.
 
 from __future__ import annotations
 
-import importlib.util
 import signal
 import subprocess
 import time
@@ -34,6 +33,8 @@ import numpy as np
 import pytest
 import yaml
 from rosbags.rosbag2 import Reader
+
+from ros import helpers as H
 
 pytestmark = pytest.mark.ros
 
@@ -53,16 +54,6 @@ APERTURE_DEG = 30.0
 # verification (2048 rays) finds just below alpha, and no other goal is tried (a planner issue, reported).
 SEED = 10
 
-
-def _harness():
-    spec = importlib.util.spec_from_file_location("_planner_node_harness", Path(__file__).with_name(
-        "test_planner_node.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-H = _harness()
 
 
 def _stamp_ns(header) -> int:

@@ -44,6 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
+from vistamp_ros.ros.background import BackgroundNode
+from vistamp_ros.ros.processes import LoggedProcess
+
 DRIVER_TOPIC_DEFAULT = "/scaled_joint_trajectory_controller/joint_trajectory"
 FULL_PLAN_TOPIC_DEFAULT = "/vistamp/planned_trajectory"
 TARGET_TOPIC = "/vistamp/target_sphere"
@@ -101,29 +104,15 @@ def _ros_value(v) -> str:
     return str(v)
 
 
-class Child:
+class Child(LoggedProcess):
     """One node / tool process: the venv python, output in a log file, stopped with SIGINT then harder."""
 
     def __init__(self, name: str, module: str, args: list[str], env: dict, log_dir: Path):
         self.name = name
-        self.log_path = log_dir / f"{name}.log"
-        self._log = open(self.log_path, "w")
-        cmd = [sys.executable, "-m", module, *args]
-        self._log.write("$ " + " ".join(cmd) + "\n")
-        self._log.flush()
-        self.proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=self._log,
-                                     stderr=subprocess.STDOUT)
-
-    def output(self) -> str:
-        if not self._log.closed:
-            self._log.flush()
-        return self.log_path.read_text(errors="replace")
+        super().__init__([sys.executable, "-m", module, *args], env, log_dir / f"{name}.log", header=True)
 
     def tail(self, n: int = 15) -> str:
         return "\n".join("    " + line for line in self.output().splitlines()[-n:])
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
 
     def wait(self, timeout: float) -> int | None:
         try:
@@ -147,36 +136,26 @@ class Child:
         return self.proc.returncode if self.proc.returncode is not None else -9
 
 
-class Graph:
+class Graph(BackgroundNode):
     """This process's node (own rclpy context on the run's domain), spun in a background thread."""
 
     def __init__(self, domain_id: int):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.signals import SignalHandlerOptions
+
+        super().__init__(domain_id, "vistamp_demo", thread_name="vistamp_demo_spin",
+                         signal_handler_options=SignalHandlerOptions.NO)
+
+    def setup(self):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from vistamp_msgs.msg import TargetSphere
         from vistamp_msgs.srv import PlanToIlluminate
 
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("vistamp_demo", context=self.context)
         self.client = self.node.create_client(PlanToIlluminate, SERVICE)
         self._lock = threading.Lock()
         self.targets: list[tuple[float, object]] = []
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.target_sub = self.node.create_subscription(TargetSphere, TARGET_TOPIC, self._on_target, latched)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, name="vistamp_demo_spin", daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - shutdown races
-            pass
 
     def _on_target(self, msg):
         with self._lock:
@@ -192,14 +171,6 @@ class Graph:
 
     def subscribed(self, topic: str, node_name: str) -> bool:
         return any(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(topic))
-
-    def close(self):
-        try:
-            self.executor.shutdown(timeout_sec=2.0)
-            self.node.destroy_node()
-        finally:
-            self.context.try_shutdown()
-            self._thread.join(timeout=5.0)
 
 
 def wait_for(pred, timeout: float, children=(), what: str = "", period: float = 0.1) -> None:

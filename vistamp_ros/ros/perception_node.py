@@ -49,6 +49,7 @@ from vistamp_ros.ros.perception import (
     scan_objects,
     sphere_from_boxes,
 )
+from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
 
 NODE_NAME = "perception_node"
 
@@ -111,12 +112,7 @@ def _int_list(value, name: str) -> list[int]:
 
 def _float(value, name: str) -> float:
     """Numeric parameters accept integers too (`-p min_confidence:=50`)."""
-    if isinstance(value, bool):
-        raise PerceptionConfigError(f"parameter {name} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise PerceptionConfigError(f"parameter {name} must be a number, got {value!r}") from None
+    return float_param(value, name, PerceptionConfigError)
 
 
 def _strip_frame(frame: str) -> str:
@@ -135,14 +131,7 @@ class PerceptionNode:
         from rclpy.node import Node
 
         self.node = Node(node_name, **node_kwargs)
-        try:
-            self._setup()
-        except (ParameterException, NameValidationException) as exc:
-            self.node.destroy_node()
-            raise PerceptionConfigError(f"{type(exc).__name__}: {exc}") from None
-        except BaseException:
-            self.node.destroy_node()
-            raise
+        setup_or_destroy(self.node, self._setup, PerceptionConfigError, (ParameterException, NameValidationException))
 
     def _setup(self) -> None:
         from rcl_interfaces.msg import ParameterDescriptor
@@ -156,10 +145,7 @@ class PerceptionNode:
         self._PlanToIlluminate = PlanToIlluminate
         dyn = ParameterDescriptor(dynamic_typing=True)
 
-        def p(name, default, descriptor=None):
-            if descriptor is None:
-                return node.declare_parameter(name, default).value
-            return node.declare_parameter(name, default, descriptor).value
+        p = declarer(node)
 
         self.detections_topic = p("detections_topic", "/zed/zed_node/obj_det/objects")
         self.message_type = p("message_type", "vistamp_msgs/msg/ObjectsStamped")

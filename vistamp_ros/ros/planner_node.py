@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
+
 NODE_NAME = "planner_node"
 SERVICE_NAME = "plan_to_illuminate"
 EXIT_CONFIG_ERROR = 2
@@ -56,12 +58,7 @@ def default_cache_dir(scene_name: str, robot_name: str) -> Path:
 
 
 def _float_param(value, name: str) -> float:
-    if isinstance(value, bool):
-        raise PlannerConfigError(f"parameter {name} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise PlannerConfigError(f"parameter {name} must be a number, got {value!r}") from None
+    return float_param(value, name, PlannerConfigError)
 
 
 class PlannerNode:
@@ -73,14 +70,7 @@ class PlannerNode:
 
         self.node = Node(node_name, **node_kwargs)
         self._closed = False
-        try:
-            self._setup()
-        except ParameterException as exc:
-            self.node.destroy_node()
-            raise PlannerConfigError(f"{type(exc).__name__}: {exc}") from None
-        except BaseException:
-            self.node.destroy_node()
-            raise
+        setup_or_destroy(self.node, self._setup, PlannerConfigError, (ParameterException,))
 
     # ------------------------------------------------------------------------------------------------------------
     def _setup(self) -> None:
@@ -105,10 +95,7 @@ class PlannerNode:
         self._PlanToIlluminate = PlanToIlluminate
         num = ParameterDescriptor(dynamic_typing=True)  # `-p default_time_limit:=10` (an int) must work too
 
-        def p(name, default, descriptor=None):
-            if descriptor is None:
-                return node.declare_parameter(name, default).value
-            return node.declare_parameter(name, default, descriptor).value
+        p = declarer(node)
 
         scene_name = str(p("scene", "double_room"))
         robot_name = str(p("robot", ""))

@@ -18,7 +18,6 @@ bag is closed properly in every case.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ from typing import Callable, Iterable
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
+from vistamp_ros.ros.bags.common import cli_node, parse_with_ros_args
 from vistamp_ros.ros.bags.types import TypeNotFound, ensure_type, import_msg_class, make_typestore
 
 _INFINITE = QosTime(2147483647, 4294967295)  # rosbag2's "infinite" duration
@@ -248,44 +248,27 @@ def main(argv=None) -> int:
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--qos-depth", type=int, default=100)
     parser.add_argument("--node-name", default="vistamp_record")
-    argv = list(sys.argv[1:] if argv is None else argv)
-    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    args = parser.parse_args(argv[:cut])
-    ros_args = argv[cut:]
+    args, ros_args = parse_with_ros_args(parser, argv)
     out = args.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
 
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    stop = {"flag": False}
-
-    def _on_signal(signum, _frame):
-        stop["flag"] = True
-
-    rclpy.init(args=[sys.argv[0], *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
-    node = rclpy.create_node(args.node_name)
     code = 0
-    try:
-        stats = record(
-            args.topics,
-            out,
-            node,
-            duration=args.duration,
-            max_messages=args.max_messages,
-            wait_timeout=args.wait_timeout,
-            storage=args.storage,
-            qos_depth=args.qos_depth,
-            should_stop=lambda: stop["flag"],
-        )
-        print(stats.summary(), flush=True)
-    except (RecordError, OSError) as exc:
-        node.get_logger().error(str(exc))
-        code = 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with cli_node(args.node_name, ros_args) as (node, should_stop):
+        try:
+            stats = record(
+                args.topics,
+                out,
+                node,
+                duration=args.duration,
+                max_messages=args.max_messages,
+                wait_timeout=args.wait_timeout,
+                storage=args.storage,
+                qos_depth=args.qos_depth,
+                should_stop=should_stop,
+            )
+            print(stats.summary(), flush=True)
+        except (RecordError, OSError) as exc:
+            node.get_logger().error(str(exc))
+            code = 1
     return code
 
 

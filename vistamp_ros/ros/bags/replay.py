@@ -17,7 +17,6 @@ and timestamp. Replay goes on in both cases; the summary at the end counts what 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -28,6 +27,7 @@ from rosbags.interfaces import MessageDefinitionFormat, QosDurability, QosReliab
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_types_from_msg
 
+from vistamp_ros.ros.bags.common import cli_node, parse_with_ros_args
 from vistamp_ros.ros.bags.types import TypeNotFound, ensure_type, import_msg_class, make_typestore
 
 MAX_WARNINGS_PER_TOPIC = 10
@@ -249,48 +249,31 @@ def main(argv=None) -> int:
     parser.add_argument("--qos-depth", type=int, default=100, help="keep-last depth of the publishers")
     parser.add_argument("--no-check", action="store_true", help="publish without deserialising each message first")
     parser.add_argument("--node-name", default="vistamp_replay")
-    argv = list(sys.argv[1:] if argv is None else argv)
-    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    args = parser.parse_args(argv[:cut])
-    ros_args = argv[cut:]
+    args, ros_args = parse_with_ros_args(parser, argv)
 
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    stop = {"flag": False}
-
-    def _on_signal(signum, _frame):
-        stop["flag"] = True
-
-    rclpy.init(args=[sys.argv[0], *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
-    node = rclpy.create_node(args.node_name)
     code = 0
-    try:
-        stats = replay(
-            args.bag,
-            node,
-            rate=args.rate,
-            topics=args.topics,
-            loop=args.loop,
-            delay=args.delay,
-            wait_for_subscribers=args.wait_for_subscribers,
-            qos_depth=args.qos_depth,
-            check=not args.no_check,
-            should_stop=lambda: stop["flag"],
-        )
-        if stats.interrupted:
-            node.get_logger().info("interrupted")
-    except (ReplayError, OSError) as exc:
-        node.get_logger().error(str(exc))
-        code = 1
-    except Exception as exc:  # noqa: BLE001 - e.g. a rosbags ReaderError on an unreadable bag
-        node.get_logger().error(f"cannot replay {args.bag}: {type(exc).__name__}: {exc}")
-        code = 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with cli_node(args.node_name, ros_args) as (node, should_stop):
+        try:
+            stats = replay(
+                args.bag,
+                node,
+                rate=args.rate,
+                topics=args.topics,
+                loop=args.loop,
+                delay=args.delay,
+                wait_for_subscribers=args.wait_for_subscribers,
+                qos_depth=args.qos_depth,
+                check=not args.no_check,
+                should_stop=should_stop,
+            )
+            if stats.interrupted:
+                node.get_logger().info("interrupted")
+        except (ReplayError, OSError) as exc:
+            node.get_logger().error(str(exc))
+            code = 1
+        except Exception as exc:  # noqa: BLE001 - e.g. a rosbags ReaderError on an unreadable bag
+            node.get_logger().error(f"cannot replay {args.bag}: {type(exc).__name__}: {exc}")
+            code = 1
     return code
 
 
