@@ -144,3 +144,30 @@ def test_roadmap_persists_and_later_queries_reuse_it(tmp_path):
     assert reloaded.roadmap("fov_prm").n_nodes == session.roadmap("fov_prm").n_nodes
     reloaded.vi_tree()
     assert any(e.startswith("loaded VI-tree") for e in reloaded.events), reloaded.events
+
+
+@pytest.fixture(scope="module", params=["double_room", "ur5_cell"])
+def paper_scene(request):
+    from vistamp_ros.planning.vir import VIRPlannerOptions
+    from vistamp_ros.planning.vir_clusters import VIROptions
+
+    scene = load_scene(request.param)
+    robot = load_robot(scene.default_robot)
+    options = SessionOptions(vi_tree=FAST_TREE, vir=VIRPlannerOptions(clusters=VIROptions(n_samples=3000)))
+    return PlanningSession(robot, scene, options=options)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_every_planner_solves_a_short_query_in_the_paper_scenes(paper_scene, planner):
+    """double_room: a target 1.6 m along the corridor start beam, shifted sideways (a short motion brings it into
+    the beam). ur5_cell: a small ball standing on the middle of the table, seen with the cell's 10 deg beam."""
+    if paper_scene.robot.n_base:
+        target, start = _ahead_target(paper_scene, 1.6, lateral=0.35, radius=0.08)
+    else:
+        table = paper_scene.scene.target_regions["table"]
+        centre = 0.5 * (table.lo + table.hi)
+        centre[2] = table.lo[2] + 0.04
+        target, start = Sphere(centre, 0.04), paper_scene.scene.start_states["home"].q
+    result = paper_scene.plan(start, target, planner, time_limit=40.0, seed=5)
+    _assert_verified(paper_scene, result, target, start)
