@@ -143,20 +143,32 @@ def _chessboard_clearance(cell_start, dims):
 
 
 @njit(cache=True, inline="always")
+def _query_window(px, py, pz, ex, ey, ez, origin, inv, dims, cell_clear):
+    """Cells overlapped by the AABB centre (px, py, pz) +- (ex, ey, ez): (i0, i1, j0, j1, l0, l1, empty).
+
+    ``empty`` is True when the centre's cell is farther (in cells) from every occupied cell than the window
+    reaches, so the query cannot touch anything and the caller returns at once.
+    """
+    i0, i1 = _cell(px - ex, origin[0], inv, dims[0]), _cell(px + ex, origin[0], inv, dims[0])
+    j0, j1 = _cell(py - ey, origin[1], inv, dims[1]), _cell(py + ey, origin[1], inv, dims[1])
+    l0, l1 = _cell(pz - ez, origin[2], inv, dims[2]), _cell(pz + ez, origin[2], inv, dims[2])
+    ic = _cell(px, origin[0], inv, dims[0])
+    jc = _cell(py, origin[1], inv, dims[1])
+    lc = _cell(pz, origin[2], inv, dims[2])
+    span = max(ic - i0, i1 - ic, jc - j0, j1 - jc, lc - l0, l1 - lc)
+    empty = cell_clear[(ic * dims[1] + jc) * dims[2] + lc] > span
+    return i0, i1, j0, j1, l0, l1, empty
+
+
+@njit(cache=True, inline="always")
 def sphere_hits_grid(cx, cy, cz, r, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv, dims, cell_start, cell_items,
                      cell_clear):
     """True iff the ball touches an obstacle of the grid (early exit)."""
     nb = box_lo.shape[0]
     ns = sph.shape[0]
     pad = r + 1e-9  # a hair more than r: rounding can never drop a cell holding a touching object
-    i0, i1 = _cell(cx - pad, origin[0], inv, dims[0]), _cell(cx + pad, origin[0], inv, dims[0])
-    j0, j1 = _cell(cy - pad, origin[1], inv, dims[1]), _cell(cy + pad, origin[1], inv, dims[1])
-    l0, l1 = _cell(cz - pad, origin[2], inv, dims[2]), _cell(cz + pad, origin[2], inv, dims[2])
-    ic = _cell(cx, origin[0], inv, dims[0])
-    jc = _cell(cy, origin[1], inv, dims[1])
-    lc = _cell(cz, origin[2], inv, dims[2])
-    span = max(ic - i0, i1 - ic, jc - j0, j1 - jc, lc - l0, l1 - lc)
-    if cell_clear[(ic * dims[1] + jc) * dims[2] + lc] > span:
+    i0, i1, j0, j1, l0, l1, empty = _query_window(cx, cy, cz, pad, pad, pad, origin, inv, dims, cell_clear)
+    if empty:
         return False
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
@@ -185,14 +197,9 @@ def obb_hits_grid(b, R, h, box_lo, box_hi, box_c, box_h, sph, tris, origin, inv,
     ext = np.empty(3)
     for a in range(3):
         ext[a] = abs(R[a, 0]) * h[0] + abs(R[a, 1]) * h[1] + abs(R[a, 2]) * h[2] + 1e-9
-    i0, i1 = _cell(b[0] - ext[0], origin[0], inv, dims[0]), _cell(b[0] + ext[0], origin[0], inv, dims[0])
-    j0, j1 = _cell(b[1] - ext[1], origin[1], inv, dims[1]), _cell(b[1] + ext[1], origin[1], inv, dims[1])
-    l0, l1 = _cell(b[2] - ext[2], origin[2], inv, dims[2]), _cell(b[2] + ext[2], origin[2], inv, dims[2])
-    ic = _cell(b[0], origin[0], inv, dims[0])
-    jc = _cell(b[1], origin[1], inv, dims[1])
-    lc = _cell(b[2], origin[2], inv, dims[2])
-    span = max(ic - i0, i1 - ic, jc - j0, j1 - jc, lc - l0, l1 - lc)
-    if cell_clear[(ic * dims[1] + jc) * dims[2] + lc] > span:
+    i0, i1, j0, j1, l0, l1, empty = _query_window(b[0], b[1], b[2], ext[0], ext[1], ext[2], origin, inv, dims,
+                                                   cell_clear)
+    if empty:
         return False
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
