@@ -13,12 +13,18 @@ arm:
     elbow_joint: [-3.141592653589793, 3.141592653589793]
   velocity_limit: 3.15       # rad/s, every joint (UR5 datasheet 180 deg/s)
   acceleration_limit: 3.14   # rad/s^2 (180 deg/s^2; UR publishes none)
+  # Retract pose: UR home (upper arm up, forearm level, wrist down). Goals retract to it (planning/context.py).
+  stow_pose: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 
 base:
   type: fixed
-  # World pose of the arm's root_link. The default puts it at the world origin, standing upright on the mounting
-  # surface z = 0 (note: the base_link collision mesh reaches 3 mm below its frame, into that surface).
-  mount: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  # World pose of the arm's root_link: the cell's stationary platform (ur5_cell.yaml, box `platform`) puts the
+  # mount 0.75 m above the floor, level with the table top, 0.3 m behind the world origin. The paper's arm stood on
+  # its (stationary) mobile base beside the table. A floor-level mount cannot light the 10 deg cell targets: with
+  # it only 3 of 20 benchmark pairs have any state that sees >= 77 % of the ball, against 18 of 20 with this mount
+  # (10,000 candidate apex positions per pair; see docs/results/README.md). The base_link mesh reaches 3 mm below
+  # its frame.
+  mount: {xyz: [-0.3, 0.0, 0.75], rpy: [0.0, 0.0, 0.0]}
 
 flashlight:
   radius: 0.025

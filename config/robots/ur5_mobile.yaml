@@ -19,6 +19,9 @@ arm:
   # for all. UR publishes no acceleration limit; 180 deg/s^2 (3.14 rad/s^2) is the usual time-parameterisation value.
   velocity_limit: 3.15
   acceleration_limit: 3.14
+  # Travel / retract pose: arm folded over the base (upper arm up, forearm level, wrist_2 = pi/2), every link
+  # inside the base's footprint. Base motions are sampled with it and goals retract to it (planning/context.py).
+  stow_pose: [0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0]
 
 base:
   type: planar           # world -> prismatic base_x (world x) -> prismatic base_y (world y) -> revolute base_yaw (z)

@@ -1,21 +1,23 @@
 # The paper's physical cell (Sec. V-B): a fixed UR5 beside a table carrying a three-tiered shelf built of
-# nested open boxes. World z = 0 is the robot mount (the floor is not modelled; see the workspace comment).
+# nested open boxes. World z = 0 is the floor.
 #
-# * robot base at the origin; the table is in front of it (+x), its near edge 0.35 m from the base axis.
+# * the arm stands on a stationary platform (the paper's arm sat on its mobile base, kept still): its mount
+#   (ur5_fixed.yaml) is at (-0.3, 0, 0.75), level with the table top; the platform box stops 8 cm below the
+#   mount plane, because the fast checker's sphere cover of base_link reaches 7 cm below it (the real mesh only
+#   3 mm; the 8 cm stand for the adapter plate).
+# * the table is in front of it (+x), its near edge 0.65 m from the arm's base axis.
 # * table: x in [0.35, 1.15], y in [-0.6, 0.6], 4 cm top plate with its top at z = 0.75, 5 cm square legs.
 # * shelf on the far half of the table (x in [0.75, 1.15]): three open-front (-x), bottomless boxes of 2 cm
 #   boards nested inside each other, all standing on the table top: inner 0.3 m high, middle 0.6 m, outer 0.9 m.
 #   Tiers: table top inside the inner box (z 0.75), inner box's top (1.05), middle box's top (1.35).
 # * target regions: where object centres go (0.15 m slabs above each surface, 1 cm in from the boards).
 name: ur5_cell
-description: Fixed UR5 beside a table with a three-tiered nested-box shelf (paper's physical experiment).
-# The workspace bottom is 5 cm below the mount plane: the fast checker's sphere cover of the fixed UR5's
-# shoulder_link reaches 1.7 cm below z = 0 in every configuration, so a bottom at z = 0 would make every state
-# invalid there (the real meshes stay above z = 0; the real floor is lower still: the arm stands on a base).
-workspace: {lo: [-1.0, -1.5, -0.05], hi: [2.0, 1.5, 2.0]}
+description: Fixed UR5 on a platform beside a table with a three-tiered nested-box shelf (paper's physical experiment).
+workspace: {lo: [-1.0, -1.5, 0.0], hi: [2.0, 1.5, 2.5]}
 default_robot: ur5_fixed
 
 boxes:
+  - {name: platform, lo: [-0.6, -0.3, 0.0], hi: [0.0, 0.3, 0.67]}
   - {name: table_top, lo: [0.35, -0.6, 0.71], hi: [1.15, 0.6, 0.75]}
   - {name: table_leg_1, lo: [0.37, -0.58, 0.0], hi: [0.42, -0.53, 0.71]}
   - {name: table_leg_2, lo: [0.37, 0.53, 0.0], hi: [0.42, 0.58, 0.71]}
@@ -35,6 +37,6 @@ target_regions:
   - {name: shelf_3, group: shelf_3, lo: [0.76, -0.47, 1.35], hi: [1.12, 0.47, 1.5]}    # on the middle box
 
 start_states:
-  # UR home (upper arm up, forearm level towards the table under its plate, wrist down): the links stay within
-  # x in [-0.08, 0.53], |y| <= 0.21, z <= 0.58; the table plate is at z >= 0.71, the legs at |y| >= 0.53.
+  # UR home (upper arm up, forearm level towards the table, wrist down): relative to the mount the links stay
+  # within x in [-0.08, 0.53], |y| <= 0.21, z in [-0.02, 0.58], i.e. x <= 0.23 here, short of the table's 0.35.
   - {name: home, robot: ur5_fixed, q: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]}

@@ -181,3 +181,15 @@ def test_roadmap_key_depends_on_scene_robot_and_extra(tmp_path):
     rm.save(tmp_path / "rm.npz")
     with pytest.raises(CorruptCacheError):  # a roadmap is not a VI-tree
         load_vi_tree(tmp_path / "rm.npz", k)
+
+
+def test_shortest_path_respects_the_allowed_mask():
+    rm = Roadmap(2, np.ones(2))
+    ids = rm.add_nodes(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]]))
+    for i, j in ((0, 1), (1, 2), (0, 3), (3, 2)):
+        rm.add_edge(int(ids[i]), int(ids[j]))
+    path, cost = rm.shortest_path(0, [2])
+    assert path == [0, 1, 2] and cost == pytest.approx(2.0)
+    path, cost = rm.shortest_path(0, [2], allowed=np.array([True, False, True, True]))
+    assert path == [0, 3, 2] and cost == pytest.approx(2.0 * np.sqrt(2.0))
+    assert rm.shortest_path(0, [2], allowed=np.array([True, False, True, False])) is None

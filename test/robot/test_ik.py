@@ -62,7 +62,10 @@ def test_ik_flashlight_puts_apex_and_axis(name, rng):
     robot = load_robot(name)
     cases = [([1.0, 0.5, 1.0], [1.0, 0.0, -0.5]), ([-2.0, 1.0, 0.3], [0.0, 0.0, -1.0]), ([0.3, -3.0, 1.4], [0.0, -1.0, 0.2])]
     if robot.n_base == 0:
-        cases = [([0.5, 0.2, 0.3], [0.0, 0.0, -1.0]), ([0.3, -0.4, 0.6], [1.0, 0.0, 0.0]), ([-0.4, 0.1, 0.5], [-0.3, 0.5, 0.2])]
+        mount = np.asarray(robot.mount)[:3, 3]  # apexes relative to the arm's mount
+        cases = [((mount + p).tolist(), x) for p, x in
+                 (([0.5, 0.2, 0.3], [0.0, 0.0, -1.0]), ([0.3, -0.4, 0.6], [1.0, 0.0, 0.0]),
+                  ([-0.4, 0.1, 0.5], [-0.3, 0.5, 0.2]))]
     for apex, axis in cases:
         S = ik.ik_flashlight(robot, apex, axis, rng)
         assert S.shape[1] == robot.dof and len(S) > 0, (apex, axis)

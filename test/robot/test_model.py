@@ -115,6 +115,9 @@ BAD = [
     (("joint_weights", "wrist_3_joint"), KeyError, r"joint_weights: missing weights for \['wrist_3_joint'\]"),
     (("collision", "spheres", "forearm_link"), 0, r"collision\.spheres\.forearm_link: expected a positive integer"),
     (("arm", "collision_links"), ["base_link", "tool9_link"], r"collision\.spheres\.tool9_link: missing required entry"),
+    (("arm", "stow_pose"), [0.0, 1.0], r"arm\.stow_pose: expected 6 joint angles, got 2"),
+    (("arm", "stow_pose"), [0.0, "up", 0.0, 0.0, 0.0, 0.0], r"arm\.stow_pose: expected a list of finite joint angles"),
+    (("arm", "stow_pose"), [0.0, 0.0, 4.0, 0.0, 0.0, 0.0], r"arm\.stow_pose: .* is outside the joint limits"),
 ]
 
 

@@ -234,10 +234,17 @@ def test_cell_regions_stand_on_surfaces(cell, name, z, below):
 def test_cell_home_clear_of_table(cell):
     st = cell.start_states["home"]
     assert st.robot == "ur5_fixed" and st.q.shape == (6,)
-    # UR home: upper arm vertical, forearm level at z ~ 0.51, wrist hanging: all within 0.6 m of the base
-    # horizontally and below 0.7 m, where the scene is empty (the table plate starts at z = 0.71)
-    assert boxes_overlapping(cell, [-0.6, -0.5, 0.0], [0.6, 0.5, 0.7]) == []
-    assert boxes_overlapping(cell, [-0.3, -0.3, 0.0], [0.3, 0.3, 2.0]) == []
+    # UR home: upper arm vertical, forearm level, wrist hanging; relative to the mount (-0.3, 0, 0.75) the links
+    # stay within x in [-0.08, 0.53], |y| <= 0.21, z in [-0.02, 0.58]: that box holds nothing but the mount plane
+    assert boxes_overlapping(cell, [-0.38, -0.21, 0.73], [0.23, 0.21, 1.33]) == []
+    platform = box(cell, "platform")  # the arm's stand stops 8 cm below the mount (the base_link sphere cover)
+    assert platform[1, 2] == pytest.approx(0.67) and platform[0, 2] == 0.0
+    from vistamp_ros.collision.exact import ExactChecker
+    from vistamp_ros.collision.fast import FastChecker
+    from vistamp_ros.robot import load_robot
+
+    robot = load_robot("ur5_fixed")
+    assert FastChecker(robot, cell).state_valid(st.q) and ExactChecker(robot, cell).state_valid(st.q)
 
 
 # -------------------------------------------------------------------------------------------------- tiny

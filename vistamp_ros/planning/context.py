@@ -73,7 +73,12 @@ class PlanningContext:
         self.alpha_samples = ball_samples(ALPHA_TEST_POINTS, np.random.default_rng(20240611))
         self.counters = Counters()
         self.trusted_start: np.ndarray | None = None
+        # Per query: the (lower, upper) window IK goals' arm angles are wrapped into (None: the joint limits); the
+        # session narrows it to the limits shifted by the start's winding offset.
+        self.arm_window: tuple[np.ndarray, np.ndarray] | None = None
+        # Travel pose of the arm (robot yaml arm.stow_pose); without one, the session uses the start's arm joints.
         self.stow_arm: np.ndarray | None = None
+        self.set_stow_arm(None)
         self.stow_fraction = 0.25
         self.exact = None
         self.lower = np.asarray(robot.lower, dtype=np.float64)
@@ -91,8 +96,8 @@ class PlanningContext:
     # ----- C-space -----------------------------------------------------------------------------------------------
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """Uniform samples of the sampling box; for a mobile robot a share ``stow_fraction`` of them keeps the arm
-        at the stow pose (the start's arm joints), so base motions through doors and passages are sampled in the
-        3-D base space instead of the 9-D one. Every planner gets the same sampler."""
+        at the stow pose (the robot's travel pose, else the start's arm joints), so base motions through doors and
+        passages are sampled in the 3-D base space instead of the 9-D one. Every planner gets the same sampler."""
         q = rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
         if self.stow_arm is not None and self.stow_fraction > 0:
             stow = rng.random(n) < self.stow_fraction
@@ -100,11 +105,28 @@ class PlanningContext:
         return q
 
     def set_stow_arm(self, q: np.ndarray | None) -> None:
-        """Arm joints used by the stow share of the samples (None: plain uniform sampling)."""
-        if q is None or not self.robot.n_base:
+        """Arm joints of the stow share of the samples: the robot's ``stow_arm`` when it has one, else those of
+        ``q`` (None: plain uniform sampling). Fixed robots sample uniformly."""
+        if not self.robot.n_base:
+            self.stow_arm = None
+        elif getattr(self.robot, "stow_arm", None) is not None:
+            self.stow_arm = np.array(self.robot.stow_arm, dtype=np.float64)
+        elif q is None:
             self.stow_arm = None
         else:
             self.stow_arm = np.array(q[self.robot.n_base:], dtype=np.float64)
+
+    def retracted(self, q: np.ndarray) -> np.ndarray | None:
+        """``q`` with the arm at the robot's stow pose (base kept), or None if the robot has no stow pose.
+
+        A goal that reaches through a window or into a bin is usually joined to the roadmap most easily by folding
+        the arm in place: the retracted state lies in the 3-D stow slice where base motions are sampled."""
+        stow = getattr(self.robot, "stow_arm", None)
+        if stow is None:
+            return None
+        r = np.array(q, dtype=np.float64)
+        r[self.robot.n_base:] = stow
+        return r
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return self.robot.distance(a, b)

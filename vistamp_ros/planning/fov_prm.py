@@ -32,7 +32,8 @@ class FOVPRMOptions:
 def vi_tree_goal_sampler(tree: VITree, options: FOVPRMOptions):
     cache: dict = {}
 
-    def sample(ctx: PlanningContext, target: Sphere, alpha: float, rng: np.random.Generator) -> np.ndarray:
+    def sample(ctx: PlanningContext, target: Sphere, alpha: float, rng: np.random.Generator,
+               base_ok=None) -> np.ndarray:
         key = (tuple(target.center), target.radius)
         if key not in cache:  # the VI-tree query depends only on the target: once per query
             cache.clear()
@@ -43,13 +44,13 @@ def vi_tree_goal_sampler(tree: VITree, options: FOVPRMOptions):
             z_range=(reach.z_min, reach.z_max), min_distance=target.radius / np.sin(ctx.fov.half_angle),
             result=cache[key])
         positions = positions[reach.contains(positions)] if len(positions) else positions
-        return lift_positions(ctx, positions, target, alpha, rng, options.lift)
+        return lift_positions(ctx, positions, target, alpha, rng, options.lift, base_ok)
 
     return sample
 
 
 def plan_fov_prm(ctx: PlanningContext, roadmap: Roadmap, tree: VITree, start: np.ndarray, target: Sphere,
                  alpha: float, rng: np.random.Generator, deadline: float,
-                 options: FOVPRMOptions = FOVPRMOptions()) -> SearchOutcome:
+                 options: FOVPRMOptions = FOVPRMOptions(), node_ok=None) -> SearchOutcome:
     return search_roadmap(ctx, roadmap, start, target, alpha, rng, deadline, options.roadmap,
-                          vi_tree_goal_sampler(tree, options))
+                          vi_tree_goal_sampler(tree, options), node_ok)

@@ -24,7 +24,8 @@ class LiftOptions:
 
 
 def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, alpha: float,
-                   rng: np.random.Generator, options: LiftOptions = LiftOptions()) -> np.ndarray:
+                   rng: np.random.Generator, options: LiftOptions = LiftOptions(), base_ok=None) -> np.ndarray:
+    """Goal states lifted from ``positions``; ``base_ok`` (mobile robot) masks the base placements IK may use."""
     goals = []
     for p in positions:
         direction = target.center - p
@@ -33,7 +34,8 @@ def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, 
             continue
         ctx.counters.ik_calls += 1
         sols = ik_flashlight(ctx.robot, p, direction / norm, rng, n_base_samples=options.n_base_samples,
-                             n_roll=options.n_roll, variants="one")
+                             n_roll=options.n_roll, variants="one", base_filter=base_ok,
+                             arm_limits=ctx.arm_window)
         if len(sols) == 0:
             continue
         sols = sols[rng.permutation(len(sols))]

@@ -24,5 +24,5 @@ class PRMOptions:
 
 
 def plan_prm(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, target: Sphere, alpha: float,
-             rng: np.random.Generator, deadline: float, options: PRMOptions = PRMOptions()) -> SearchOutcome:
-    return search_roadmap(ctx, roadmap, start, target, alpha, rng, deadline, options.roadmap, None)
+             rng: np.random.Generator, deadline: float, options: PRMOptions = PRMOptions(), node_ok=None) -> SearchOutcome:
+    return search_roadmap(ctx, roadmap, start, target, alpha, rng, deadline, options.roadmap, None, node_ok)

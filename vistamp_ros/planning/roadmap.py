@@ -327,8 +327,9 @@ class Roadmap:
             self._csr = (indptr, dst[order].astype(np.int64), ww[order].astype(np.float64))
         return self._csr
 
-    def shortest_path(self, start: int, goals) -> tuple[list[int], float] | None:
-        """Dijkstra from ``start`` to the nearest (by path cost) of ``goals``: (node ids start..goal, cost) or None."""
+    def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None) -> tuple[list[int], float] | None:
+        """Dijkstra from ``start`` to the nearest (by path cost) of ``goals``: (node ids start..goal, cost) or None.
+        ``allowed`` (n,) bool: the path may only pass through these nodes (the others cost infinity)."""
         goals = np.atleast_1d(np.asarray(goals, dtype=np.int64))
         start = int(start)
         is_goal = np.zeros(self._n, dtype=np.bool_)
@@ -338,6 +339,8 @@ class Roadmap:
             return None
         is_goal[goals] = True
         indptr, indices, weights = self._get_csr()
+        if allowed is not None:
+            weights = np.where(np.asarray(allowed, dtype=bool)[indices], weights, np.inf)
         dist, pred, reached = _dijkstra(indptr, indices, weights, self._n, start, is_goal, True)
         if reached < 0:
             return None

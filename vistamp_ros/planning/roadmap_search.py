@@ -9,6 +9,17 @@ All three keep one aggregated roadmap G across queries and answer a query (s, P_
    connecting s, and ask the planner's *goal sampler* for new goal states, connected like any other node;
 4. return the shortest path from s to the goals (Dijkstra).
 
+Two additions for robots with a stow pose (robot yaml ``arm.stow_pose``), both shared by all three planners:
+
+* *retraction*: the start and every goal are also joined to their retracted twin (same base, arm folded), which lies
+  in the 3-D stow slice where a quarter of the samples are drawn. Goals cluster in C-space (their k nearest are
+  mostly other goals), so k-nearest connection alone tends to build an island of goals; folding the arm in place
+  is the edge a mobile manipulator's goal usually has to the rest of the roadmap;
+* *reachable bases*: a mobile robot's goal sampler only keeps base placements near the bases of nodes already in
+  the start's component (a grid of ``footprint_cell`` cells, dilated by one). A goal whose base stands where the
+  start's component never reached (e.g. inside a room without a door) cannot be connected, however many are found.
+  The footprint grows with the roadmap, so the restriction loosens over the iterations.
+
 The planners differ only in the goal sampler: FOV-PRM lifts VI-tree positions by IK, VIR lifts positions from its
 linked clusters, and the PRM baseline has none: it checks the FOV of every new batch node instead.
 """
@@ -24,12 +35,14 @@ import numpy as np
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
 from vistamp_ros.planning.outcome import SearchOutcome
+from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.status import Status
 from vistamp_ros.visibility.fov import sees_many, visible_fraction_exact
 from vistamp_ros.geometry.primitives import Cone
 
-GoalSampler = Callable[[PlanningContext, Sphere, float, np.random.Generator], np.ndarray]
+# (ctx, target, alpha, rng, base_ok) -> goal states; base_ok masks (m, 3) base placements (None: any base).
+GoalSampler = Callable[[PlanningContext, Sphere, float, np.random.Generator, Callable | None], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,11 @@ class RoadmapOptions:
     max_edge_length: float = 3.0  # in the robot's weighted metric; longer candidate edges are skipped
     check_batch_fovs: bool = False  # PRM baseline: every new node's FOV is checked as it is added
     max_goal_candidates: int = 400  # stored FOVs fully tested per scan (nearest in C-space first)
+    retract_goals: bool = True  # join the start and goals to their arm-folded twins (robots with a stow pose)
+    retract_rrt_nodes: int = 300  # node budget of the arm-only RRT-Connect retraction (start; a few goals)
+    retract_rrt_goals: int = 2  # goals per iteration that may use it when no chain is free
+    retract_per_iteration: int = 10  # nodes of the start's component retracted per iteration while it is cut off
+    footprint_cell: float = 0.25  # m; grid of the start component's base positions that goal bases must lie in
 
 
 def connect_nodes(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, options: RoadmapOptions) -> int:
@@ -63,6 +81,92 @@ def connect_nodes(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, optio
                 added += 1
                 node_edges += 1
     return added
+
+
+def connect_retracted(ctx: PlanningContext, roadmap: Roadmap, ids, options: RoadmapOptions,
+                      rng: np.random.Generator | None = None) -> int:
+    """Join each node of ``ids`` to its retracted twin (see ``retract``): a free chain, else (with ``rng``) a
+    bounded arm-only RRT-Connect. The twin is added (connected to its k nearest) unless already in the roadmap,
+    and so are the via states. Returns the number of nodes joined this way."""
+    if not options.retract_goals:
+        return 0
+    joined = 0
+    for i in np.atleast_1d(np.asarray(ids, dtype=np.int64)):
+        q = roadmap.nodes[i].copy()
+        r = ctx.retracted(q)
+        if r is None or np.array_equal(r, q) or not ctx.valid(r):
+            continue
+        j = _node_at(ctx, roadmap, r, options)
+        if roadmap.connected(int(i), j):
+            continue
+        chain = first_free_chain(ctx, q)
+        if chain is None and rng is not None:
+            chain = arm_connect(ctx, q, r, rng, options.retract_rrt_nodes)
+        if chain is None:
+            continue
+        prev = int(i)
+        for k, v in enumerate(chain):
+            nxt = j if k == len(chain) - 1 else int(add_states(ctx, roadmap, np.asarray(v)[None])[0])
+            roadmap.add_edge(prev, nxt, float(roadmap.distance(roadmap.nodes[prev][None], v)[0]))
+            prev = nxt
+        joined += 1
+    return joined
+
+
+def join_stow_slice(ctx: PlanningContext, roadmap: Roadmap, s: int, tried: set[int],
+                    options: RoadmapOptions) -> None:
+    """If the start's component holds no stow-slice node, try the retraction chains of up to
+    ``retract_per_iteration`` of its other nodes (nearest to the start first, each node once per query): a start
+    whose own arm cannot fold in place often reaches, through its roadmap neighbours, a state that can."""
+    stow = ctx.retracted(roadmap.nodes[s])
+    if stow is None or not options.retract_goals:
+        return
+    nb = ctx.robot.n_base
+    labels = roadmap.component_labels()
+    members = np.flatnonzero(labels == labels[s])
+    if np.any(np.all(roadmap.nodes[members, nb:] == stow[nb:], axis=1)):
+        return
+    members = members[np.argsort(roadmap.distance(roadmap.nodes[members], roadmap.nodes[s]), kind="stable")]
+    fresh = [int(i) for i in members if int(i) not in tried][: options.retract_per_iteration]
+    tried.update(fresh)
+    connect_retracted(ctx, roadmap, fresh, options)
+
+
+def _node_at(ctx: PlanningContext, roadmap: Roadmap, q: np.ndarray, options: RoadmapOptions) -> int:
+    """The id of the node equal to ``q``, added (and connected to its k nearest) if there is none."""
+    if roadmap.n_nodes:
+        nbr, dist = roadmap.nearest(q[None], 1)
+        if dist[0, 0] < 1e-9:
+            return int(nbr[0, 0])
+    j = int(add_states(ctx, roadmap, q[None])[0])
+    connect_nodes(ctx, roadmap, np.array([j]), options)
+    return j
+
+
+def reachable_bases(ctx: PlanningContext, roadmap: Roadmap, s: int, cell: float) -> Callable | None:
+    """A mask over (m, 3) base placements: True where (x, y) lies in (or next to) a grid cell holding the base of
+    a node in the start's component. None for a fixed robot."""
+    if not ctx.robot.n_base:
+        return None
+    labels = roadmap.component_labels()
+    xy = roadmap.nodes[labels == labels[s], :2]
+    lo, hi = ctx.sample_lower[:2], ctx.sample_upper[:2]
+    shape = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64) + 1)
+    idx = np.clip(np.floor((xy - lo) / cell).astype(np.int64), 0, shape - 1)
+    grid = np.zeros(shape + 2, dtype=bool)  # one cell of padding each side, for the dilation
+    grid[idx[:, 0] + 1, idx[:, 1] + 1] = True
+    dilated = grid.copy()
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            dilated[1:-1, 1:-1] |= grid[1 + dx:shape[0] + 1 + dx, 1 + dy:shape[1] + 1 + dy]
+
+    def base_ok(bases: np.ndarray) -> np.ndarray:
+        cells = np.floor((np.asarray(bases)[:, :2] - lo) / cell).astype(np.int64)
+        inside = np.all((cells >= -1) & (cells <= shape), axis=1)
+        cells = np.clip(cells, -1, shape) + 1
+        return inside & dilated[cells[:, 0], cells[:, 1]]
+
+    return base_ok
 
 
 def add_states(ctx: PlanningContext, roadmap: Roadmap, states: np.ndarray) -> np.ndarray:
@@ -92,32 +196,61 @@ def goals_among(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target:
     return np.asarray(out, dtype=np.int64)
 
 
+def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sphere, alpha: float,
+                     options: RoadmapOptions, chunk: int = 256) -> list[int]:
+    """Goals among the FOVs stored at the nodes (step 2). The nodes of the start's component are tested first,
+    nearest to the start first, in chunks, until one sees the target (one connected goal answers the query); if
+    none does, up to ``max_goal_candidates`` nodes of other components are tested (goals to connect later). The
+    cheap cone filter runs over all nodes at once; occlusion and the exact test only on its survivors."""
+    n = roadmap.n_nodes
+    if n == 0:
+        return []
+    labels = roadmap.component_labels()
+    in_beam = ctx.candidates_in_beam(roadmap.apex[:n], roadmap.axis[:n], target, alpha)
+    dist = roadmap.distance(roadmap.nodes, roadmap.nodes[s])
+    same = labels == labels[s]
+    for group, limit in ((same, n), (~same, options.max_goal_candidates)):
+        ids = np.flatnonzero(in_beam & group)
+        ids = ids[np.argsort(dist[ids], kind="stable")][:limit]
+        for lo in range(0, len(ids), chunk):
+            found = goals_among(ctx, roadmap, ids[lo:lo + chunk], target, alpha, chunk)
+            if len(found):
+                return [int(g) for g in found]
+    return []
+
+
 def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, target: Sphere, alpha: float,
                    rng: np.random.Generator, deadline: float, options: RoadmapOptions,
-                   goal_sampler: GoalSampler | None) -> SearchOutcome:
-    """One query against the persistent roadmap (see the module docstring). The roadmap keeps what it learns."""
+                   goal_sampler: GoalSampler | None, node_ok: Callable | None = None) -> SearchOutcome:
+    """One query against the persistent roadmap (see the module docstring). The roadmap keeps what it learns.
+
+    ``node_ok`` (a mask over (m, dof) states, optional) restricts the returned path to the nodes it accepts: the
+    session passes the joint limits shifted by the start's winding offset."""
     counters = ctx.counters
     n_before, m_before = roadmap.n_nodes, roadmap.n_edges
     t0 = time.perf_counter()
     s = int(add_states(ctx, roadmap, start[None])[0])
     connect_nodes(ctx, roadmap, np.array([s]), options)
+    connect_retracted(ctx, roadmap, [s], options, rng)
     counters.add_time("connect_start", time.perf_counter() - t0)
 
     t1 = time.perf_counter()
-    # Scan stored FOVs, nodes connected to s first, then nearest in C-space.
-    ids = np.arange(roadmap.n_nodes, dtype=np.int64)
-    labels = roadmap.component_labels()
-    order = np.lexsort((roadmap.distance(roadmap.nodes, start), labels != labels[s]))
-    goals = list(goals_among(ctx, roadmap, ids[order], target, alpha, options.max_goal_candidates))
+    goals = _accepted(roadmap, scan_stored_fovs(ctx, roadmap, s, target, alpha, options), node_ok)
+    if not _connected_to_any(roadmap, s, goals):
+        connect_retracted(ctx, roadmap, goals, options)
     counters.add_time("scan", time.perf_counter() - t1)
 
     iterations = 0
-    while not _connected_to_any(roadmap, s, goals):
+    retract_tried: set[int] = {s}
+    while (found := _path_to_goals(roadmap, s, goals, node_ok)) is None:
         if time.perf_counter() >= deadline:
+            start_joined, goals_joined = _stow_joined(ctx, roadmap, s, goals)
             return SearchOutcome.timed_out(
                 f"no roadmap path from the start to a state that sees the target in time "
-                f"({len(goals)} goal states found, roadmap {roadmap.n_nodes} nodes)",
-                **_stats(roadmap, n_before, m_before, iterations, len(goals)))
+                f"({len(goals)} goal states found, {goals_joined} of them joined to the stow slice, the start "
+                f"{'joined' if start_joined else 'not joined'}; roadmap {roadmap.n_nodes} nodes)",
+                **_stats(roadmap, n_before, m_before, iterations, len(goals)), start_joined=int(start_joined),
+                goals_joined=goals_joined)
         iterations += 1
         tg = time.perf_counter()
         batch = ctx.sample(rng, options.n_batch)
@@ -126,24 +259,54 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
         connect_nodes(ctx, roadmap, new_ids, options)
         if len(roadmap.neighbors(s)[0]) == 0:
             connect_nodes(ctx, roadmap, np.array([s]), options)
+        join_stow_slice(ctx, roadmap, s, retract_tried, options)
         if options.check_batch_fovs:
-            goals.extend(goals_among(ctx, roadmap, new_ids, target, alpha, len(new_ids)))
+            batch_goals = goals_among(ctx, roadmap, new_ids, target, alpha, len(new_ids))
+            connect_retracted(ctx, roadmap, batch_goals, options)
+            goals.extend(_accepted(roadmap, batch_goals, node_ok))
         counters.add_time("grow", time.perf_counter() - tg)
         if goal_sampler is not None:
             ts = time.perf_counter()
-            new_goals = goal_sampler(ctx, target, alpha, rng)
+            base_ok = reachable_bases(ctx, roadmap, s, options.footprint_cell)
+            new_goals = goal_sampler(ctx, target, alpha, rng, base_ok)
             if len(new_goals):
                 goal_ids = add_states(ctx, roadmap, new_goals)
                 connect_nodes(ctx, roadmap, goal_ids, options)
-                goals.extend(int(g) for g in goal_ids)
+                k = options.retract_rrt_goals
+                connect_retracted(ctx, roadmap, goal_ids[:k], options, rng)
+                connect_retracted(ctx, roadmap, goal_ids[k:], options)
+                goals.extend(_accepted(roadmap, goal_ids, node_ok))
             counters.add_time("goal_sampling", time.perf_counter() - ts)
-    found = roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64))
-    if found is None:  # cannot happen after the connectivity test, but never return a wrong success
-        return SearchOutcome(Status.PLANNING_FAILED, "internal: connected goal without a path")
     node_ids, _ = found
     counters.goals_found += len(goals)
     return SearchOutcome.found(roadmap.nodes[node_ids], **_stats(roadmap, n_before, m_before, iterations,
                                                                  len(goals)))
+
+
+def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int]) -> tuple[bool, int]:
+    """Failure diagnosis: is the start's component one holding stow-slice nodes, and how many goals' are?"""
+    stow = ctx.retracted(roadmap.nodes[s])
+    if stow is None:
+        return False, 0
+    labels = roadmap.component_labels()
+    nb = ctx.robot.n_base
+    slice_labels = set(labels[np.all(roadmap.nodes[:, nb:] == stow[nb:], axis=1)].tolist())
+    return labels[s] in slice_labels, int(sum(labels[g] in slice_labels for g in goals))
+
+
+def _accepted(roadmap: Roadmap, ids, node_ok: Callable | None) -> list[int]:
+    ids = np.asarray(ids, dtype=np.int64)
+    if node_ok is not None and len(ids):
+        ids = ids[node_ok(roadmap.nodes[ids])]
+    return [int(i) for i in ids]
+
+
+def _path_to_goals(roadmap: Roadmap, s: int, goals: list[int], node_ok: Callable | None):
+    """The shortest path from s to a goal through accepted nodes, or None (cheap union-find test first)."""
+    if not _connected_to_any(roadmap, s, goals):
+        return None
+    allowed = None if node_ok is None else node_ok(roadmap.nodes)
+    return roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64), allowed)
 
 
 def _connected_to_any(roadmap: Roadmap, s: int, goals: list[int]) -> bool:

@@ -173,13 +173,13 @@ class PlanningSession:
         rng = np.random.default_rng(seed)
         self.ctx.counters = type(self.ctx.counters)()
         self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)
-        self.ctx.set_stow_arm(start)
+        self.ctx.set_stow_arm(start)  # used only when the robot has no stow pose of its own
         # Keep a little of the budget for shortcutting and the exact verification.
         reserve = min(0.5, 0.1 * time_limit)
         t_search = t0 + build_time
         deadline = t_search + time_limit - reserve
         try:
-            outcome = self._search(planner, start, target, alpha, rng, deadline)
+            outcome = self._search_unwound(planner, start, target, alpha, rng, deadline)
         except Exception as exc:  # a bug must not take the node down; report it
             log.exception("planner %s failed", planner)
             return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}", dof)
@@ -191,7 +191,35 @@ class PlanningSession:
             return result
         return self._finish(outcome, problem, start, rng, t0, t_search + time_limit, stats)
 
-    def _search(self, planner: str, start, target, alpha, rng, deadline) -> SearchOutcome:
+    def _search_unwound(self, planner: str, start, target, alpha, rng, deadline) -> SearchOutcome:
+        """Search from the start's copy in the stow pose's winding (``RobotModel.winding_offset``) and shift the
+        path back. Roadmap planners only use nodes whose shifted copy is within the limits; if an RRT's shifted
+        path leaves them, it searches again from the start as it is."""
+        offset = self.robot.winding_offset(start)
+        if not np.any(offset):
+            return self._search(planner, start, target, alpha, rng, deadline)
+        unwound = start - offset
+        self.ctx.trust_start(None if self.ctx.fast.state_valid(unwound) else unwound, self.exact)
+        nb = self.robot.n_base
+        lo, hi = np.maximum(self.robot.lower, self.robot.lower - offset), np.minimum(self.robot.upper,
+                                                                                     self.robot.upper - offset)
+        self.ctx.arm_window = (lo[nb:], hi[nb:])
+        try:
+            outcome = self._search(planner, unwound, target, alpha, rng, deadline,
+                                   node_ok=lambda Q: self.robot.within_limits(np.asarray(Q) + offset))
+        finally:
+            self.ctx.arm_window = None
+        self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)
+        if outcome.status != Status.SUCCESS:
+            return outcome
+        shifted = np.asarray(outcome.path) + offset
+        if not np.all(self.robot.within_limits(shifted)):
+            return self._search(planner, start, target, alpha, rng, deadline)
+        outcome.path = shifted
+        outcome.stats["unwound_joints"] = int(np.count_nonzero(offset))
+        return outcome
+
+    def _search(self, planner: str, start, target, alpha, rng, deadline, node_ok=None) -> SearchOutcome:
         ctx, o = self.ctx, self.options
         if planner == "fov_rrt":
             return plan_fov_rrt(ctx, start, target, alpha, rng, deadline, o.fov_rrt)
@@ -199,11 +227,12 @@ class PlanningSession:
             return plan_rrt(ctx, start, target, alpha, rng, deadline, o.rrt)
         if planner == "fov_prm":
             tree = self.vi_tree()
-            return plan_fov_prm(ctx, self.roadmap("fov_prm"), tree, start, target, alpha, rng, deadline, o.fov_prm)
+            return plan_fov_prm(ctx, self.roadmap("fov_prm"), tree, start, target, alpha, rng, deadline, o.fov_prm,
+                                node_ok)
         if planner == "prm":
-            return plan_prm(ctx, self.roadmap("prm"), start, target, alpha, rng, deadline, o.prm)
+            return plan_prm(ctx, self.roadmap("prm"), start, target, alpha, rng, deadline, o.prm, node_ok)
         clusters = self.vir_clusters()
-        return plan_vir(ctx, self.roadmap("vir"), clusters, start, target, alpha, rng, deadline, o.vir)
+        return plan_vir(ctx, self.roadmap("vir"), clusters, start, target, alpha, rng, deadline, o.vir, node_ok)
 
     def _finish(self, outcome: SearchOutcome, problem: Problem, start, rng, t0: float, hard_deadline: float,
                 stats: dict) -> PlanResult:

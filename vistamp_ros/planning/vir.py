@@ -30,12 +30,13 @@ class VIRPlannerOptions:
 
 def plan_vir(ctx: PlanningContext, roadmap: Roadmap, clusters: VIRClusters, start: np.ndarray, target: Sphere,
              alpha: float, rng: np.random.Generator, deadline: float,
-             options: VIRPlannerOptions = VIRPlannerOptions()) -> SearchOutcome:
-    def goal_sampler(ctx: PlanningContext, target: Sphere, alpha: float, rng: np.random.Generator) -> np.ndarray:
+             options: VIRPlannerOptions = VIRPlannerOptions(), node_ok=None) -> SearchOutcome:
+    def goal_sampler(ctx: PlanningContext, target: Sphere, alpha: float, rng: np.random.Generator,
+                     base_ok=None) -> np.ndarray:
         positions = sample_goal_positions(clusters, target, options.n_goal_positions, rng, options.clusters,
                                           ctx.fov.range)
         if len(positions):
             positions = positions[ctx.reach().contains(positions)]
-        return lift_positions(ctx, positions, target, alpha, rng, options.lift)
+        return lift_positions(ctx, positions, target, alpha, rng, options.lift, base_ok)
 
-    return search_roadmap(ctx, roadmap, start, target, alpha, rng, deadline, options.roadmap, goal_sampler)
+    return search_roadmap(ctx, roadmap, start, target, alpha, rng, deadline, options.roadmap, goal_sampler, node_ok)

@@ -100,10 +100,11 @@ def _wrap_variants(sol, lower, upper, one):
     return out[:r]
 
 
-def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all") -> np.ndarray:
+def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all", arm_limits=None) -> np.ndarray:
     """All analytic UR5 solutions (k, 6) for tool0 at `T_armbase_tool0` (4,4, in the arm's base_link frame).
 
-    Solutions are wrapped into the arm joint limits (see module docstring for `variants`); k may be 0.
+    Solutions are wrapped into the arm joint limits, or into ``arm_limits`` = (lower, upper) (6,) if given (see
+    module docstring for `variants`); k may be 0.
     """
     if variants not in ("all", "one"):
         raise ValueError(f"variants must be 'all' or 'one', got {variants!r}")
@@ -112,7 +113,9 @@ def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all") -> np.ndar
     if not sols:
         return np.zeros((0, 6))
     nb = robot.n_base
-    return _wrap_variants(np.array(sols, dtype=np.float64), robot.lower[nb:], robot.upper[nb:], variants == "one")
+    lo, hi = (robot.lower[nb:], robot.upper[nb:]) if arm_limits is None else arm_limits
+    return _wrap_variants(np.array(sols, dtype=np.float64), np.asarray(lo, dtype=np.float64),
+                          np.asarray(hi, dtype=np.float64), variants == "one")
 
 
 def beam_rotations(axis: np.ndarray, rolls: np.ndarray) -> np.ndarray:
@@ -185,11 +188,14 @@ def ik_flashlight(
     n_base_samples: int = 32,
     n_roll: int = 8,
     variants: str = "all",
+    base_filter=None,
+    arm_limits=None,
 ) -> np.ndarray:
     """All in-limit joint states (k, dof) with the beam apex at `apex` looking along `axis` (not collision-checked).
 
     Rolls about the beam: n_roll evenly spaced angles with a random phase. Mobile robot: n_base_samples base
-    placements from `_sample_bases`. k may be 0.
+    placements from `_sample_bases`, kept where ``base_filter`` (a mask over (m, 3) bases, if given) allows.
+    ``arm_limits``: the window the arm angles are wrapped into (default: the joint limits). k may be 0.
     """
     apex = np.asarray(apex, dtype=np.float64).reshape(3)
     phase = rng.uniform(0.0, 2.0 * np.pi)
@@ -202,13 +208,15 @@ def ik_flashlight(
     if robot.n_base == 0:
         inv_mount = np.linalg.inv(robot.mount)
         for T in T_tool:
-            out.append(arm_ik(robot, inv_mount @ T, variants))
+            out.append(arm_ik(robot, inv_mount @ T, variants, arm_limits))
     else:
         bases = _sample_bases(robot, T_tool[0, :3, 3], rng, n_base_samples)
+        if base_filter is not None and len(bases):
+            bases = bases[base_filter(bases)]
         for b in bases:
             inv_armbase = np.linalg.inv(_base_pose(*b) @ robot.mount)
             for T in T_tool:
-                arm = arm_ik(robot, inv_armbase @ T, variants)
+                arm = arm_ik(robot, inv_armbase @ T, variants, arm_limits)
                 if len(arm):
                     out.append(np.concatenate([np.broadcast_to(b, (len(arm), 3)), arm], axis=1))
     if not out:

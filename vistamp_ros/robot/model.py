@@ -115,6 +115,16 @@ class RobotModel:
             vel.append(min(spec.arm_velocity, j.velocity)), acc.append(spec.arm_acceleration)
         self.lower = _readonly(np.array(lower, dtype=np.float64))
         self.upper = _readonly(np.array(upper, dtype=np.float64))
+        # The arm's travel / retract pose (arm.stow_pose): planners sample base motions with it and retract goals to it.
+        self.stow_arm = None
+        if spec.stow_pose is not None:
+            n_arm = len(self.arm_joint_names)
+            if len(spec.stow_pose) != n_arm:
+                raise RobotError(f"{src}: arm.stow_pose: expected {n_arm} joint angles, got {len(spec.stow_pose)}")
+            lo, hi = self.lower[self.n_base:], self.upper[self.n_base:]
+            if np.any(spec.stow_pose < lo) or np.any(spec.stow_pose > hi):
+                raise RobotError(f"{src}: arm.stow_pose: {spec.stow_pose.tolist()} is outside the joint limits")
+            self.stow_arm = _readonly(spec.stow_pose.copy())
         self.velocity_limits = _readonly(np.array(vel, dtype=np.float64))
         self.acceleration_limits = _readonly(np.array(acc, dtype=np.float64))
 
@@ -195,6 +205,32 @@ class RobotModel:
         q = np.asarray(q, dtype=np.float64)
         ok = np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
         return bool(ok) if q.ndim == 1 else ok
+
+    def winding_offset(self, q) -> np.ndarray:
+        """Multiples of 2 pi per joint (dof,) such that ``q - offset`` is the in-limit copy of ``q`` nearest the
+        stow pose (else the middle of the range) in every arm joint whose range spans more than 2 pi.
+
+        Only shifts that keep the stow pose's copy (stow + offset) within the limits are used. Collision and the
+        beam depend on the arm's angles only modulo 2 pi, so a path from ``q - offset`` shifted by ``offset`` is a
+        path from ``q``. The shift matters: a UR5 shoulder cannot turn a full circle (the arm
+        would pass through its base and the floor), so each winding of it is a separate sheet of C-space, and the
+        planners' stow slice, IK goals and roadmap live in the sheet nearest the stow pose.
+        """
+        q = np.asarray(q, dtype=np.float64).reshape(self.dof)
+        tau = 2.0 * np.pi
+        offset = np.zeros(self.dof)
+        ref = (0.5 * (self.lower + self.upper)).copy()
+        if self.stow_arm is not None:
+            ref[self.n_base:] = self.stow_arm
+        for j in range(self.n_base, self.dof):
+            if self.upper[j] - self.lower[j] <= tau:
+                continue
+            k = np.arange(np.ceil((q[j] - self.upper[j]) / tau), np.floor((q[j] - self.lower[j]) / tau) + 1)
+            # ... and keep the stow pose's shifted copy within the limits too, so that the path may pass through it
+            k = k[(ref[j] + tau * k >= self.lower[j]) & (ref[j] + tau * k <= self.upper[j])]
+            if len(k):
+                offset[j] = tau * k[np.argmin(np.abs(q[j] - tau * k - ref[j]))]
+        return offset
 
     def clamp(self, q, tol: float = 1e-3) -> np.ndarray:
         """Clip q ((dof,) or (N,dof)) into the limits; values more than `tol` outside raise `OutOfBounds`.

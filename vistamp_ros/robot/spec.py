@@ -55,6 +55,7 @@ class RobotSpec:
     sphere_margin: float
     sphere_counts: dict[str, int]
     base_box_cells: tuple[int, int, int] = (3, 3, 2)
+    stow_pose: np.ndarray | None = None  # arm joints of the travel / retract pose (None: not given)
     extra: dict = field(default_factory=dict)
 
 
@@ -142,6 +143,13 @@ def read_spec(path: Path) -> RobotSpec:
         limits[str(jname)] = (float(lo), float(hi))
     arm_vel = r.number(arm, "velocity_limit", "arm.velocity_limit", positive=True)
     arm_acc = r.number(arm, "acceleration_limit", "arm.acceleration_limit", positive=True)
+    stow = arm.get("stow_pose")
+    if stow is not None:
+        ok = isinstance(stow, list) and all(
+            not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) for x in stow)
+        if not ok or not stow:
+            r.fail("arm.stow_pose", f"expected a list of finite joint angles, got {stow!r}")
+        stow = np.asarray(stow, dtype=np.float64)
 
     base = r.mapping(doc, "base", "base")
     btype = r.string(base, "type", "base.type")
@@ -228,4 +236,5 @@ def read_spec(path: Path) -> RobotSpec:
         sphere_margin=margin,
         sphere_counts=counts,
         base_box_cells=cells,
+        stow_pose=stow,
     )

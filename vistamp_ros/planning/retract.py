@@ -1,0 +1,90 @@
+"""Retraction: joining a state to its arm-folded twin (same base, arm at the robot's stow pose).
+
+The PRM family samples a quarter of its nodes in the *stow slice* (arm folded, base free: a 3-D roadmap of base
+motions through corridors and doors). Starts and goals sit far from that slice in the arm's six joints, and goals
+cluster (a goal's k nearest are mostly other goals), so k-nearest connection alone tends to leave them on islands.
+Folding the arm in place is the connection a mobile manipulator usually has. Tried in order:
+
+1. *chains*: straight to the twin, or one joint group first (the wrist; the shoulder lift and elbow, which raise
+   the arm out of a bin or a window; everything but the pan) and the other joints after;
+2. *arm RRT-Connect* (for the start, and a few goals per iteration): a bidirectional RRT between the state and its
+   twin that samples only the arm joints, the base fixed, with a node budget (deterministic for a given generator).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.tree import SearchTree, steer
+
+# Arm-joint groups moved first by the staged chains (indices into the arm's joints).
+STAGES = ((3, 4, 5), (1, 2), (1, 2, 3, 4, 5))
+
+
+def retraction_chains(ctx: PlanningContext, q: np.ndarray) -> list[list[np.ndarray]]:
+    """Via-state chains from ``q`` to ``ctx.retracted(q)``: straight, then staged. Empty without a stow pose."""
+    r = ctx.retracted(q)
+    if r is None:
+        return []
+    chains = [[r]]
+    idx0 = ctx.robot.n_base
+    for group in STAGES:
+        via = np.array(q, dtype=np.float64)
+        idx = idx0 + np.asarray(group)
+        via[idx] = r[idx]
+        if not np.array_equal(via, q) and not np.array_equal(via, r):
+            chains.append([via, r])
+    return chains
+
+
+def first_free_chain(ctx: PlanningContext, q: np.ndarray) -> list[np.ndarray] | None:
+    """The first chain of ``retraction_chains`` whose via states and edges are all collision-free."""
+    for chain in retraction_chains(ctx, q):
+        states = [q, *chain]
+        if all(ctx.valid(v) for v in chain) and all(ctx.edge_valid(a, b) for a, b in zip(states[:-1], states[1:])):
+            return chain
+    return None
+
+
+def arm_connect(ctx: PlanningContext, a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
+                max_nodes: int = 300, max_extension: float = 0.5) -> list[np.ndarray] | None:
+    """RRT-Connect (Kuffner & LaValle 2000) from ``a`` to ``b`` moving only the arm (both share the base).
+
+    Returns the via states after ``a`` up to and including ``b``, or None when the two trees (``max_nodes`` in
+    all) do not meet. ``max_extension`` is in the robot's weighted metric.
+    """
+    nb = ctx.robot.n_base
+    lo, hi = ctx.sample_lower[nb:], ctx.sample_upper[nb:]
+    tree_a = SearchTree(a, ctx.robot.joint_weights)
+    trees = [tree_a, SearchTree(b, ctx.robot.joint_weights)]
+    while trees[0].size + trees[1].size < max_nodes:
+        q_rand = np.array(a, dtype=np.float64)
+        q_rand[nb:] = rng.uniform(lo, hi)
+        grown, other = trees
+        new = _extend(ctx, grown, q_rand, max_extension, greedy=False)
+        if new is not None:
+            reached = _extend(ctx, other, grown.node(new), max_extension, greedy=True)
+            if reached is not None and np.array_equal(other.node(reached), grown.node(new)):
+                from_a = grown is tree_a
+                pa = grown.path_to(new) if from_a else other.path_to(reached)
+                pb = other.path_to(reached) if from_a else grown.path_to(new)
+                return [*pa[1:], *pb[::-1][1:]]
+        trees.reverse()
+    return None
+
+
+def _extend(ctx: PlanningContext, tree: SearchTree, q: np.ndarray, step: float, greedy: bool) -> int | None:
+    """One RRT step (or, ``greedy``, steps until ``q`` is reached or blocked) from the nearest node; the last
+    node added, or None if the first step collides."""
+    near = tree.nearest(q)
+    last = None
+    while True:
+        q_near = tree.node(near)
+        dist = float(ctx.distance(q_near, q))
+        q_new = steer(q_near, q, dist, step)
+        if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
+            return last
+        near = last = tree.add(q_new, near)
+        if not greedy or dist <= step:
+            return last
