@@ -19,9 +19,12 @@ arm:
   # for all. UR publishes no acceleration limit; 180 deg/s^2 (3.14 rad/s^2) is the usual time-parameterisation value.
   velocity_limit: 3.15
   acceleration_limit: 3.14
-  # Travel / retract pose: arm folded over the base (upper arm up, forearm level, wrist_2 = pi/2), every link
-  # inside the base's footprint. Base motions are sampled with it and goals retract to it (planning/context.py).
-  stow_pose: [0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0]
+  # Travel / retract pose of the roadmap planners: upper arm and forearm vertical, wrists at 0 (the flashlight
+  # 1.3 m up, 0.31 m to the side of the mount). Base motions are sampled with it and goals and starts retract to
+  # it (planning/retract.py). Zero wrists and pan let a start of any winding unwind into it (both 2 pi copies of
+  # 0 are within +-2 pi; RobotModel.winding_offset): with the folded pose (wrist_2 = pi/2) 8 of 20 benchmark
+  # starts could not retract, with this one all but one retract by a straight or staged chain.
+  stow_pose: [0.0, -1.5708, 0.0, 0.0, 0.0, 0.0]
 
 base:
   type: planar           # world -> prismatic base_x (world x) -> prismatic base_y (world y) -> revolute base_yaw (z)

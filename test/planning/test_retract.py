@@ -99,9 +99,14 @@ def test_winding_offset_unwinds_the_shoulder_and_keeps_the_stow_copy_in_limits()
     off = robot.winding_offset(q)
     np.testing.assert_allclose(off[:4], 0.0)
     assert off[4] == pytest.approx(TAU)  # the shoulder lift's sheet: 5.77 is -0.51 one turn up
+    assert off[7] == pytest.approx(TAU)  # wrist_2 4.79 is -1.49, nearer the stow pose's 0
     assert np.all(np.isclose(off / TAU, np.round(off / TAU)))
     assert robot.within_limits(q - off)
     stow = np.concatenate([q[:3], robot.stow_arm])
     assert robot.within_limits(stow + off)
-    assert off[7] == 0.0  # wrist_2: stow 1.5708 + 2 pi is outside the limits, so 4.79 keeps its winding
-    assert not np.any(robot.winding_offset(np.concatenate([q[:3], robot.stow_arm])))
+    assert not np.any(robot.winding_offset(stow))
+    # the fixed UR5 retracts to home (wrist_2 = -pi/2): unwinding wrist_2 = -5.0 to 1.28 would need home's copy
+    # -pi/2 - 2 pi, outside the limits, so -5.0 keeps its winding
+    fixed = load_robot("ur5_fixed")
+    qf = np.array([0.0, -1.5708, 1.5708, -1.5708, -5.0, 0.0])
+    assert fixed.winding_offset(qf)[4] == 0.0

@@ -94,22 +94,25 @@ class PlanningContext:
         return lo, hi
 
     # ----- C-space -----------------------------------------------------------------------------------------------
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """Uniform samples of the sampling box; for a mobile robot a share ``stow_fraction`` of them keeps the arm
-        at the stow pose (the robot's travel pose, else the start's arm joints), so base motions through doors and
-        passages are sampled in the 3-D base space instead of the 9-D one. Every planner gets the same sampler."""
+    def sample(self, rng: np.random.Generator, n: int, stow_fraction: float | None = None) -> np.ndarray:
+        """Uniform samples of the sampling box; for a mobile robot a share ``stow_fraction`` (default
+        ``self.stow_fraction``) of them keeps the arm at the stow pose (the robot's travel pose, else the start's
+        arm joints), so base motions through doors and passages are sampled in the 3-D base space instead of the
+        9-D one. The RRTs use the default share; the roadmap planners pass their own (``RoadmapOptions``)."""
+        share = self.stow_fraction if stow_fraction is None else stow_fraction
         q = rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
-        if self.stow_arm is not None and self.stow_fraction > 0:
-            stow = rng.random(n) < self.stow_fraction
+        if self.stow_arm is not None and share > 0:
+            stow = rng.random(n) < share
             q[stow, self.robot.n_base:] = self.stow_arm
         return q
 
-    def set_stow_arm(self, q: np.ndarray | None) -> None:
-        """Arm joints of the stow share of the samples: the robot's ``stow_arm`` when it has one, else those of
-        ``q`` (None: plain uniform sampling). Fixed robots sample uniformly."""
+    def set_stow_arm(self, q: np.ndarray | None, use_robot_pose: bool = True) -> None:
+        """Arm joints of the stow share of the samples: the robot's ``stow_arm`` when it has one and
+        ``use_robot_pose`` (the roadmap planners: one slice shared by all queries), else those of ``q`` (the RRTs:
+        the start's own arm; None: plain uniform sampling). Fixed robots sample uniformly."""
         if not self.robot.n_base:
             self.stow_arm = None
-        elif getattr(self.robot, "stow_arm", None) is not None:
+        elif use_robot_pose and getattr(self.robot, "stow_arm", None) is not None:
             self.stow_arm = np.array(self.robot.stow_arm, dtype=np.float64)
         elif q is None:
             self.stow_arm = None

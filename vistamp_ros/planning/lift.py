@@ -21,6 +21,9 @@ class LiftOptions:
     n_roll: int = 4
     n_base_samples: int = 12
     goals_per_position: int = 2
+    # Stop lifting once this many goals are found (0: lift every position): the search connects them before the
+    # next batch, and most of a lift's cost is in the positions after the first that works.
+    stop_after_goals: int = 2
 
 
 def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, alpha: float,
@@ -46,4 +49,6 @@ def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, 
                 found += 1
                 if found >= options.goals_per_position:
                     break
+        if options.stop_after_goals and len(goals) >= options.stop_after_goals:
+            break
     return np.asarray(goals).reshape(-1, ctx.robot.dof)

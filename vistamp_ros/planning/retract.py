@@ -5,8 +5,9 @@ motions through corridors and doors). Starts and goals sit far from that slice i
 cluster (a goal's k nearest are mostly other goals), so k-nearest connection alone tends to leave them on islands.
 Folding the arm in place is the connection a mobile manipulator usually has. Tried in order:
 
-1. *chains*: straight to the twin, or one joint group first (the wrist; the shoulder lift and elbow, which raise
-   the arm out of a bin or a window; everything but the pan) and the other joints after;
+1. *chains*: straight to the twin; to the stow pose's 2 pi copy nearest the state, then turning the wound joints
+   back in place; or one joint group first (the wrist; the shoulder lift and elbow, which raise the arm out of a
+   bin or a window; everything but the pan) and the other joints after;
 2. *arm RRT-Connect* (for the start, and a few goals per iteration): a bidirectional RRT between the state and its
    twin that samples only the arm joints, the base fixed, with a node budget (deterministic for a given generator).
 """
@@ -29,6 +30,16 @@ def retraction_chains(ctx: PlanningContext, q: np.ndarray) -> list[list[np.ndarr
         return []
     chains = [[r]]
     idx0 = ctx.robot.n_base
+    # the stow pose's 2 pi copy nearest q (within the limits): fold there, then turn the wound joints in place
+    tau = 2.0 * np.pi
+    lo, hi = ctx.lower[idx0:], ctx.upper[idx0:]
+    m = np.round((q[idx0:] - r[idx0:]) / tau)
+    wound_arm = r[idx0:] + tau * m
+    wound_arm = np.where((wound_arm >= lo) & (wound_arm <= hi), wound_arm, r[idx0:])
+    if not np.array_equal(wound_arm, r[idx0:]):
+        wound = r.copy()
+        wound[idx0:] = wound_arm
+        chains.append([wound, r])
     for group in STAGES:
         via = np.array(q, dtype=np.float64)
         idx = idx0 + np.asarray(group)
@@ -52,10 +63,11 @@ def arm_connect(ctx: PlanningContext, a: np.ndarray, b: np.ndarray, rng: np.rand
     """RRT-Connect (Kuffner & LaValle 2000) from ``a`` to ``b`` moving only the arm (both share the base).
 
     Returns the via states after ``a`` up to and including ``b``, or None when the two trees (``max_nodes`` in
-    all) do not meet. ``max_extension`` is in the robot's weighted metric.
+    all) do not meet. ``max_extension`` is in the robot's weighted metric. Arm samples stay in ``ctx.arm_window``
+    when the session has narrowed it (the start's winding).
     """
     nb = ctx.robot.n_base
-    lo, hi = ctx.sample_lower[nb:], ctx.sample_upper[nb:]
+    lo, hi = (ctx.sample_lower[nb:], ctx.sample_upper[nb:]) if ctx.arm_window is None else ctx.arm_window
     tree_a = SearchTree(a, ctx.robot.joint_weights)
     trees = [tree_a, SearchTree(b, ctx.robot.joint_weights)]
     while trees[0].size + trees[1].size < max_nodes:

@@ -56,6 +56,10 @@ class RoadmapOptions:
     retract_rrt_nodes: int = 300  # node budget of the arm-only RRT-Connect retraction (start; a few goals)
     retract_rrt_goals: int = 2  # goals per iteration that may use it when no chain is free
     retract_per_iteration: int = 10  # nodes of the start's component retracted per iteration while it is cut off
+    # Share of each batch in the stow slice (mobile robots). Half: the 3-D slice carries every base motion of the
+    # queries, the 9-D half the arm motions around starts and goals (20 sim trials: FOV-PRM median 0.29 s, 0.52 s
+    # with 0.25).
+    stow_fraction: float = 0.5
     footprint_cell: float = 0.25  # m; grid of the start component's base positions that goal bases must lie in
 
 
@@ -97,7 +101,7 @@ def connect_retracted(ctx: PlanningContext, roadmap: Roadmap, ids, options: Road
         if r is None or np.array_equal(r, q) or not ctx.valid(r):
             continue
         j = _node_at(ctx, roadmap, r, options)
-        if roadmap.connected(int(i), j):
+        if roadmap.has_edge(int(i), j):  # (a k-nearest path to the twin may leave a narrowed window)
             continue
         chain = first_free_chain(ctx, q)
         if chain is None and rng is not None:
@@ -253,7 +257,7 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
                 goals_joined=goals_joined)
         iterations += 1
         tg = time.perf_counter()
-        batch = ctx.sample(rng, options.n_batch)
+        batch = ctx.sample(rng, options.n_batch, options.stow_fraction)
         batch = batch[ctx.valid_many(batch)]
         new_ids = add_states(ctx, roadmap, batch)
         connect_nodes(ctx, roadmap, new_ids, options)

@@ -173,7 +173,7 @@ class PlanningSession:
         rng = np.random.default_rng(seed)
         self.ctx.counters = type(self.ctx.counters)()
         self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)
-        self.ctx.set_stow_arm(start)  # used only when the robot has no stow pose of its own
+        self.ctx.set_stow_arm(start, use_robot_pose=planner in ROADMAP_PLANNERS)
         # Keep a little of the budget for shortcutting and the exact verification.
         reserve = min(0.5, 0.1 * time_limit)
         t_search = t0 + build_time
