@@ -171,3 +171,39 @@ def test_every_planner_solves_a_short_query_in_the_paper_scenes(paper_scene, pla
         target, start = Sphere(centre, 0.04), paper_scene.scene.start_states["home"].q
     result = paper_scene.plan(start, target, planner, time_limit=40.0, seed=5)
     _assert_verified(paper_scene, result, target, start)
+
+
+@pytest.fixture(scope="module")
+def double_room_session():
+    scene = load_scene("double_room")
+    return PlanningSession(load_robot(scene.default_robot), scene, options=SessionOptions(vi_tree=FAST_TREE))
+
+
+# In front of the door room's door (south corridor, facing +y into the room), arm folded as in the corridor start.
+DOOR_START = np.array([-1.125, -3.2, np.pi / 2, 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0])
+# A ball above the door room's passage, 4.4 m from the start (beyond the beam's 3 m range): the robot must drive
+# through the door. And a ball in the first east container, 15 cm below its rim, seen only from above it.
+PASSAGE_TARGET = Sphere([-1.125, 1.2, 1.2], 0.12)
+BIN_TARGET = Sphere([-0.31, -1.85, 0.85], 0.1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_every_planner_solves_a_door_room_query(double_room_session, planner):
+    session = double_room_session
+    assert session.exact.state_valid(DOOR_START)
+    assert session.ctx.exact_fraction(DOOR_START, PASSAGE_TARGET) < 0.75  # the start does not see it yet
+    result = session.plan(DOOR_START, PASSAGE_TARGET, planner, time_limit=40.0, seed=2)
+    _assert_verified(session, result, PASSAGE_TARGET, DOOR_START)
+    assert result.goal[1] > -2.15  # out of range from the corridor: the base went through the door
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner", ["fov_prm", "fov_rrt", "vir"])
+def test_visibility_planners_see_into_a_container(double_room_session, planner):
+    """The uniform baselines (PRM, RRT) find no state seeing 75 % of this ball in 40 s: it is visible only from a
+    thin set of beams above the container."""
+    session = double_room_session
+    assert session.ctx.exact_fraction(DOOR_START, BIN_TARGET) < 0.75
+    result = session.plan(DOOR_START, BIN_TARGET, planner, time_limit=40.0, seed=2)
+    _assert_verified(session, result, BIN_TARGET, DOOR_START)

@@ -193,3 +193,18 @@ def test_shortest_path_respects_the_allowed_mask():
     path, cost = rm.shortest_path(0, [2], allowed=np.array([True, False, True, True]))
     assert path == [0, 3, 2] and cost == pytest.approx(2.0 * np.sqrt(2.0))
     assert rm.shortest_path(0, [2], allowed=np.array([True, False, True, False])) is None
+
+
+def test_blocked_edges_are_avoided_and_not_saved(tmp_path):
+    rm = Roadmap(2, np.ones(2), key="k")
+    rm.add_nodes(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]]))
+    for i, j in ((0, 1), (1, 2), (0, 3), (3, 2)):
+        rm.add_edge(i, j)
+    assert rm.shortest_path(0, [2])[0] == [0, 1, 2]
+    rm.block_edge(2, 1)
+    assert rm.n_blocked == 1 and rm.shortest_path(0, [2])[0] == [0, 3, 2]
+    rm.block_edge(3, 2)
+    assert rm.shortest_path(0, [2]) is None and rm.connected(0, 2)  # components keep blocked edges
+    rm.save(tmp_path / "r.npz")
+    back = Roadmap.load(tmp_path / "r.npz", "k")
+    assert back.n_edges == 2 and not back.connected(0, 2)

@@ -15,6 +15,7 @@ class SearchOutcome:
     message: str
     path: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     stats: dict = field(default_factory=dict)
+    node_ids: list | None = None  # roadmap planners: the roadmap nodes of the path (for blocking a bad edge)
 
     @staticmethod
     def found(path: np.ndarray, **stats) -> "SearchOutcome":

@@ -142,6 +142,7 @@ class Roadmap:
         self._adj: list[dict[int, float]] = []
         self._eu, self._ev, self._ew = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap)
         self._m = 0
+        self._blocked: set[tuple[int, int]] = set()  # edges the exact verifier rejected (see block_edge)
         self._csr = None
         self._kd: cKDTree | None = None
         self._kd_n = 0
@@ -278,6 +279,17 @@ class Roadmap:
         self.union(i, j)
         return True
 
+    def block_edge(self, i: int, j: int) -> None:
+        """Exclude the edge {i, j} from shortest paths (the exact verifier found it colliding between the fast
+        checker's samples). Components keep it (union-find cannot split), so a query may find its goals
+        "connected" yet get no path: the search then keeps growing. Blocked edges are not saved."""
+        self._blocked.add((min(int(i), int(j)), max(int(i), int(j))))
+        self._csr = None
+
+    @property
+    def n_blocked(self) -> int:
+        return len(self._blocked)
+
     def neighbors(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         adj = self._adj[int(i)]
         return np.fromiter(adj.keys(), np.int64, len(adj)), np.fromiter(adj.values(), np.float64, len(adj))
@@ -324,7 +336,12 @@ class Roadmap:
             order = np.argsort(src, kind="stable")
             indptr = np.zeros(self._n + 1, dtype=np.int64)
             np.cumsum(np.bincount(src, minlength=self._n), out=indptr[1:])
-            self._csr = (indptr, dst[order].astype(np.int64), ww[order].astype(np.float64))
+            ww = ww.astype(np.float64)
+            if self._blocked:
+                lo, hi = np.minimum(src, dst).astype(np.int64), np.maximum(src, dst).astype(np.int64)
+                blocked = np.array([a * self._n + b for a, b in self._blocked], dtype=np.int64)
+                ww[np.isin(lo * self._n + hi, blocked)] = np.inf
+            self._csr = (indptr, dst[order].astype(np.int64), ww[order])
         return self._csr
 
     def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None) -> tuple[list[int], float] | None:
@@ -369,10 +386,13 @@ class Roadmap:
     def save(self, path) -> None:
         """Atomic npz: nodes, flashlight caches, edges, named caches, weights, key."""
         names = sorted(self._caches)
+        u, v = self._eu[: self._m], self._ev[: self._m]
+        keep = np.array([(min(a, b), max(a, b)) not in self._blocked for a, b in zip(u.tolist(), v.tolist())],
+                        dtype=bool).reshape(-1)
         save_npz_atomic(path, dict(
             kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
-            eu=self._eu[: self._m], ev=self._ev[: self._m], ew=self._ew[: self._m],
+            eu=self._eu[: self._m][keep], ev=self._ev[: self._m][keep], ew=self._ew[: self._m][keep],
             cache_names=np.str_(json.dumps(names)),
             cache_values=np.stack([self._caches[k][: self._n] for k in names]) if names else np.zeros((0, self._n)),
         ))

@@ -3,22 +3,27 @@
 All three keep one aggregated roadmap G across queries and answer a query (s, P_S) the same way:
 
 1. connect s to G by C-space distance (k nearest, collision-checked edges);
-2. scan the FOVs stored at G's nodes for goals (the paper: "the FOV is saved at every graph node"), nearest to s
-   in the roadmap metric first;
-3. while s and no goal share a component: add a batch of uniform samples connected to their k nearest, retry
-   connecting s, and ask the planner's *goal sampler* for new goal states, connected like any other node;
+2. scan the FOVs stored at G's nodes for goals (the paper: "the FOV is saved at every graph node"): the nodes of
+   s's component first, nearest to s first, until one sees the target; then a few hundred of the others;
+3. until a path from s to a goal exists: add a batch of samples connected to their k nearest, retry connecting s,
+   and ask the planner's *goal sampler* for new goal states, connected like any other node;
 4. return the shortest path from s to the goals (Dijkstra).
 
-Two additions for robots with a stow pose (robot yaml ``arm.stow_pose``), both shared by all three planners:
+Additions for mobile manipulators, shared by all three planners (they need the robot yaml's ``arm.stow_pose``):
 
-* *retraction*: the start and every goal are also joined to their retracted twin (same base, arm folded), which lies
-  in the 3-D stow slice where a quarter of the samples are drawn. Goals cluster in C-space (their k nearest are
-  mostly other goals), so k-nearest connection alone tends to build an island of goals; folding the arm in place
-  is the edge a mobile manipulator's goal usually has to the rest of the roadmap;
+* *the stow slice*: half of each batch keeps the arm at the stow pose, so that base motions (corridors, doors)
+  are sampled in 3-D;
+* *retraction* (``retract.py``): the start and every goal are also joined to their retracted twin (same base, arm
+  at the stow pose) by a straight or staged chain (the start also by a small arm-only RRT-Connect). Goals cluster
+  in C-space (their k nearest are mostly other goals), so k-nearest connection alone builds islands of goals;
+  folding the arm in place is the edge a mobile manipulator's goal usually has to the rest of the roadmap. While
+  s's component holds no stow-slice node, a few of its other nodes are retracted per iteration;
 * *reachable bases*: a mobile robot's goal sampler only keeps base placements near the bases of nodes already in
-  the start's component (a grid of ``footprint_cell`` cells, dilated by one). A goal whose base stands where the
-  start's component never reached (e.g. inside a room without a door) cannot be connected, however many are found.
-  The footprint grows with the roadmap, so the restriction loosens over the iterations.
+  s's component (a grid of ``footprint_cell`` cells, dilated by one). A goal whose base stands where s's component
+  never reached (e.g. inside a room without a door) cannot be connected, however many are found. The footprint
+  grows with the roadmap, so the restriction loosens over the iterations;
+* *windings*: the session plans from the start's copy nearest the stow pose (``RobotModel.winding_offset``) and
+  passes ``node_ok``, which keeps the path on nodes whose shifted copies are within the joint limits.
 
 The planners differ only in the goal sampler: FOV-PRM lifts VI-tree positions by IK, VIR lifts positions from its
 linked clusters, and the PRM baseline has none: it checks the FOV of every new batch node instead.
@@ -283,8 +288,10 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
             counters.add_time("goal_sampling", time.perf_counter() - ts)
     node_ids, _ = found
     counters.goals_found += len(goals)
-    return SearchOutcome.found(roadmap.nodes[node_ids], **_stats(roadmap, n_before, m_before, iterations,
+    outcome = SearchOutcome.found(roadmap.nodes[node_ids], **_stats(roadmap, n_before, m_before, iterations,
                                                                  len(goals)))
+    outcome.node_ids = [int(n) for n in node_ids]
+    return outcome
 
 
 def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int]) -> tuple[bool, int]:

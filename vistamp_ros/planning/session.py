@@ -178,18 +178,28 @@ class PlanningSession:
         reserve = min(0.5, 0.1 * time_limit)
         t_search = t0 + build_time
         deadline = t_search + time_limit - reserve
-        try:
-            outcome = self._search_unwound(planner, start, target, alpha, rng, deadline)
-        except Exception as exc:  # a bug must not take the node down; report it
-            log.exception("planner %s failed", planner)
-            return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}", dof)
-        stats = {**outcome.stats, **self.ctx.counters.as_dict(), "time_build": build_time, **{f"build_{k}": v for k, v in
-                                                                    self.build_times.items()}}
-        if outcome.status != Status.SUCCESS:
-            result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
-            result.planning_time = time.perf_counter() - t0
-            return result
-        return self._finish(outcome, problem, start, rng, t0, t_search + time_limit, stats)
+        blocked = 0
+        while True:
+            try:
+                outcome = self._search_unwound(planner, start, target, alpha, rng, deadline)
+            except Exception as exc:  # a bug must not take the node down; report it
+                log.exception("planner %s failed", planner)
+                return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}",
+                                          dof)
+            stats = {**outcome.stats, **self.ctx.counters.as_dict(), "time_build": build_time,
+                     **{f"build_{k}": v for k, v in self.build_times.items()}, "edges_blocked": blocked}
+            if outcome.status != Status.SUCCESS:
+                result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
+                result.planning_time = time.perf_counter() - t0
+                return result
+            result, bad_segment = self._finish(outcome, problem, start, rng, t0, t_search + time_limit, stats)
+            # A roadmap edge that the exact verifier rejects (a contact between the fast checker's samples) is
+            # blocked and the query searched again, while time remains.
+            if (result.status != Status.INVALID_MOTION_PLAN or outcome.node_ids is None or bad_segment < 0
+                    or time.perf_counter() >= deadline or blocked >= 5):
+                return result
+            self.roadmap(planner).block_edge(outcome.node_ids[bad_segment], outcome.node_ids[bad_segment + 1])
+            blocked += 1
 
     def _search_unwound(self, planner: str, start, target, alpha, rng, deadline) -> SearchOutcome:
         """Search from the start's copy in the stow pose's winding (``RobotModel.winding_offset``) and shift the
@@ -235,7 +245,9 @@ class PlanningSession:
         return plan_vir(ctx, self.roadmap("vir"), clusters, start, target, alpha, rng, deadline, o.vir, node_ok)
 
     def _finish(self, outcome: SearchOutcome, problem: Problem, start, rng, t0: float, hard_deadline: float,
-                stats: dict) -> PlanResult:
+                stats: dict) -> tuple[PlanResult, int]:
+        """Shortcut, verify; returns the result and the first colliding segment of the unshortened path (-1 if
+        none was found)."""
         path = np.asarray(outcome.path, dtype=np.float64)
         path[0] = start
         ts = time.perf_counter()
@@ -245,9 +257,11 @@ class PlanningSession:
         tv = time.perf_counter()
         verdict = verify_plan(self.robot, self.scene, self.exact, short, problem.target, problem.alpha, self.fov,
                               self.options.verify_resolution)
-        if not verdict.ok and len(short) != len(path):
+        bad_segment = verdict.failed_segment
+        if not verdict.ok and not np.array_equal(short, path):
             long_verdict = verify_plan(self.robot, self.scene, self.exact, path, problem.target, problem.alpha,
                                        self.fov, self.options.verify_resolution)
+            bad_segment = long_verdict.failed_segment
             if long_verdict.ok:
                 short, verdict = path, long_verdict
         stats["time_verify"] = time.perf_counter() - tv
@@ -257,7 +271,7 @@ class PlanningSession:
                                         f"the plan failed independent verification: {verdict.message}",
                                         self.robot.dof, **stats)
             result.planning_time = planning_time
-            return result
+            return result, bad_segment
         stats["path_length"] = path_length(short, self.robot.joint_weights)
         return PlanResult(status=Status.SUCCESS, message=verdict.message, path=short, goal=short[-1].copy(),
-                          visible_fraction=verdict.visible_fraction, planning_time=planning_time, stats=stats)
+                          visible_fraction=verdict.visible_fraction, planning_time=planning_time, stats=stats), -1

@@ -27,6 +27,7 @@ class Verdict:
     ok: bool
     message: str
     visible_fraction: float
+    failed_segment: int = -1  # index k of the first segment k -> k+1 that collides (-1: none / another failure)
 
 
 def verification_samples(n: int = VERIFY_POINTS) -> np.ndarray:
@@ -134,7 +135,7 @@ def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray
         return Verdict(False, "the start state collides on the exact meshes", 0.0)
     for k in range(len(path) - 1):
         if not exact_checker.edge_valid(path[k], path[k + 1], resolution):
-            return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0)
+            return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0, k)
     if not exact_checker.state_valid(path[-1]):
         return Verdict(False, "the goal state collides on the exact meshes", 0.0)
     apex, axis = flashlight_ray(robot, path[-1])
