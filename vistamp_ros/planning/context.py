@@ -112,7 +112,7 @@ class PlanningContext:
         the start's own arm; None: plain uniform sampling). Fixed robots sample uniformly."""
         if not self.robot.n_base:
             self.stow_arm = None
-        elif use_robot_pose and getattr(self.robot, "stow_arm", None) is not None:
+        elif use_robot_pose and self.robot.stow_arm is not None:
             self.stow_arm = np.array(self.robot.stow_arm, dtype=np.float64)
         elif q is None:
             self.stow_arm = None
@@ -124,11 +124,10 @@ class PlanningContext:
 
         A goal that reaches through a window or into a bin is usually joined to the roadmap most easily by folding
         the arm in place: the retracted state lies in the 3-D stow slice where base motions are sampled."""
-        stow = getattr(self.robot, "stow_arm", None)
-        if stow is None:
+        if self.robot.stow_arm is None:
             return None
         r = np.array(q, dtype=np.float64)
-        r[self.robot.n_base:] = stow
+        r[self.robot.n_base:] = self.robot.stow_arm
         return r
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Retraction: joining a state to its arm-folded twin (same base, arm at the robot's stow pose).
 
-The PRM family samples a quarter of its nodes in the *stow slice* (arm folded, base free: a 3-D roadmap of base
+The PRM family samples half of its nodes in the *stow slice* (arm folded, base free: a 3-D roadmap of base
 motions through corridors and doors). Starts and goals sit far from that slice in the arm's six joints, and goals
 cluster (a goal's k nearest are mostly other goals), so k-nearest connection alone tends to leave them on islands.
 Folding the arm in place is the connection a mobile manipulator usually has. Tried in order:

@@ -143,6 +143,7 @@ class Roadmap:
         self._eu, self._ev, self._ew = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap)
         self._m = 0
         self._blocked: set[tuple[int, int]] = set()  # edges the exact verifier rejected (see block_edge)
+        self._labels: np.ndarray | None = None  # component_labels() until the next node or merge
         self._csr = None
         self._kd: cKDTree | None = None
         self._kd_n = 0
@@ -200,6 +201,7 @@ class Roadmap:
         self._x[n0 : n0 + k] = Q * self.weights
         self._adj.extend({} for _ in range(k))
         self._n = n0 + k
+        self._labels = None
         ids = np.arange(n0, n0 + k)
         if apex is not None or axis is not None:
             self.set_flashlight(ids, apex, axis)
@@ -286,6 +288,14 @@ class Roadmap:
         self._blocked.add((min(int(i), int(j)), max(int(i), int(j))))
         self._csr = None
 
+    def _blocked_mask(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """True where the edge {u[e], v[e]} is blocked."""
+        if not self._blocked:
+            return np.zeros(len(u), dtype=bool)
+        lo, hi = np.minimum(u, v).astype(np.int64), np.maximum(u, v).astype(np.int64)
+        blocked = np.array([a * self._n + b for a, b in self._blocked], dtype=np.int64)
+        return np.isin(lo * self._n + hi, blocked)
+
     @property
     def n_blocked(self) -> int:
         return len(self._blocked)
@@ -315,18 +325,24 @@ class Roadmap:
             a, b = b, a
         self._uf[b] = a
         self._uf_size[a] += self._uf_size[b]
+        self._labels = None
 
     def connected(self, i: int, j: int) -> bool:
         return self.find(i) == self.find(j)
 
     def component_labels(self) -> np.ndarray:
-        """(n,) the union-find root of every node (equal labels = same connected component)."""
-        uf = self._uf[: self._n]
-        while True:
-            nxt = uf[uf]
-            if np.array_equal(nxt, uf):
-                return uf.copy()
-            uf[:] = nxt
+        """(n,) the union-find root of every node (equal labels = same connected component); read-only, cached
+        until the next node or merge (the query loop asks several times per iteration)."""
+        if self._labels is None:
+            uf = self._uf[: self._n]
+            while True:
+                nxt = uf[uf]
+                if np.array_equal(nxt, uf):
+                    break
+                uf[:] = nxt
+            self._labels = uf.copy()
+            self._labels.flags.writeable = False
+        return self._labels
 
     # ---- shortest paths ----------------------------------------------------------------------------------------
     def _get_csr(self):
@@ -337,10 +353,7 @@ class Roadmap:
             indptr = np.zeros(self._n + 1, dtype=np.int64)
             np.cumsum(np.bincount(src, minlength=self._n), out=indptr[1:])
             ww = ww.astype(np.float64)
-            if self._blocked:
-                lo, hi = np.minimum(src, dst).astype(np.int64), np.maximum(src, dst).astype(np.int64)
-                blocked = np.array([a * self._n + b for a, b in self._blocked], dtype=np.int64)
-                ww[np.isin(lo * self._n + hi, blocked)] = np.inf
+            ww[self._blocked_mask(src, dst)] = np.inf
             self._csr = (indptr, dst[order].astype(np.int64), ww[order])
         return self._csr
 
@@ -386,9 +399,7 @@ class Roadmap:
     def save(self, path) -> None:
         """Atomic npz: nodes, flashlight caches, edges, named caches, weights, key."""
         names = sorted(self._caches)
-        u, v = self._eu[: self._m], self._ev[: self._m]
-        keep = np.array([(min(a, b), max(a, b)) not in self._blocked for a, b in zip(u.tolist(), v.tolist())],
-                        dtype=bool).reshape(-1)
+        keep = ~self._blocked_mask(self._eu[: self._m], self._ev[: self._m])
         save_npz_atomic(path, dict(
             kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,

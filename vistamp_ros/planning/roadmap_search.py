@@ -127,18 +127,22 @@ def join_stow_slice(ctx: PlanningContext, roadmap: Roadmap, s: int, tried: set[i
     """If the start's component holds no stow-slice node, try the retraction chains of up to
     ``retract_per_iteration`` of its other nodes (nearest to the start first, each node once per query): a start
     whose own arm cannot fold in place often reaches, through its roadmap neighbours, a state that can."""
-    stow = ctx.retracted(roadmap.nodes[s])
-    if stow is None or not options.retract_goals:
+    if ctx.robot.stow_arm is None or not options.retract_goals:
         return
-    nb = ctx.robot.n_base
     labels = roadmap.component_labels()
     members = np.flatnonzero(labels == labels[s])
-    if np.any(np.all(roadmap.nodes[members, nb:] == stow[nb:], axis=1)):
+    if np.any(_in_stow_slice(ctx, roadmap.nodes[members])):
         return
+    members = members[~np.isin(members, np.fromiter(tried, np.int64, len(tried)))]
     members = members[np.argsort(roadmap.distance(roadmap.nodes[members], roadmap.nodes[s]), kind="stable")]
-    fresh = [int(i) for i in members if int(i) not in tried][: options.retract_per_iteration]
+    fresh = members[: options.retract_per_iteration].tolist()
     tried.update(fresh)
     connect_retracted(ctx, roadmap, fresh, options)
+
+
+def _in_stow_slice(ctx: PlanningContext, nodes: np.ndarray) -> np.ndarray:
+    """True for the states whose arm is exactly at the robot's stow pose."""
+    return np.all(nodes[:, ctx.robot.n_base:] == ctx.robot.stow_arm, axis=1)
 
 
 def _node_at(ctx: PlanningContext, roadmap: Roadmap, q: np.ndarray, options: RoadmapOptions) -> int:
@@ -296,12 +300,10 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
 
 def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int]) -> tuple[bool, int]:
     """Failure diagnosis: is the start's component one holding stow-slice nodes, and how many goals' are?"""
-    stow = ctx.retracted(roadmap.nodes[s])
-    if stow is None:
+    if ctx.robot.stow_arm is None:
         return False, 0
     labels = roadmap.component_labels()
-    nb = ctx.robot.n_base
-    slice_labels = set(labels[np.all(roadmap.nodes[:, nb:] == stow[nb:], axis=1)].tolist())
+    slice_labels = set(labels[_in_stow_slice(ctx, roadmap.nodes)].tolist())
     return labels[s] in slice_labels, int(sum(labels[g] in slice_labels for g in goals))
 
 
