@@ -110,3 +110,37 @@ def test_winding_offset_unwinds_the_shoulder_and_keeps_the_stow_copy_in_limits()
     fixed = load_robot("ur5_fixed")
     qf = np.array([0.0, -1.5708, 1.5708, -1.5708, -5.0, 0.0])
     assert fixed.winding_offset(qf)[4] == 0.0
+
+
+def test_stored_fov_scan_takes_the_nearest_goals_of_the_start_component(ctx):
+    """The scan returns at most ``scan_goals`` goals, all seeing the target on the exact test, all in the start's
+    component and accepted by ``node_ok``, nearest to the start first."""
+    from dataclasses import replace
+
+    from vistamp_ros.planning.roadmap_search import add_states, goals_among, scan_stored_fovs
+    from vistamp_ros.geometry.primitives import Sphere
+
+    rng = np.random.default_rng(31)
+    roadmap = Roadmap(ctx.robot.dof, ctx.robot.joint_weights)
+    states = _random_valid(ctx, rng, 400)
+    ids = add_states(ctx, roadmap, states)
+    for i in ids[1:]:  # one component: a star around node 0 (edges are not checked: only the scan is tested)
+        roadmap.add_edge(int(ids[0]), int(i))
+    apex, axis = roadmap.apex[ids[5]], roadmap.axis[ids[5]]
+    target = Sphere(apex + 1.2 * axis, 0.05)  # seen at least by node 5, unless occluded
+    seeing = [int(i) for i in ids if ctx.exact_fraction(roadmap.nodes[i], target) >= 0.75]
+    assert len(seeing) >= 1
+    options = replace(RoadmapOptions(), scan_goals=3)
+    got = scan_stored_fovs(ctx, roadmap, int(ids[0]), target, 0.75, options)
+    assert 1 <= len(got) <= 3 and set(got) <= set(seeing)
+    d_got = roadmap.distance(roadmap.nodes[got], roadmap.nodes[ids[0]])
+    assert np.all(np.diff(d_got) >= 0), "nearest to the start first"
+    for i in seeing:  # no goal that passes the scan's filters is skipped for a farther one
+        nearer = roadmap.distance(roadmap.nodes[[i]], roadmap.nodes[ids[0]])[0] < d_got[-1]
+        if nearer and len(goals_among(ctx, roadmap, np.array([i]), target, 0.75, 1)):
+            assert i in got
+    banned = set(got)
+    kept = scan_stored_fovs(ctx, roadmap, int(ids[0]), target, 0.75, options,
+                            node_ok=lambda Q: ~np.any(np.all(Q[:, None] == roadmap.nodes[list(banned)][None], axis=2),
+                                                      axis=1))
+    assert not set(kept) & banned and set(kept) <= set(seeing)

@@ -90,3 +90,20 @@ def test_invalid_shortcuts_are_never_taken():
     out = shortcut(path, never, np.random.default_rng(2), max_iters=50)
     assert np.array_equal(out, path)
     assert len(calls) > 0
+
+
+def test_max_idle_stops_after_attempts_that_gain_nothing():
+    path = _detour(40)
+    never = EdgeChecker()
+    never_valid = lambda a, b: (never(a, b), False)[1]  # noqa: E731 - every shortcut is refused
+    out = shortcut(path, never_valid, np.random.default_rng(0), max_iters=500, time_budget=10.0, max_idle=7)
+    np.testing.assert_array_equal(out, path)
+    # at most 7 idle random attempts (one check each: the new segment fails first), then K - 2 greedy checks
+    assert never.calls <= 7 + len(path) - 2
+    # on a path that shortens, the idle stop ends the random phase long before max_iters
+    edge = EdgeChecker()
+    shortcut(path, edge, np.random.default_rng(0), max_iters=300, time_budget=10.0, max_idle=None)
+    edge_idle = EdgeChecker()
+    idle_run = shortcut(path, edge_idle, np.random.default_rng(0), max_iters=300, time_budget=10.0, max_idle=10)
+    assert _all_valid(idle_run, EdgeChecker()) and path_length(idle_run) < 0.9 * path_length(path)
+    assert edge_idle.calls < edge.calls

@@ -207,3 +207,31 @@ def test_input_errors():
                           ball_samples(10, 0))
     assert visible_fractions(np.zeros((0, 3)), np.zeros((0, 3)), cone.fov, Sphere([0, 0, 1], 0.1), occ,
                              ball_samples(10, 0)).shape == (0,)
+
+
+def test_sees_exact_and_cone_point_counts():
+    from vistamp_ros.visibility.fov import sees_exact
+    from vistamp_ros.visibility.kernels import cone_point_counts
+
+    rng = np.random.default_rng(8)
+    scene = random_scene(rng, n_boxes=30, extent=2.5)
+    occ = Occluder(scene)
+    sphere = Sphere([0.2, 0.1, -0.1], 0.25)
+    fov = FieldOfView(0.25, 3.0)
+    cones = aimed_cones(rng, sphere, 120, fov)
+    exact = np.array([visible_fraction_exact(c, sphere, occ) for c in cones])
+    assert len(np.unique(exact)) > 10
+    for alpha in (0.0, 0.5, 0.75, 1.0):
+        got = np.array([sees_exact(c, sphere, occ, alpha) for c in cones])
+        np.testing.assert_array_equal(got, exact >= alpha)
+    # the cheap beam filter: a plain count of points inside each cone, no occlusion
+    points = sphere.center + sphere.radius * ball_samples(40, rng)
+    apexes = np.array([c.apex for c in cones])
+    axes = np.array([c.axis / np.linalg.norm(c.axis) for c in cones])
+    out = np.empty(len(cones), dtype=np.int64)
+    cone_point_counts(points, apexes, axes, np.cos(fov.half_angle), fov.range, out)
+    d = points[None] - apexes[:, None]
+    dist = np.linalg.norm(d, axis=2)
+    want = ((dist <= fov.range) & (np.einsum("cpk,ck->cp", d, axes) >= np.cos(fov.half_angle) * dist)).sum(axis=1)
+    np.testing.assert_array_equal(out, want)
+    assert len(np.unique(out)) > 5  # none, some and all of the points in some beams

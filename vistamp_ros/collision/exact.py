@@ -49,6 +49,7 @@ class ExactChecker:
         self.robot = robot
         self.scene = scene
         self._fk = fk if fk is not None else _default_fk()
+        self._custom_fk = fk is not None
         self.chunk = int(chunk)
         self.n_state_checks = 0
         self._req = coal.CollisionRequest()
@@ -131,26 +132,56 @@ class ExactChecker:
             ok[todo] = np.all(w.min(axis=2) + t >= wlo, axis=1) & np.all(w.max(axis=2) + t <= self._ws_hi, axis=1)
         return ok
 
-    def _valid_poses(self, P: np.ndarray) -> np.ndarray:
+    def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None) -> np.ndarray:
+        """(N,) validity of the link poses P (N, L, 4, 4); ``pair_on`` (N, pairs) bool limits the self pairs
+        tested per state (a pair whose relative pose is known to be already tested elsewhere)."""
         lo, hi = self._link_aabbs(P)
         ok = self._in_workspace(P, lo, hi)
-        if len(self._olo):
-            idx = np.flatnonzero(ok)
-            cand = self._has_geom[None, :, None] & np.ones((len(idx), 1, 1), dtype=bool)
-            for k in range(3):  # AABB overlap, axis by axis: (n, L, O)
-                cand = cand & (lo[idx, :, None, k] <= self._ohi[None, None, :, k])
-                cand &= hi[idx, :, None, k] >= self._olo[None, None, :, k]
-            for i, lk, o in zip(*np.nonzero(cand)):
-                n = idx[i]
-                if ok[n] and self._collide(self.link_geoms[lk], P[n, lk], self.obj_geoms[o], self.obj_tfs[o]):
-                    ok[n] = False
+        # One coal.Transform3s per (state, link) that some test needs, built on first use from C-contiguous views.
+        R = np.ascontiguousarray(P[:, :, :3, :3])
+        t = np.ascontiguousarray(P[:, :, :3, 3])
+        tfs: dict = {}
+
+        def tf(n, lk):
+            key = n * 64 + lk
+            out = tfs.get(key)
+            if out is None:
+                out = tfs[key] = coal.Transform3s(R[n, lk], t[n, lk])
+            return out
+
+        collide, req, res, geoms = coal.collide, self._req, self._res, self.link_geoms
+        geom = self._has_geom
+        # Only objects whose AABB meets the box around every link of every state can touch anything.
+        box_lo = lo[:, geom].min(axis=(0, 1)) if geom.any() else np.full(3, np.inf)
+        box_hi = hi[:, geom].max(axis=(0, 1)) if geom.any() else np.full(3, -np.inf)
+        objs = np.flatnonzero(np.all((self._olo <= box_hi) & (self._ohi >= box_lo), axis=1)) if len(self._olo) else []
+        if len(objs):
+            olo, ohi = self._olo[objs], self._ohi[objs]
+            cand = np.ones((len(P), len(geom), len(objs)), dtype=bool)
+            for k in range(3):  # AABB overlap, axis by axis: (N, L, O')
+                cand &= lo[:, :, None, k] <= ohi[None, None, :, k]
+                cand &= hi[:, :, None, k] >= olo[None, None, :, k]
+            cand &= geom[None, :, None] & ok[:, None, None]
+            obj_geoms = [self.obj_geoms[o] for o in objs]
+            obj_tfs = [self.obj_tfs[o] for o in objs]
+            for n, lk, o in zip(*(x.tolist() for x in np.nonzero(cand))):
+                if ok[n]:
+                    res.clear()
+                    if collide(geoms[lk], tf(n, lk), obj_geoms[o], obj_tfs[o], req, res):
+                        ok[n] = False
         if len(self._pairs):
             a, b = self._pairs[:, 0], self._pairs[:, 1]
             near = np.all((lo[:, a] <= hi[:, b]) & (hi[:, a] >= lo[:, b]), axis=2)
             near &= (self._has_geom[a] & self._has_geom[b])[None] & ok[:, None]
-            for n, p in zip(*np.nonzero(near)):
-                if ok[n] and self._collide(self.link_geoms[a[p]], P[n, a[p]], self.link_geoms[b[p]], _tf(P[n, b[p]])):
-                    ok[n] = False
+            if pair_on is not None:
+                near &= pair_on
+            la, lb = a.tolist(), b.tolist()
+            for n, p in zip(*(x.tolist() for x in np.nonzero(near))):
+                if ok[n]:
+                    i, j = la[p], lb[p]
+                    res.clear()
+                    if collide(geoms[i], tf(n, i), geoms[j], tf(n, j), req, res):
+                        ok[n] = False
         return ok
 
     def states_valid(self, Q) -> np.ndarray:
@@ -183,6 +214,42 @@ class ExactChecker:
         Q0 = check_state_array(self.robot, Q0, "Q0")
         Q1 = check_state_array(self.robot, Q1, "Q1")
         return np.array([self.edge_valid(a, b, max_step) for a, b in zip(Q0, Q1)], dtype=bool)
+
+    def first_invalid_segment(self, path, max_step: float = 0.005, batch: int = 512) -> int:
+        """Index k of the first segment path[k] -> path[k+1] holding an invalid ``edge_valid`` grid state (the
+        segment's end states included), -1 if there is none. The grid states of the whole path are checked in
+        order, ``batch`` at a time, so a long path costs a few large batches rather than one per edge. A self pair
+        whose joints in between do not move on a segment keeps its relative pose along it, so it is tested at the
+        segment's first state only (e.g. every arm pair on a base-only segment)."""
+        path = check_state_array(self.robot, path, "path")
+        if len(path) < 2:
+            return -1 if len(path) == 0 or self.state_valid(path[0]) else 0
+        n = edge_steps(self.robot, path[:-1], path[1:], max_step)
+        owner = np.repeat(np.arange(len(n)), n + 1)
+        index = np.concatenate([np.arange(k + 1) for k in n])
+        moving = self._pairs_moving(np.diff(path, axis=0))  # (segments, pairs)
+        for s in range(0, len(owner), batch):
+            seg, idx = owner[s:s + batch], index[s:s + batch]
+            Q = path[seg] + (idx / n[seg])[:, None] * (path[seg + 1] - path[seg])
+            Q[idx == n[seg]] = path[seg[idx == n[seg]] + 1]  # end states exactly, as ``interpolate`` does
+            P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
+            bad = np.flatnonzero(~self._valid_poses(P, moving[seg] | (idx == 0)[:, None]))
+            self.n_state_checks += len(Q)
+            if len(bad):
+                return int(seg[bad[0]])
+        return -1
+
+    def _pairs_moving(self, dq: np.ndarray) -> np.ndarray:
+        """(E, pairs) bool: on an edge with joint steps dq (E, dof), some joint between the pair's links moves."""
+        out = np.ones((len(dq), len(self._pairs)), dtype=bool)
+        if self._custom_fk:  # the robot's chain need not describe a custom FK: test every pair
+            return out
+        frames, qidx = np.asarray(self.robot.link_frame), np.asarray(self.robot.chain_qidx)
+        for p, (a, b) in enumerate(self._pairs):
+            f0, f1 = sorted((int(frames[a]), int(frames[b])))
+            k = qidx[f0:f1]
+            out[:, p] = np.any(dq[:, k[k >= 0]] != 0.0, axis=1)
+        return out
 
     def min_distance(self, q, include_self: bool = True) -> float:
         """Smallest coal distance between any link mesh and any scene object or listed self pair (<= 0 in

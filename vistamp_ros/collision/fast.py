@@ -63,6 +63,7 @@ class FastChecker:
         self.scene = scene
         self.margin = float(margin)
         self._fk = fk if fk is not None else _default_fk()
+        self._fused = fk is None  # single edges run FK inside the kernel (kernels.check_edge)
         self.parallel_threshold = parallel_threshold
         self.n_state_checks = 0
         self.floor_exempt = floor_exempt_links(robot, self._fk)
@@ -82,6 +83,8 @@ class FastChecker:
             self._tables = _tables_mod.table_arrays(robot, self._fk, self._pairs, which)
             self.table_pairs = [tuple(int(x) for x in self._pairs[p]) for p in np.flatnonzero(self._tables[0] >= 0)]
         self._argv = self._args()
+        self._chain = (robot.chain_type, robot.chain_qidx, robot.chain_origin, robot.chain_axis,
+                       np.ascontiguousarray(robot.link_frame, dtype=np.int64)) if self._fused else None
         self._seg1 = np.array([0, 1], dtype=np.int64)
         self._out1 = np.zeros(1, dtype=np.bool_)
 
@@ -158,9 +161,16 @@ class FastChecker:
     def edge_valid(self, q0, q1, max_step: float = 0.01) -> bool:
         """Straight joint-space edge, states at the ``common.edge_steps`` spacing, end state first, then start,
         then midpoints in van der Corput order; early exit on the first invalid state."""
-        Q = self.edge_states(q0, q1, max_step)
-        out = np.zeros(1, dtype=np.bool_)
-        return bool(self._run(Q, np.array([0, len(Q)], dtype=np.int64), out)[0])
+        if not self._fused:
+            Q = self.edge_states(q0, q1, max_step)
+            out = np.zeros(1, dtype=np.bool_)
+            return bool(self._run(Q, np.array([0, len(Q)], dtype=np.int64), out)[0])
+        q0 = check_state_array(self.robot, q0, "q0")[0]
+        q1 = check_state_array(self.robot, q1, "q1")[0]
+        n = int(edge_steps(self.robot, q0[None], q1[None], max_step)[0])
+        checked = kernels.check_edge(q0, q1, n, *self._chain, *self._argv)
+        self.n_state_checks += abs(int(checked))
+        return checked > 0
 
     def edges_valid(self, Q0, Q1, max_step: float = 0.01) -> np.ndarray:
         """(E,) ``edge_valid`` of each edge (one FK batch and one kernel call for all of them)."""

@@ -33,12 +33,13 @@ from vistamp_ros.collision.primitives import (
     sphere_sphere,
     sphere_triangle,
 )
+from vistamp_ros.robot.kinematics import _chain_frames
 
 TWO_PI = 2.0 * np.pi
 
 __all__ = ["SceneGrid", "spheres_hit_scene", "obbs_hit_scene", "closest_point_triangle", "sphere_aabb",
            "sphere_sphere", "sphere_triangle", "sphere_obb", "obb_obb", "obb_triangle",
-           "check_segments", "check_segments_parallel"]
+           "check_segments", "check_segments_parallel", "check_edge"]
 
 
 @njit(cache=True, inline="always")
@@ -165,3 +166,66 @@ def check_segments_parallel(Q, poses, seg_start, sph, floor, link_start, rbox_c,
                                    ws_hi, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims, cell_start,
                                    cell_items, cell_clear, out[lo:hi])
     return counts.sum()
+
+
+@njit(cache=True)
+def check_edge(q0, q1, n, jtype, qidx, origin, axis, link_frame, sph, floor, link_start, rbox_c, rbox_h, rbox_floor,
+               box_start, link_bc, link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi,
+               box_c, box_h, osph, tris, origin_g, inv, dims, cell_start, cell_items, cell_clear):
+    """The straight edge q0 -> q1 at states t = i / n, fused: each state is interpolated, put through FK
+    (``robot.kinematics._chain_frames``) and checked only when reached, in ``common.bisection_order`` (end state,
+    start, then midpoints coarse to fine), so a colliding edge usually exits after a few states and FK is never
+    computed for states that are not checked.  Returns the number of states checked, negated if one was invalid."""
+    n_links = link_frame.shape[0]
+    F = np.empty((jtype.shape[0] + 1, 3, 4))
+    P = np.zeros((n_links, 4, 4))
+    for k in range(n_links):
+        P[k, 3, 3] = 1.0
+    wc = np.empty((sph.shape[0], 3))
+    wb = np.empty((rbox_c.shape[0], 3))
+    wR = np.empty((rbox_c.shape[0], 3, 3))
+    q = np.empty_like(q0)
+    qa = np.empty(2 * n + 2, dtype=np.int64)  # breadth-first queue of grid intervals (< 2n are ever pushed)
+    qb = np.empty(2 * n + 2, dtype=np.int64)
+    qa[0], qb[0] = 0, n
+    head, tail = 0, 1
+    checked = 0
+    k_next = 0  # 0: the end state n, 1: the start 0, then midpoints from the queue
+    while True:
+        if k_next == 0:
+            i = n
+            k_next = 1
+        elif k_next == 1:
+            i = 0
+            k_next = 2
+        else:
+            i = -1
+            while head < tail:
+                a, b = qa[head], qb[head]
+                head += 1
+                if b - a >= 2:
+                    i = (a + b) // 2
+                    qa[tail], qb[tail] = a, i
+                    qa[tail + 1], qb[tail + 1] = i, b
+                    tail += 2
+                    break
+            if i < 0:
+                return checked
+        if i == n:
+            for d in range(q0.shape[0]):
+                q[d] = q1[d]
+        else:
+            t = i / n
+            for d in range(q0.shape[0]):
+                q[d] = q0[d] + t * (q1[d] - q0[d])
+        _chain_frames(q, jtype, qidx, origin, axis, F)
+        for k in range(n_links):
+            f = link_frame[k]
+            for r in range(3):
+                for c in range(4):
+                    P[k, r, c] = F[f, r, c]
+        checked += 1
+        if not _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_floor, box_start, link_bc,
+                            link_br, pairs, tab_off, tab_k, tab_n, tab_q, tab_data, ws_lo, ws_hi, box_lo, box_hi,
+                            box_c, box_h, osph, tris, origin_g, inv, dims, cell_start, cell_items, cell_clear):
+            return -checked

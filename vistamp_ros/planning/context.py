@@ -16,6 +16,7 @@ from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
 from vistamp_ros.visibility.fov import ball_samples, visible_fraction, visible_fraction_exact
+from vistamp_ros.visibility.kernels import cone_point_counts
 from vistamp_ros.visibility.raycast import Occluder
 
 # The authors' alpha-relaxed test draws 100 points in the target ball (reference implementation notes).
@@ -203,13 +204,10 @@ class PlanningContext:
         Occlusion is ignored, so this only discards beams that cannot see enough; survivors are tested fully.
         """
         points = target.center + target.radius * self.alpha_samples[:: max(1, len(self.alpha_samples) // 25)]
-        cos_half = np.cos(self.fov.half_angle)
-        inside = np.zeros(len(apexes), dtype=np.int64)
-        for p in points:
-            d = p - apexes
-            dist = np.linalg.norm(d, axis=1)
-            along = np.einsum("ij,ij->i", d, axes)
-            inside += (dist <= self.fov.range) & (along >= cos_half * dist)
+        inside = np.empty(len(apexes), dtype=np.int64)
+        cone_point_counts(np.ascontiguousarray(points), np.ascontiguousarray(apexes, dtype=np.float64),
+                          np.ascontiguousarray(axes, dtype=np.float64), float(np.cos(self.fov.half_angle)),
+                          float(self.fov.range), inside)
         return inside >= max(1, int(np.floor((alpha - 0.2) * len(points))))
 
     # ----- reachable volume of the beam apex ---------------------------------------------------------------------

@@ -43,7 +43,7 @@ from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.status import Status
-from vistamp_ros.visibility.fov import sees_many, visible_fraction_exact
+from vistamp_ros.visibility.fov import sees_exact, sees_many
 from vistamp_ros.geometry.primitives import Cone
 
 # (ctx, target, alpha, rng, base_ok) -> goal states; base_ok masks (m, 3) base placements (None: any base).
@@ -66,6 +66,7 @@ class RoadmapOptions:
     # with 0.25).
     stow_fraction: float = 0.5
     footprint_cell: float = 0.25  # m; grid of the start component's base positions that goal bases must lie in
+    scan_goals: int = 8  # stored-FOV goals the scan collects (nearest to the start first) before it stops
 
 
 def connect_nodes(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, options: RoadmapOptions) -> int:
@@ -192,41 +193,47 @@ def add_states(ctx: PlanningContext, roadmap: Roadmap, states: np.ndarray) -> np
 
 def goals_among(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target: Sphere, alpha: float,
                 limit: int) -> np.ndarray:
-    """The ids (subset of ``ids``) whose stored FOV sees the target: cheap cone filter, 100-point test, exact test."""
-    if len(ids) == 0:
-        return ids
+    """The ids (subset of ``ids``, in their order) whose stored FOV sees the target: cheap cone filter, 100-point
+    test, exact test; at most ``limit`` of them (the exact test stops once that many passed)."""
+    if len(ids) == 0 or limit <= 0:
+        return ids[:0]
     apex, axis = roadmap.apex[ids], roadmap.axis[ids]
-    keep = ctx.candidates_in_beam(apex, axis, target, alpha)
-    ids = ids[keep][:limit]
+    ids = ids[ctx.candidates_in_beam(apex, axis, target, alpha)]
     if len(ids) == 0:
         return ids
     ctx.counters.fov_checks += len(ids)
     coarse = sees_many(roadmap.apex[ids], roadmap.axis[ids], ctx.fov, target, ctx.occluder, alpha - 0.1,
                        ctx.alpha_samples)
-    out = [i for i in ids[coarse]
-           if visible_fraction_exact(Cone(roadmap.apex[i], roadmap.axis[i], ctx.fov), target, ctx.occluder)
-           >= acceptance_threshold(alpha)]
+    threshold = acceptance_threshold(alpha)
+    out = []
+    for i in ids[coarse]:
+        if sees_exact(Cone(roadmap.apex[i], roadmap.axis[i], ctx.fov), target, ctx.occluder, threshold):
+            out.append(i)
+            if len(out) >= limit:
+                break
     return np.asarray(out, dtype=np.int64)
 
 
 def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sphere, alpha: float,
-                     options: RoadmapOptions, chunk: int = 256) -> list[int]:
+                     options: RoadmapOptions, node_ok: Callable | None = None, chunk: int = 256) -> list[int]:
     """Goals among the FOVs stored at the nodes (step 2). The nodes of the start's component are tested first,
-    nearest to the start first, in chunks, until one sees the target (one connected goal answers the query); if
-    none does, up to ``max_goal_candidates`` nodes of other components are tested (goals to connect later). The
-    cheap cone filter runs over all nodes at once; occlusion and the exact test only on its survivors."""
+    nearest to the start first, in chunks, until up to ``scan_goals`` of them see the target (one connected goal
+    answers the query; a few give the shortest path a choice); if none does, up to ``max_goal_candidates`` nodes
+    of other components are tested (goals to connect later, a chunk's worth at most). Only nodes ``node_ok`` accepts are candidates. The
+    cheap cone filter (numba, all nodes at once) runs first; occlusion and the exact test only on survivors."""
     n = roadmap.n_nodes
     if n == 0:
         return []
     labels = roadmap.component_labels()
-    in_beam = ctx.candidates_in_beam(roadmap.apex[:n], roadmap.axis[:n], target, alpha)
-    dist = roadmap.distance(roadmap.nodes, roadmap.nodes[s])
-    same = labels == labels[s]
-    for group, limit in ((same, n), (~same, options.max_goal_candidates)):
-        ids = np.flatnonzero(in_beam & group)
-        ids = ids[np.argsort(dist[ids], kind="stable")][:limit]
+    in_beam = np.flatnonzero(ctx.candidates_in_beam(roadmap.apex[:n], roadmap.axis[:n], target, alpha))
+    if node_ok is not None and len(in_beam):
+        in_beam = in_beam[node_ok(roadmap.nodes[in_beam])]
+    dist = roadmap.distance(roadmap.nodes[in_beam], roadmap.nodes[s])
+    same = labels[in_beam] == labels[s]
+    for group, limit, wanted in ((same, n, options.scan_goals), (~same, options.max_goal_candidates, chunk)):
+        ids = in_beam[group][np.argsort(dist[group], kind="stable")][:limit]
         for lo in range(0, len(ids), chunk):
-            found = goals_among(ctx, roadmap, ids[lo:lo + chunk], target, alpha, chunk)
+            found = goals_among(ctx, roadmap, ids[lo:lo + chunk], target, alpha, wanted)
             if len(found):
                 return [int(g) for g in found]
     return []
@@ -248,7 +255,7 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
     counters.add_time("connect_start", time.perf_counter() - t0)
 
     t1 = time.perf_counter()
-    goals = _accepted(roadmap, scan_stored_fovs(ctx, roadmap, s, target, alpha, options), node_ok)
+    goals = scan_stored_fovs(ctx, roadmap, s, target, alpha, options, node_ok)
     if not _connected_to_any(roadmap, s, goals):
         connect_retracted(ctx, roadmap, goals, options)
     counters.add_time("scan", time.perf_counter() - t1)
@@ -318,7 +325,12 @@ def _path_to_goals(roadmap: Roadmap, s: int, goals: list[int], node_ok: Callable
     """The shortest path from s to a goal through accepted nodes, or None (cheap union-find test first)."""
     if not _connected_to_any(roadmap, s, goals):
         return None
-    allowed = None if node_ok is None else node_ok(roadmap.nodes)
+    allowed = None
+    if node_ok is not None:  # Dijkstra never leaves s's component: only its nodes need the test
+        labels = roadmap.component_labels()
+        comp = np.flatnonzero(labels == labels[s])
+        allowed = np.zeros(roadmap.n_nodes, dtype=bool)
+        allowed[comp] = node_ok(roadmap.nodes[comp])
     return roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64), allowed)
 
 

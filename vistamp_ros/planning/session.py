@@ -46,7 +46,8 @@ class SessionOptions:
     default_alpha: float = DEFAULT_ALPHA
     default_time_limit: float = 12.0  # s; the paper capped trials at 120 s, we aim at a tenth
     max_time_limit: float = 600.0
-    shortcut_iters: int = 100
+    shortcut_iters: int = 40  # random attempts (20 sim queries: path length within noise of 100's, 40 % less time)
+    shortcut_idle: int = 10  # stop shortcutting after this many attempts in a row that gained nothing
     verify_resolution: float = 0.005  # exact-mesh check of every intermediate state (rad / m)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
     fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
@@ -252,7 +253,8 @@ class PlanningSession:
         path[0] = start
         ts = time.perf_counter()
         short = shortcut(path, self.ctx.edge_valid, rng, max_iters=self.options.shortcut_iters,
-                         time_budget=max(0.0, min(1.0, 0.5 * (hard_deadline - ts))))
+                         time_budget=max(0.0, min(1.0, 0.5 * (hard_deadline - ts))),
+                         max_idle=self.options.shortcut_idle)
         stats["time_shortcut"] = time.perf_counter() - ts
         tv = time.perf_counter()
         verdict = verify_plan(self.robot, self.scene, self.exact, short, problem.target, problem.alpha, self.fov,

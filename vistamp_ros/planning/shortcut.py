@@ -48,10 +48,11 @@ def _is_vertex(p, q0, q1) -> bool:
 
 
 def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, time_budget: float = 1.0,
-             weights=None, min_gain: float = 1e-9) -> np.ndarray:
+             weights=None, min_gain: float = 1e-9, max_idle: int | None = None) -> np.ndarray:
     """Shorten ``path`` (K, dof); returns a new (K', dof) path with the same first and last waypoints.
 
-    ``edge_valid(q0, q1) -> bool`` checks a straight segment. Stops after ``max_iters`` random attempts or
+    ``edge_valid(q0, q1) -> bool`` checks a straight segment. Stops after ``max_iters`` random attempts,
+    ``max_idle`` attempts in a row that shortened nothing (as OMPL's ``maxEmptySteps``; None: never) or
     ``time_budget`` seconds, then runs the redundant-waypoint pass (which is not time-limited: at most K - 2 checks).
     """
     path = np.array(path, dtype=np.float64, copy=True)
@@ -63,9 +64,11 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
     first, last = path[0].copy(), path[-1].copy()
     path = _dedupe(path)
     deadline = time.perf_counter() + max(0.0, float(time_budget))
+    idle = 0
     for _ in range(int(max_iters)):
-        if len(path) <= 2 or time.perf_counter() > deadline:
+        if len(path) <= 2 or time.perf_counter() > deadline or (max_idle is not None and idle >= max_idle):
             break
+        idle += 1
         seg = np.linalg.norm(np.diff(path, axis=0) * w, axis=1)
         cum = np.concatenate([[0.0], np.cumsum(seg)])
         total = cum[-1]
@@ -86,6 +89,7 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
         if not _is_vertex(b, path[j], path[j + 1]) and not edge_valid(b, path[j + 1]):
             continue
         path = _dedupe(np.concatenate([path[: i + 1], a[None], b[None], path[j + 1 :]]))
+        idle = 0
     path = remove_redundant(path, edge_valid)
     path[0], path[-1] = first, last
     return path

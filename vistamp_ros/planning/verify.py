@@ -111,9 +111,18 @@ def reference_visible_fraction(apex: np.ndarray, axis: np.ndarray, fov: FieldOfV
     candidates = points[in_cone]
     if len(candidates) == 0:
         return 0.0
-    blocked = _blocked_by_boxes(apex, candidates, scene.boxes)
-    blocked |= _blocked_by_spheres(apex, candidates, scene.spheres)
-    blocked |= _blocked_by_triangles(apex, candidates, scene.all_triangles())
+    # Every segment lies in the box spanned by the apex and the ball: obstacles outside it cannot block one.
+    lo = np.minimum(apex, target.center - target.radius)
+    hi = np.maximum(apex, target.center + target.radius)
+    boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
+    boxes = boxes[np.all((boxes[:, 0] <= hi) & (boxes[:, 1] >= lo), axis=1)]
+    spheres = np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)
+    spheres = spheres[np.all((spheres[:, :3] - spheres[:, 3:] <= hi) & (spheres[:, :3] + spheres[:, 3:] >= lo), axis=1)]
+    tris = np.asarray(scene.all_triangles(), dtype=np.float64).reshape(-1, 3, 3)
+    tris = tris[np.all((tris.min(axis=1) <= hi) & (tris.max(axis=1) >= lo), axis=1)]
+    blocked = _blocked_by_boxes(apex, candidates, boxes)
+    blocked |= _blocked_by_spheres(apex, candidates, spheres)
+    blocked |= _blocked_by_triangles(apex, candidates, tris)
     return float(np.count_nonzero(~blocked)) / len(points)
 
 
@@ -133,9 +142,9 @@ def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray
                               f"[{lower[j]:.4f}, {upper[j]:.4f}]", 0.0)
     if not exact_checker.state_valid(path[0]):
         return Verdict(False, "the start state collides on the exact meshes", 0.0)
-    for k in range(len(path) - 1):
-        if not exact_checker.edge_valid(path[k], path[k + 1], resolution):
-            return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0, k)
+    k = exact_checker.first_invalid_segment(path, resolution) if len(path) > 1 else -1
+    if k >= 0:
+        return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0, k)
     if not exact_checker.state_valid(path[-1]):
         return Verdict(False, "the goal state collides on the exact meshes", 0.0)
     apex, axis = flashlight_ray(robot, path[-1])

@@ -169,6 +169,13 @@ def sees_many(apexes, axes, fov: FieldOfView, sphere: Sphere, occluder: Occluder
     return _counts(apexes, _unit_axes(axes), fov, sphere, occluder, unit, need, parallel) >= need
 
 
+def sees_exact(cone: Cone, sphere: Sphere, occluder: Occluder, alpha: float, n: int = 4096) -> bool:
+    """``visible_fraction_exact(...) >= alpha``, with ``sees``' early exit."""
+    if n < 2000:
+        raise ValueError(f"sees_exact needs n >= 2000 points, got {n}")
+    return sees(cone, sphere, occluder, alpha, exact_samples(n))
+
+
 def visible_fraction_exact(cone: Cone, sphere: Sphere, occluder: Occluder, n: int = 4096) -> float:
     """Verification score: ``visible_fraction`` on the fixed dense set ``exact_samples(n)`` (see module)."""
     if n < 2000:

@@ -209,3 +209,18 @@ def visible_counts_parallel(geom, apexes, axes, half_angle, rng, center, r, unit
                                     axes[i, 2], c, half_angle, rng, center[0], center[1], center[2], r, r_out,
                                     unit, t0, t1, need, stack)
 
+
+
+@njit(cache=True)
+def cone_point_counts(points, apexes, axes, cos_half, rng, out):
+    """out[i] = how many of ``points (P, 3)`` lie in beam i (apex, unit axis, within range); no occlusion."""
+    for i in range(apexes.shape[0]):
+        ax, ay, az = apexes[i, 0], apexes[i, 1], apexes[i, 2]
+        ux, uy, uz = axes[i, 0], axes[i, 1], axes[i, 2]
+        count = 0
+        for j in range(points.shape[0]):
+            dx, dy, dz = points[j, 0] - ax, points[j, 1] - ay, points[j, 2] - az
+            dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+            if dist <= rng and dx * ux + dy * uy + dz * uz >= cos_half * dist:
+                count += 1
+        out[i] = count
