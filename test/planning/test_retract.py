@@ -144,3 +144,5 @@ def test_stored_fov_scan_takes_the_nearest_goals_of_the_start_component(ctx):
                             node_ok=lambda Q: ~np.any(np.all(Q[:, None] == roadmap.nodes[list(banned)][None], axis=2),
                                                       axis=1))
     assert not set(kept) & banned and set(kept) <= set(seeing)
+    others = [i for i in seeing if i not in banned and len(goals_among(ctx, roadmap, np.array([i]), target, 0.75, 1))]
+    assert (1 <= len(kept) <= 3) if others else not kept
