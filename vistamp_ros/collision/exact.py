@@ -20,7 +20,7 @@ import coal
 import numpy as np
 import trimesh
 
-from vistamp_ros.collision.common import floor_exempt_links, check_state_array, edge_steps, interpolate
+from vistamp_ros.collision.common import floor_exempt_links, check_state_array, edge_steps
 
 
 def _default_fk():
@@ -103,10 +103,6 @@ class ExactChecker:
     def n_checks(self) -> int:
         return self.n_state_checks
 
-    def _collide(self, g1, T1, g2, tf2) -> bool:
-        self._res.clear()
-        return coal.collide(g1, _tf(T1), g2, tf2, self._req, self._res) > 0
-
     def _link_aabbs(self, P: np.ndarray):
         """World AABBs (N,L,3) lo, hi of the link meshes for poses P (N,L,4,4)."""
         R = P[:, :, :3, :3]
@@ -141,9 +137,10 @@ class ExactChecker:
         R = np.ascontiguousarray(P[:, :, :3, :3])
         t = np.ascontiguousarray(P[:, :, :3, 3])
         tfs: dict = {}
+        n_links = P.shape[1]
 
         def tf(n, lk):
-            key = n * 64 + lk
+            key = n * n_links + lk
             out = tfs.get(key)
             if out is None:
                 out = tfs[key] = coal.Transform3s(R[n, lk], t[n, lk])
@@ -200,15 +197,11 @@ class ExactChecker:
         return bool(self.states_valid(Q)[0])
 
     def edge_valid(self, q0, q1, max_step: float = 0.005, batch: int = 32) -> bool:
-        """Every state q0 + (i/n)(q1 - q0), i = 0..n (``common.edge_steps``) is checked, from q0 on, in
-        batches of ``batch``; stops at the first batch holding an invalid state."""
+        """Every state q0 + (i/n)(q1 - q0), i = 0..n (``common.edge_steps``) is valid: ``first_invalid_segment``
+        of the one-segment path, checked from q0 on in batches of ``batch``."""
         q0 = check_state_array(self.robot, q0, "q0")[0]
         q1 = check_state_array(self.robot, q1, "q1")[0]
-        n = int(edge_steps(self.robot, q0[None], q1[None], max_step)[0])
-        for s in range(0, n + 1, batch):
-            if not self.states_valid(interpolate(q0, q1, np.arange(s, min(s + batch, n + 1)), n)).all():
-                return False
-        return True
+        return self.first_invalid_segment(np.stack([q0, q1]), max_step, batch) < 0
 
     def edges_valid(self, Q0, Q1, max_step: float = 0.005) -> np.ndarray:
         Q0 = check_state_array(self.robot, Q0, "Q0")
@@ -231,7 +224,7 @@ class ExactChecker:
         for s in range(0, len(owner), batch):
             seg, idx = owner[s:s + batch], index[s:s + batch]
             Q = path[seg] + (idx / n[seg])[:, None] * (path[seg + 1] - path[seg])
-            Q[idx == n[seg]] = path[seg[idx == n[seg]] + 1]  # end states exactly, as ``interpolate`` does
+            Q[idx == n[seg]] = path[seg[idx == n[seg]] + 1]  # end states exactly, as ``common.interpolate`` does
             P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
             bad = np.flatnonzero(~self._valid_poses(P, moving[seg] | (idx == 0)[:, None]))
             self.n_state_checks += len(Q)

@@ -219,8 +219,9 @@ def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sph
     """Goals among the FOVs stored at the nodes (step 2). The nodes of the start's component are tested first,
     nearest to the start first, in chunks, until up to ``scan_goals`` of them see the target (one connected goal
     answers the query; a few give the shortest path a choice); if none does, up to ``max_goal_candidates`` nodes
-    of other components are tested (goals to connect later, a chunk's worth at most). Only nodes ``node_ok`` accepts are candidates. The
-    cheap cone filter (numba, all nodes at once) runs first; occlusion and the exact test only on survivors."""
+    of other components are tested (goals to connect later, a chunk's worth at most). Only nodes ``node_ok``
+    accepts are candidates. The cheap cone filter (numba, all nodes at once) runs first; occlusion and the exact
+    test only on survivors."""
     n = roadmap.n_nodes
     if n == 0:
         return []

@@ -142,11 +142,11 @@ def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray
                               f"[{lower[j]:.4f}, {upper[j]:.4f}]", 0.0)
     if not exact_checker.state_valid(path[0]):
         return Verdict(False, "the start state collides on the exact meshes", 0.0)
+    if not exact_checker.state_valid(path[-1]):
+        return Verdict(False, "the goal state collides on the exact meshes", 0.0)
     k = exact_checker.first_invalid_segment(path, resolution) if len(path) > 1 else -1
     if k >= 0:
         return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0, k)
-    if not exact_checker.state_valid(path[-1]):
-        return Verdict(False, "the goal state collides on the exact meshes", 0.0)
     apex, axis = flashlight_ray(robot, path[-1])
     fraction = reference_visible_fraction(apex, axis, fov, target, scene)
     if fraction < alpha:

@@ -210,7 +210,6 @@ def visible_counts_parallel(geom, apexes, axes, half_angle, rng, center, r, unit
                                     unit, t0, t1, need, stack)
 
 
-
 @njit(cache=True)
 def cone_point_counts(points, apexes, axes, cos_half, rng, out):
     """out[i] = how many of ``points (P, 3)`` lie in beam i (apex, unit axis, within range); no occlusion."""
