@@ -208,3 +208,51 @@ def test_blocked_edges_are_avoided_and_not_saved(tmp_path):
     rm.save(tmp_path / "r.npz")
     back = Roadmap.load(tmp_path / "r.npz", "k")
     assert back.n_edges == 2 and not back.connected(0, 2)
+
+
+def test_dijkstra_over_indexed_and_tail_edges_equals_scipy():
+    """Edges added after the CSR was built live in the tail CSR until it outgrows its bound; the distances must be
+    those of the whole graph at every step, and a blocked edge must count in both parts."""
+    rng = np.random.default_rng(12)
+    rm = _random_roadmap(rng, n=400)
+    _random_edges(rm, rng, 900)
+    rm.distances_from(0)  # builds the indexed CSR
+    m0 = rm._csr[1]
+    for step in range(6):
+        rm.add_nodes(rng.uniform(-1, 1, (5, rm.dof)))
+        for _ in range(40):
+            a, b = rng.integers(0, rm.n_nodes, 2)
+            rm.add_edge(int(a), int(b))
+        u, v, w = rm.edges
+        graph = coo_matrix((w, (u, v)), shape=(rm.n_nodes, rm.n_nodes)).tocsr()
+        start = int(rng.integers(0, rm.n_nodes))
+        assert np.allclose(rm.distances_from(start), dijkstra(graph, directed=False, indices=start), rtol=1e-12)
+    assert rm._csr[1] == m0 < rm.n_edges  # the tail really was used
+    u, v, w = rm.edges
+    e = len(u) - 1  # block a tail edge: it must be avoided
+    rm.block_edge(int(u[e]), int(v[e]))
+    keep = np.arange(len(u)) != e
+    graph = coo_matrix((w[keep], (u[keep], v[keep])), shape=(rm.n_nodes, rm.n_nodes)).tocsr()
+    assert np.allclose(rm.distances_from(int(u[e])), dijkstra(graph, directed=False, indices=int(u[e])), rtol=1e-12)
+
+
+def test_shortest_path_stays_in_the_joint_box():
+    """A box over the configurations keeps Dijkstra off the nodes outside it (the session's winding limits)."""
+    from vistamp_ros.planning.roadmap import JointBox
+
+    rm = Roadmap(2, np.ones(2))
+    ids = rm.add_nodes(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]]))
+    for i, j in ((0, 1), (1, 2), (0, 3), (3, 2)):
+        rm.add_edge(int(ids[i]), int(ids[j]))
+    no_top = JointBox(np.array([-1.0, -1.0]), np.array([3.0, 0.5]))  # node 3 (y = 1) is outside
+    np.testing.assert_array_equal(no_top(rm.nodes), [True, True, True, False])
+    path, cost = rm.shortest_path(0, [2], box=no_top)
+    assert path == [0, 1, 2] and cost == pytest.approx(2.0)
+    no_middle = JointBox(np.array([-1.0, -1.0]), np.array([0.5, 2.0]))  # x <= 0.5: nodes 1 and 2 outside
+    assert rm.shortest_path(0, [2], box=no_middle) is None  # the goal itself is outside
+    top_only = JointBox(np.array([-1.0, -1.0]), np.array([3.0, 2.0]))
+    path, cost = rm.shortest_path(0, [2], allowed=np.array([True, False, True, True]), box=top_only)
+    assert path == [0, 3, 2] and cost == pytest.approx(2.0 * np.sqrt(2.0))
+    start_outside = JointBox(np.array([0.5, -1.0]), np.array([3.0, 2.0]))  # the start is always allowed
+    path, _ = rm.shortest_path(0, [2], box=start_outside)
+    assert path[0] == 0 and path[-1] == 2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vistamp_ros.planning.shortcut import path_length, remove_redundant, shortcut
+from vistamp_ros.planning.shortcut import furthest_visible, path_length, remove_redundant, shortcut
 
 DISCS = np.array([[0.0, 0.0, 1.0], [2.5, 1.5, 0.6]])  # (cx, cy, r) obstacles in the plane
 
@@ -71,7 +71,7 @@ def test_shortcut_is_deterministic_and_respects_weights():
 def test_free_space_collapses_to_a_segment_and_trivial_paths():
     edge = EdgeChecker()
     path = np.array([[-3.0, -3.0], [-2.0, -2.5], [-1.0, -2.8], [0.0, -2.5], [1.0, -3.0]])
-    out = shortcut(path, edge, np.random.default_rng(1), max_iters=0)  # only the redundant-waypoint pass
+    out = shortcut(path, edge, np.random.default_rng(1), max_iters=0)  # only the greedy passes
     assert np.array_equal(out, path[[0, -1]])
     two = np.array([[0.0, 2.0], [1.0, 2.0]])
     assert np.array_equal(shortcut(two, edge, np.random.default_rng(0)), two)
@@ -98,8 +98,10 @@ def test_max_idle_stops_after_attempts_that_gain_nothing():
     never_valid = lambda a, b: (never(a, b), False)[1]  # noqa: E731 - every shortcut is refused
     out = shortcut(path, never_valid, np.random.default_rng(0), max_iters=500, time_budget=10.0, max_idle=7)
     np.testing.assert_array_equal(out, path)
-    # at most 7 idle random attempts (one check each: the new segment fails first), then K - 2 greedy checks
-    assert never.calls <= 7 + len(path) - 2
+    # the furthest-visible pass tries every later waypoint from each one, (K-1)(K-2)/2 checks; then at most 7
+    # idle random attempts (one check each: the new segment fails first) and K - 2 redundant-waypoint checks
+    k = len(path)
+    assert (k - 1) * (k - 2) // 2 <= never.calls <= (k - 1) * (k - 2) // 2 + 7 + k - 2
     # on a path that shortens, the idle stop ends the random phase long before max_iters
     edge = EdgeChecker()
     shortcut(path, edge, np.random.default_rng(0), max_iters=300, time_budget=10.0, max_idle=None)
@@ -107,3 +109,20 @@ def test_max_idle_stops_after_attempts_that_gain_nothing():
     idle_run = shortcut(path, edge_idle, np.random.default_rng(0), max_iters=300, time_budget=10.0, max_idle=10)
     assert _all_valid(idle_run, EdgeChecker()) and path_length(idle_run) < 0.9 * path_length(path)
     assert edge_idle.calls < edge.calls
+
+
+def test_furthest_visible_keeps_the_furthest_valid_waypoint():
+    """Each kept waypoint is joined to the previous one by a valid segment, and no later waypoint is: checked
+    against the definition on the detour around the disc."""
+    edge = EdgeChecker()
+    path = _detour(40)
+    out = furthest_visible(path, edge)
+    assert np.array_equal(out[0], path[0]) and np.array_equal(out[-1], path[-1])
+    assert 2 < len(out) < 8  # the disc blocks the straight line; a few tangent-like hops go around it
+    assert _all_valid(out, edge)
+    idx = [int(np.flatnonzero(np.all(path == q, axis=1))[0]) for q in out]
+    assert idx == sorted(idx)
+    for i, j in zip(idx[:-1], idx[1:]):
+        assert not any(edge(path[i], path[k]) for k in range(j + 1, len(path)))
+    # past the deadline the path is kept as it is
+    np.testing.assert_array_equal(furthest_visible(path, edge, deadline=0.0), path)

@@ -235,3 +235,29 @@ def test_sees_exact_and_cone_point_counts():
     want = ((dist <= fov.range) & (np.einsum("cpk,ck->cp", d, axes) >= np.cos(fov.half_angle) * dist)).sum(axis=1)
     np.testing.assert_array_equal(out, want)
     assert len(np.unique(out)) > 5  # none, some and all of the points in some beams
+
+
+def test_cone_point_counts_ball_reject_matches_brute_force():
+    """The bounding-ball reject must never drop a point: random beams around, at and far from small balls."""
+    from vistamp_ros.visibility.kernels import cone_point_counts
+
+    rng = np.random.default_rng(31)
+    partial = 0
+    for trial in range(20):
+        center, radius = rng.uniform(-1, 1, 3), rng.uniform(0.01, 0.5)
+        points = center + radius * ball_samples(25, rng)
+        apexes = center + rng.normal(size=(400, 3)) * rng.uniform(0.05, 3.0)
+        # half the beams aimed near the ball, half anywhere
+        aim = center + rng.normal(size=(400, 3)) * radius * 1.5 - apexes
+        axes = np.where(np.arange(400)[:, None] % 2 == 0, aim, rng.normal(size=(400, 3)))
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        half = rng.uniform(0.02, 1.5) if trial % 4 else rng.uniform(1.6, 3.0)  # also wider than a hemisphere
+        rng_max = rng.uniform(0.5, 3.0)
+        out = np.empty(len(apexes), dtype=np.int64)
+        cone_point_counts(points, apexes, axes, np.cos(half), rng_max, out)
+        d = points[None] - apexes[:, None]
+        dist = np.linalg.norm(d, axis=2)
+        want = ((dist <= rng_max) & (np.einsum("cpk,ck->cp", d, axes) >= np.cos(half) * dist)).sum(axis=1)
+        np.testing.assert_array_equal(out, want)
+        partial += np.count_nonzero((want > 0) & (want < len(points)))
+    assert partial > 100  # many beams cut the ball: the reject is exercised right at its edge

@@ -5,21 +5,26 @@ obstacles, listed self pairs), evaluated on the real geometry and independent of
 
 * every link mesh is a coal ``BVHModelOBBRSS`` in its link frame; scene boxes are ``coal.Box`` (solid),
   scene spheres ``coal.Sphere`` (solid), each scene mesh one ``BVHModelOBBRSS`` (triangles: a surface);
-* broadphase = an AABB prefilter in numpy, vectorised over states: a link's world AABB is
-  ``centre = R c + t``, ``half = |R| h`` for its local AABB (c, h); only (state, link, object) triples whose
-  AABBs overlap reach ``coal.collide`` (called with explicit transforms, so no stale-AABB pitfall of
-  ``CollisionObject.setTransform``);
+* broadphase = an AABB prefilter (a small numba loop over states, links and objects): a link's world AABB is
+  ``centre = R c + t``, ``half = |R| h`` for its local AABB (c, h); only (state, link, object) triples and
+  (state, self pair) pairs whose AABBs overlap reach ``coal.collide`` (called with explicit transforms, two
+  preallocated ``Transform3s`` set per call, so no stale-AABB pitfall of ``CollisionObject.setTransform``);
 * workspace: the convex-hull vertices of each link mesh in the world must lie inside the workspace box (a
   mesh is inside a box iff its hull is), lower z skipped for floor-exempt links;
-* self: ``coal.collide`` of the two link meshes for each pair in ``robot.self_collision_pairs``.
+* self: ``coal.collide`` of the two link meshes for each pair in ``robot.self_collision_pairs``, except where a
+  clearance table (``clearance.py``: one exact mesh distance per cell of the pair's two joints, and a bound on how
+  far the links can move within a cell) proves the pair apart; e.g. the UR5's forearm and wrist 2 are 3-15 mm
+  apart in almost every state, so their AABBs always overlap, and the table answers ~97 % of those tests.
 """
 
 from __future__ import annotations
 
 import coal
+import numba as nb
 import numpy as np
 import trimesh
 
+from vistamp_ros.collision.clearance import clearance_tables
 from vistamp_ros.collision.common import floor_exempt_links, check_state_array, edge_steps
 
 
@@ -38,6 +43,42 @@ def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
     return model
 
 
+@nb.njit(cache=True)
+def _broadphase(lo, hi, ok, geom, olo, ohi, pairs, pair_on):
+    """AABB overlap tests for the states still ``ok``: (k, 3) rows (state, link, object) and (k2, 2) rows (state,
+    pair), both in state order. ``lo, hi (N, L, 3)`` link AABBs, ``olo, ohi (O, 3)`` object AABBs, ``pair_on (N,
+    pairs)`` the self pairs to test per state."""
+    n_states, n_links = lo.shape[0], lo.shape[1]
+    env = np.empty((max(16, 4 * n_states), 3), dtype=np.int64)
+    n_env = 0
+    slf = np.empty((max(16, 2 * n_states), 2), dtype=np.int64)
+    n_slf = 0
+    for n in range(n_states):
+        if not ok[n]:
+            continue
+        for lk in range(n_links):
+            if not geom[lk]:
+                continue
+            for o in range(olo.shape[0]):
+                if (lo[n, lk, 0] <= ohi[o, 0] and hi[n, lk, 0] >= olo[o, 0] and lo[n, lk, 1] <= ohi[o, 1]
+                        and hi[n, lk, 1] >= olo[o, 1] and lo[n, lk, 2] <= ohi[o, 2] and hi[n, lk, 2] >= olo[o, 2]):
+                    if n_env == env.shape[0]:
+                        env = np.concatenate((env, np.empty_like(env)))
+                    env[n_env, 0], env[n_env, 1], env[n_env, 2] = n, lk, o
+                    n_env += 1
+        for p in range(pairs.shape[0]):
+            a, b = pairs[p, 0], pairs[p, 1]
+            if not (pair_on[n, p] and geom[a] and geom[b]):
+                continue
+            if (lo[n, a, 0] <= hi[n, b, 0] and hi[n, a, 0] >= lo[n, b, 0] and lo[n, a, 1] <= hi[n, b, 1]
+                    and hi[n, a, 1] >= lo[n, b, 1] and lo[n, a, 2] <= hi[n, b, 2] and hi[n, a, 2] >= lo[n, b, 2]):
+                if n_slf == slf.shape[0]:
+                    slf = np.concatenate((slf, np.empty_like(slf)))
+                slf[n_slf, 0], slf[n_slf, 1] = n, p
+                n_slf += 1
+    return env[:n_env], slf[:n_slf]
+
+
 def _tf(T: np.ndarray) -> coal.Transform3s:
     return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
@@ -45,7 +86,7 @@ def _tf(T: np.ndarray) -> coal.Transform3s:
 class ExactChecker:
     """coal on real meshes; ``state_valid``, ``states_valid``, ``edge_valid``, ``edges_valid``, ``min_distance``."""
 
-    def __init__(self, robot, scene, fk=None, chunk: int = 2048):
+    def __init__(self, robot, scene, fk=None, chunk: int = 2048, clearance_cells: int = 128):
         self.robot = robot
         self.scene = scene
         self._fk = fk if fk is not None else _default_fk()
@@ -56,6 +97,7 @@ class ExactChecker:
         self._req.enable_contact = False
         self._req.num_max_contacts = 1
         self._res = coal.CollisionResult()
+        self._tf_a, self._tf_b = coal.Transform3s(), coal.Transform3s()
 
         self.link_geoms: list = []
         lo, hi, hulls = [], [], []
@@ -78,6 +120,10 @@ class ExactChecker:
         self._hulls = hulls
         self.floor_exempt = floor_exempt_links(robot, self._fk)
         self._pairs = np.asarray(getattr(robot, "self_collision_pairs", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
+        # Clearance tables need the robot's own chain to describe the link poses: none with a custom FK.
+        verts = [None if m is None else np.asarray(m[0], dtype=np.float64) for m in robot.link_meshes]
+        self.clearance = ({} if fk is not None or clearance_cells <= 0 else
+                          clearance_tables(robot, self._pairs, self.link_geoms, verts, clearance_cells))
 
         self.obj_geoms, self.obj_tfs, olo, ohi, self.obj_names = [], [], [], [], []
         for i, (blo, bhi) in enumerate(np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)):
@@ -128,57 +174,56 @@ class ExactChecker:
             ok[todo] = np.all(w.min(axis=2) + t >= wlo, axis=1) & np.all(w.max(axis=2) + t <= self._ws_hi, axis=1)
         return ok
 
-    def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None) -> np.ndarray:
-        """(N,) validity of the link poses P (N, L, 4, 4); ``pair_on`` (N, pairs) bool limits the self pairs
-        tested per state (a pair whose relative pose is known to be already tested elsewhere)."""
+    def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None, Q: np.ndarray | None = None) -> np.ndarray:
+        """(N,) validity of the link poses P (N, L, 4, 4) of the states Q (N, dof); ``pair_on`` (N, pairs) bool
+        limits the self pairs tested per state (a pair whose relative pose is known to be already tested elsewhere).
+        Without Q, no clearance table is used."""
         lo, hi = self._link_aabbs(P)
         ok = self._in_workspace(P, lo, hi)
-        # One coal.Transform3s per (state, link) that some test needs, built on first use from C-contiguous views.
-        R = np.ascontiguousarray(P[:, :, :3, :3])
-        t = np.ascontiguousarray(P[:, :, :3, 3])
-        tfs: dict = {}
-        n_links = P.shape[1]
-
-        def tf(n, lk):
-            key = n * n_links + lk
-            out = tfs.get(key)
-            if out is None:
-                out = tfs[key] = coal.Transform3s(R[n, lk], t[n, lk])
-            return out
-
-        collide, req, res, geoms = coal.collide, self._req, self._res, self.link_geoms
         geom = self._has_geom
         # Only objects whose AABB meets the box around every link of every state can touch anything.
         box_lo = lo[:, geom].min(axis=(0, 1)) if geom.any() else np.full(3, np.inf)
         box_hi = hi[:, geom].max(axis=(0, 1)) if geom.any() else np.full(3, -np.inf)
         objs = np.flatnonzero(np.all((self._olo <= box_hi) & (self._ohi >= box_lo), axis=1)) if len(self._olo) else []
-        if len(objs):
-            olo, ohi = self._olo[objs], self._ohi[objs]
-            cand = np.ones((len(P), len(geom), len(objs)), dtype=bool)
-            for k in range(3):  # AABB overlap, axis by axis: (N, L, O')
-                cand &= lo[:, :, None, k] <= ohi[None, None, :, k]
-                cand &= hi[:, :, None, k] >= olo[None, None, :, k]
-            cand &= geom[None, :, None] & ok[:, None, None]
-            obj_geoms = [self.obj_geoms[o] for o in objs]
-            obj_tfs = [self.obj_tfs[o] for o in objs]
-            for n, lk, o in zip(*(x.tolist() for x in np.nonzero(cand))):
-                if ok[n]:
-                    res.clear()
-                    if collide(geoms[lk], tf(n, lk), obj_geoms[o], obj_tfs[o], req, res):
-                        ok[n] = False
-        if len(self._pairs):
-            a, b = self._pairs[:, 0], self._pairs[:, 1]
-            near = np.all((lo[:, a] <= hi[:, b]) & (hi[:, a] >= lo[:, b]), axis=2)
-            near &= (self._has_geom[a] & self._has_geom[b])[None] & ok[:, None]
-            if pair_on is not None:
-                near &= pair_on
-            la, lb = a.tolist(), b.tolist()
-            for n, p in zip(*(x.tolist() for x in np.nonzero(near))):
-                if ok[n]:
-                    i, j = la[p], lb[p]
-                    res.clear()
-                    if collide(geoms[i], tf(n, i), geoms[j], tf(n, j), req, res):
-                        ok[n] = False
+        objs = np.asarray(objs, dtype=np.int64)
+        if pair_on is None:
+            pair_on = np.ones((len(P), len(self._pairs)), dtype=np.bool_)
+        env, slf = _broadphase(lo, hi, ok, geom, np.ascontiguousarray(self._olo[objs]).reshape(-1, 3),
+                               np.ascontiguousarray(self._ohi[objs]).reshape(-1, 3), self._pairs.reshape(-1, 2),
+                               np.ascontiguousarray(pair_on, dtype=np.bool_))
+        # Two coal.Transform3s, set per call from C-contiguous views (4x cheaper than constructing one).
+        R = np.ascontiguousarray(P[:, :, :3, :3])
+        t = np.ascontiguousarray(P[:, :, :3, 3])
+        tf_a, tf_b = self._tf_a, self._tf_b
+        collide, req, res, geoms = coal.collide, self._req, self._res, self.link_geoms
+        obj_geoms = [self.obj_geoms[o] for o in objs.tolist()]
+        obj_tfs = [self.obj_tfs[o] for o in objs.tolist()]
+        for n, lk, o in env.tolist():
+            if ok[n]:
+                tf_a.setRotation(R[n, lk])
+                tf_a.setTranslation(t[n, lk])
+                res.clear()
+                if collide(geoms[lk], tf_a, obj_geoms[o], obj_tfs[o], req, res):
+                    ok[n] = False
+        slf = slf[ok[slf[:, 0]]]  # states an obstacle already rejected need no self test (nor table cells)
+        if Q is not None and len(slf) and self.clearance:
+            keep = np.ones(len(slf), dtype=bool)
+            for p, table in self.clearance.items():
+                rows = np.flatnonzero(slf[:, 1] == p)
+                if len(rows):
+                    keep[rows] = ~table.certified(Q[slf[rows, 0]])
+            slf = slf[keep]
+        la, lb = self._pairs[:, 0].tolist(), self._pairs[:, 1].tolist()
+        for n, p in slf.tolist():
+            if ok[n]:
+                i, j = la[p], lb[p]
+                tf_a.setRotation(R[n, i])
+                tf_a.setTranslation(t[n, i])
+                tf_b.setRotation(R[n, j])
+                tf_b.setTranslation(t[n, j])
+                res.clear()
+                if collide(geoms[i], tf_a, geoms[j], tf_b, req, res):
+                    ok[n] = False
         return ok
 
     def states_valid(self, Q) -> np.ndarray:
@@ -186,7 +231,7 @@ class ExactChecker:
         out = np.zeros(len(Q), dtype=bool)
         for s in range(0, len(Q), self.chunk):
             P = np.asarray(self._fk(self.robot, Q[s:s + self.chunk]), dtype=np.float64)
-            out[s:s + self.chunk] = self._valid_poses(P)
+            out[s:s + self.chunk] = self._valid_poses(P, None, Q[s:s + self.chunk])
         self.n_state_checks += len(Q)
         return out
 
@@ -226,7 +271,7 @@ class ExactChecker:
             Q = path[seg] + (idx / n[seg])[:, None] * (path[seg + 1] - path[seg])
             Q[idx == n[seg]] = path[seg[idx == n[seg]] + 1]  # end states exactly, as ``common.interpolate`` does
             P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
-            bad = np.flatnonzero(~self._valid_poses(P, moving[seg] | (idx == 0)[:, None]))
+            bad = np.flatnonzero(~self._valid_poses(P, moving[seg] | (idx == 0)[:, None], Q))
             self.n_state_checks += len(Q)
             if len(bad):
                 return int(seg[bad[0]])

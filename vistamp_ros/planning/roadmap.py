@@ -13,14 +13,16 @@ batched; 5k nodes - brute force ~35 us, cKDTree ~0.1 ms; a 50k-node rebuild ~25 
 up to ~1k nodes and the tree for the bulk, queried in batches where the planner can.
 
 Edges: adjacency dicts (neighbour -> weight) for O(1) membership plus flat arrays from which a CSR is built lazily
-for Dijkstra (numba, binary heap, stops when the first goal is settled). Components: union-find with path halving
-and union by size. Per node: cached flashlight apex/axis (NaN until set) so FOV scans need no FK, and named
+for a bidirectional Dijkstra (numba, binary heaps, start side against all goals at once); edges added since the last build go to a
+small tail CSR, so a query that adds a start node and a few edges does not re-sort all of them. Components:
+union-find with path halving and union by size. Per node: cached flashlight apex/axis (NaN until set) so FOV scans need no FK, and named
 per-target float caches (NaN = not evaluated yet; e.g. the visible fraction for one target).
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
@@ -63,60 +65,126 @@ def _brute_knn(X, lo, hi, Q, k):
     return idx, d2
 
 
+@nb.njit(cache=True, inline="always")
+def _heap_push(hk, hv, size, key, v):
+    i = size  # sift up
+    while i > 0:
+        p = (i - 1) // 2
+        if hk[p] > key:
+            hk[i], hv[i] = hk[p], hv[p]
+            i = p
+        else:
+            break
+    hk[i], hv[i] = key, v
+    return size + 1
+
+
+@nb.njit(cache=True, inline="always")
+def _heap_pop(hk, hv, size):
+    key, u = hk[0], hv[0]
+    size -= 1
+    if size > 0:  # sift the last element down from the root
+        lk, lv = hk[size], hv[size]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and hk[c + 1] < hk[c]:
+                c += 1
+            if hk[c] < lk:
+                hk[i], hv[i] = hk[c], hv[c]
+                i = c
+            else:
+                break
+        hk[i], hv[i] = lk, lv
+    return key, u, size
+
+
 @nb.njit(cache=True)
-def _dijkstra(indptr, indices, weights, n, start, is_goal, stop_at_goal):
-    """Dijkstra from ``start`` with a lazy-deletion binary heap. Returns (dist, pred, reached goal or -1)."""
-    dist = np.full(n, np.inf)
-    pred = np.full(n, -1, dtype=np.int64)
-    done = np.zeros(n, dtype=np.bool_)
-    cap = indices.shape[0] + 2
-    hk = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
-    size = 0
-    dist[start] = 0.0
-    hk[0] = 0.0
-    hv[0] = start
-    size = 1
-    while size > 0:
-        key, u = hk[0], hv[0]
-        size -= 1
-        if size > 0:  # sift the last element down from the root
-            lk, lv = hk[size], hv[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                if c + 1 < size and hk[c + 1] < hk[c]:
-                    c += 1
-                if hk[c] < lk:
-                    hk[i], hv[i] = hk[c], hv[c]
-                    i = c
-                else:
-                    break
-            hk[i], hv[i] = lk, lv
-        if done[u] or key > dist[u]:
+def _dijkstra(indptr, indices, weights, tail_ptr, tail_idx, tail_w, n, start, goals, allowed, Q, lo, hi):
+    """Bidirectional Dijkstra between ``start`` and the set ``goals`` over the union of two CSR adjacencies (the
+    indexed edges and the tail added since), with lazy-deletion binary heaps: side 0 grows from the start, side 1
+    from every goal at once, always the side whose heap top is lower. Each relaxed edge u -> v that reaches a node
+    labelled by the other side offers the path cost d_side(u) + w + d_other(v) as ``best``; the search stops once
+    the two heap tops sum to at least ``best`` (heap tops bound every unsettled label from below, so no cheaper
+    path remains). In a roadmap this settles a few thousand nodes where a one-sided search settles most of the
+    start's component. With no goals it is plain Dijkstra from the start, run to exhaustion.
+
+    A node v other than the start is never entered if ``allowed[v]`` is False or ``Q[v]`` leaves the box
+    [lo, hi] (tested when v is first reached); the caller removes goals that fail this. Returns (meeting node or
+    -1, pred towards the start (n,), pred towards a goal (n,), best cost, start-side distances (n,))."""
+    inside = np.zeros(n, dtype=np.int8)  # 0 untested, 1 enterable, 2 not
+    inside[start] = 1
+    dist = np.full((2, n), np.inf)
+    pred = np.full((2, n), -1, dtype=np.int64)
+    done = np.zeros((2, n), dtype=np.bool_)
+    cap = indices.shape[0] + tail_idx.shape[0] + goals.shape[0] + 2
+    hk = np.empty((2, cap))
+    hv = np.empty((2, cap), dtype=np.int64)
+    size = np.zeros(2, dtype=np.int64)
+    n_main = indptr.shape[0] - 1  # nodes added after the indexed CSR was built have edges in the tail only
+    dist[0, start] = 0.0
+    size[0] = _heap_push(hk[0], hv[0], 0, 0.0, start)
+    best, meet = np.inf, -1
+    for g in goals:
+        if dist[1, g] > 0.0:
+            dist[1, g] = 0.0
+            size[1] = _heap_push(hk[1], hv[1], size[1], 0.0, g)
+        if g == start:
+            best, meet = 0.0, start
+    while True:
+        top0 = hk[0, 0] if size[0] > 0 else np.inf
+        top1 = hk[1, 0] if size[1] > 0 else np.inf
+        if goals.shape[0] > 0:
+            if top0 + top1 >= best or (size[0] == 0 or size[1] == 0):
+                break
+            side = 0 if top0 <= top1 else 1
+        else:
+            if size[0] == 0:
+                break
+            side = 0
+        key, u, sz = _heap_pop(hk[side], hv[side], size[side])
+        size[side] = sz
+        if done[side, u] or key > dist[side, u]:
             continue
-        done[u] = True
-        if stop_at_goal and is_goal[u]:
-            return dist, pred, u
-        for e in range(indptr[u], indptr[u + 1]):
-            v = indices[e]
-            nd = key + weights[e]
-            if nd < dist[v]:
-                dist[v] = nd
-                pred[v] = u
-                i = size  # sift up
-                size += 1
-                while i > 0:
-                    p = (i - 1) // 2
-                    if hk[p] > nd:
-                        hk[i], hv[i] = hk[p], hv[p]
-                        i = p
-                    else:
-                        break
-                hk[i], hv[i] = nd, v
-    return dist, pred, -1
+        done[side, u] = True
+        e0, e1 = (indptr[u], indptr[u + 1]) if u < n_main else (0, 0)
+        t0, t1 = tail_ptr[u], tail_ptr[u + 1]
+        for k in range(e0, e1 + t1 - t0):
+            if k < e1:
+                v, nd = indices[k], key + weights[k]
+            else:
+                v, nd = tail_idx[k - e1 + t0], key + tail_w[k - e1 + t0]
+            if inside[v] == 0:
+                inside[v] = 1 if allowed[v] else 2
+                if inside[v] == 1:
+                    for j in range(Q.shape[1]):
+                        if not (lo[j] <= Q[v, j] <= hi[j]):
+                            inside[v] = 2
+                            break
+            if inside[v] == 2:
+                continue
+            if nd < dist[side, v]:
+                dist[side, v] = nd
+                pred[side, v] = u
+                size[side] = _heap_push(hk[side], hv[side], size[side], nd, v)
+            through = nd + dist[1 - side, v]
+            if through < best:
+                best, meet = through, v
+    return meet, pred[0], pred[1], best, dist[0]
+
+
+@dataclass(frozen=True)
+class JointBox:
+    """Axis-aligned joint box [lo, hi] (dof,); called on states (m, dof) it says which lie inside."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def __call__(self, Q) -> np.ndarray:
+        Q = np.asarray(Q, dtype=np.float64)
+        return np.all((Q >= self.lo) & (Q <= self.hi), axis=-1)
 
 
 class Roadmap:
@@ -276,8 +344,7 @@ class Roadmap:
             grown = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew))
             self._eu, self._ev, self._ew = grown
         self._eu[self._m], self._ev[self._m], self._ew[self._m] = i, j, w
-        self._m += 1
-        self._csr = None
+        self._m += 1  # the CSR keeps its indexed edges; this one joins the tail (see _get_csr)
         self.union(i, j)
         return True
 
@@ -345,45 +412,62 @@ class Roadmap:
         return self._labels
 
     # ---- shortest paths ----------------------------------------------------------------------------------------
-    def _get_csr(self):
-        if self._csr is None:
-            u, v, w = self.edges
-            src, dst, ww = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w])
-            order = np.argsort(src, kind="stable")
-            indptr = np.zeros(self._n + 1, dtype=np.int64)
-            np.cumsum(np.bincount(src, minlength=self._n), out=indptr[1:])
-            ww = ww.astype(np.float64)
-            ww[self._blocked_mask(src, dst)] = np.inf
-            self._csr = (indptr, dst[order].astype(np.int64), ww[order])
-        return self._csr
+    def _build_csr(self, lo: int, hi: int, n: int):
+        """CSR (indptr (n+1,), indices, weights) of the undirected edges lo..hi-1, blocked ones at infinity."""
+        u, v, w = self._eu[lo:hi], self._ev[lo:hi], self._ew[lo:hi]
+        src, dst, ww = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w]).astype(np.float64)
+        order = np.argsort(src, kind="stable")
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
+        ww[self._blocked_mask(src, dst)] = np.inf
+        return indptr, dst[order].astype(np.int64), ww[order]
 
-    def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None) -> tuple[list[int], float] | None:
-        """Dijkstra from ``start`` to the nearest (by path cost) of ``goals``: (node ids start..goal, cost) or None.
-        ``allowed`` (n,) bool: the path may only pass through these nodes (the others cost infinity)."""
+    def _get_csr(self):
+        """(indexed CSR, tail CSR). The indexed part covers the first ``m0`` edges and is rebuilt (an argsort of all
+        2m half-edges, ~5 ms at 100k edges) only when the tail of edges added since outgrows ``max(4096, m0 / 8)``
+        or an edge is blocked; the tail's CSR is rebuilt per query (a bincount over the nodes and a small sort)."""
+        if self._csr is None or self._m - self._csr[1] > max(4096, self._csr[1] // 8):
+            self._csr = (self._build_csr(0, self._m, self._n), self._m)
+        main, m0 = self._csr
+        return main, self._build_csr(m0, self._m, self._n)
+
+    def _run_dijkstra(self, start: int, goals: np.ndarray, allowed: np.ndarray | None, box: "JointBox | None"):
+        main, tail = self._get_csr()
+        ok = np.ones(self._n, dtype=np.bool_) if allowed is None else np.asarray(allowed, dtype=np.bool_)
+        lo, hi = (np.full(self.dof, -np.inf), np.full(self.dof, np.inf)) if box is None else (box.lo, box.hi)
+        return _dijkstra(*main, *tail, self._n, int(start), np.ascontiguousarray(goals, dtype=np.int64), ok,
+                         self._q[: self._n], np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
+
+    def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None,
+                      box: "JointBox | None" = None) -> tuple[list[int], float] | None:
+        """The cheapest path from ``start`` to any of ``goals`` (bidirectional Dijkstra): (node ids start..goal,
+        cost) or None. The path may only pass through nodes that ``allowed`` (n,) bool marks and whose
+        configurations lie in ``box``; the start is always allowed."""
         goals = np.atleast_1d(np.asarray(goals, dtype=np.int64))
         start = int(start)
-        is_goal = np.zeros(self._n, dtype=np.bool_)
         goals = goals[(goals >= 0) & (goals < self._n)]
         goals = goals[[self.connected(start, g) for g in goals]] if len(goals) else goals
+        if len(goals) and (allowed is not None or box is not None):
+            keep = np.ones(len(goals), dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)[goals]
+            if box is not None:
+                keep &= box(self._q[goals])
+            goals = goals[keep | (goals == start)]
         if len(goals) == 0:
             return None
-        is_goal[goals] = True
-        indptr, indices, weights = self._get_csr()
-        if allowed is not None:
-            weights = np.where(np.asarray(allowed, dtype=bool)[indices], weights, np.inf)
-        dist, pred, reached = _dijkstra(indptr, indices, weights, self._n, start, is_goal, True)
-        if reached < 0:
+        meet, to_start, to_goal, cost, _ = self._run_dijkstra(start, goals, allowed, box)
+        if meet < 0:
             return None
-        path = [int(reached)]
+        path = [int(meet)]
         while path[-1] != start:
-            path.append(int(pred[path[-1]]))
-        return path[::-1], float(dist[reached])
+            path.append(int(to_start[path[-1]]))
+        path.reverse()
+        while to_goal[path[-1]] >= 0:
+            path.append(int(to_goal[path[-1]]))
+        return path, float(cost)
 
     def distances_from(self, start: int) -> np.ndarray:
         """(n,) shortest-path costs from ``start`` (inf where unreachable)."""
-        indptr, indices, weights = self._get_csr()
-        dist, _, _ = _dijkstra(indptr, indices, weights, self._n, int(start), np.zeros(self._n, np.bool_), False)
-        return dist
+        return self._run_dijkstra(int(start), np.zeros(0, np.int64), None, None)[4]
 
     # ---- per-target caches -------------------------------------------------------------------------------------
     def target_cache(self, name: str) -> np.ndarray:

@@ -23,7 +23,8 @@ Additions for mobile manipulators, shared by all three planners (they need the r
   never reached (e.g. inside a room without a door) cannot be connected, however many are found. The footprint
   grows with the roadmap, so the restriction loosens over the iterations;
 * *windings*: the session plans from the start's copy nearest the stow pose (``RobotModel.winding_offset``) and
-  passes ``node_ok``, which keeps the path on nodes whose shifted copies are within the joint limits.
+  passes ``node_ok``, the joint limits shifted by that offset (a ``JointBox``), which keeps the path on nodes whose
+  shifted copies are within the limits (Dijkstra tests it on the nodes it reaches).
 
 The planners differ only in the goal sampler: FOV-PRM lifts VI-tree positions by IK, VIR lifts positions from its
 linked clusters, and the PRM baseline has none: it checks the FOV of every new batch node instead.
@@ -41,7 +42,7 @@ from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
-from vistamp_ros.planning.roadmap import Roadmap
+from vistamp_ros.planning.roadmap import JointBox, Roadmap
 from vistamp_ros.planning.status import Status
 from vistamp_ros.visibility.fov import sees_exact, sees_many
 from vistamp_ros.geometry.primitives import Cone
@@ -215,7 +216,7 @@ def goals_among(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target:
 
 
 def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sphere, alpha: float,
-                     options: RoadmapOptions, node_ok: Callable | None = None, chunk: int = 256) -> list[int]:
+                     options: RoadmapOptions, node_ok: JointBox | None = None, chunk: int = 256) -> list[int]:
     """Goals among the FOVs stored at the nodes (step 2). The nodes of the start's component are tested first,
     nearest to the start first, in chunks, until up to ``scan_goals`` of them see the target (one connected goal
     answers the query; a few give the shortest path a choice); if none does, up to ``max_goal_candidates`` nodes
@@ -242,11 +243,11 @@ def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sph
 
 def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, target: Sphere, alpha: float,
                    rng: np.random.Generator, deadline: float, options: RoadmapOptions,
-                   goal_sampler: GoalSampler | None, node_ok: Callable | None = None) -> SearchOutcome:
+                   goal_sampler: GoalSampler | None, node_ok: JointBox | None = None) -> SearchOutcome:
     """One query against the persistent roadmap (see the module docstring). The roadmap keeps what it learns.
 
-    ``node_ok`` (a mask over (m, dof) states, optional) restricts the returned path to the nodes it accepts: the
-    session passes the joint limits shifted by the start's winding offset."""
+    ``node_ok`` (a ``JointBox``, optional) restricts the returned path to the nodes inside it: the session passes
+    the joint limits shifted by the start's winding offset."""
     counters = ctx.counters
     n_before, m_before = roadmap.n_nodes, roadmap.n_edges
     t0 = time.perf_counter()
@@ -315,24 +316,18 @@ def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int
     return labels[s] in slice_labels, int(sum(labels[g] in slice_labels for g in goals))
 
 
-def _accepted(roadmap: Roadmap, ids, node_ok: Callable | None) -> list[int]:
+def _accepted(roadmap: Roadmap, ids, node_ok: JointBox | None) -> list[int]:
     ids = np.asarray(ids, dtype=np.int64)
     if node_ok is not None and len(ids):
         ids = ids[node_ok(roadmap.nodes[ids])]
     return [int(i) for i in ids]
 
 
-def _path_to_goals(roadmap: Roadmap, s: int, goals: list[int], node_ok: Callable | None):
+def _path_to_goals(roadmap: Roadmap, s: int, goals: list[int], node_ok: JointBox | None):
     """The shortest path from s to a goal through accepted nodes, or None (cheap union-find test first)."""
     if not _connected_to_any(roadmap, s, goals):
         return None
-    allowed = None
-    if node_ok is not None:  # Dijkstra never leaves s's component: only its nodes need the test
-        labels = roadmap.component_labels()
-        comp = np.flatnonzero(labels == labels[s])
-        allowed = np.zeros(roadmap.n_nodes, dtype=bool)
-        allowed[comp] = node_ok(roadmap.nodes[comp])
-    return roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64), allowed)
+    return roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64), box=node_ok)
 
 
 def _connected_to_any(roadmap: Roadmap, s: int, goals: list[int]) -> bool:

@@ -22,7 +22,7 @@ from vistamp_ros.planning.fov_rrt import FOVRRTOptions, plan_fov_rrt
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.prm import PRMOptions, plan_prm
 from vistamp_ros.planning.problem import DEFAULT_ALPHA, PlanResult, Problem, validate_problem, validate_start
-from vistamp_ros.planning.roadmap import Roadmap, roadmap_key
+from vistamp_ros.planning.roadmap import JointBox, Roadmap, roadmap_key
 from vistamp_ros.planning.rrt import RRTOptions, plan_rrt
 from vistamp_ros.planning.shortcut import path_length, shortcut
 from vistamp_ros.planning.status import Status
@@ -217,7 +217,7 @@ class PlanningSession:
         self.ctx.arm_window = (lo[nb:], hi[nb:])
         try:
             outcome = self._search(planner, unwound, target, alpha, rng, deadline,
-                                   node_ok=lambda Q: self.robot.within_limits(np.asarray(Q) + offset))
+                                   node_ok=JointBox(self.robot.lower - offset, self.robot.upper - offset))
         finally:
             self.ctx.arm_window = None
         self.ctx.trust_start(None if self.ctx.fast.state_valid(start) else start, self.exact)

@@ -1,4 +1,11 @@
-"""Path shortening by random shortcuts, then a greedy pass that drops redundant waypoints.
+"""Path shortening: a greedy furthest-visible pass, random shortcuts, then a pass that drops redundant waypoints.
+
+The greedy pass (``furthest_visible``) goes first because roadmap paths have many short edges (30-40 waypoints
+for a 9 rad path): from the last kept waypoint it tries the waypoints from the far end backwards and keeps the
+first straight segment ``edge_valid`` accepts. A segment through an obstacle usually fails within its first few
+bisection states, so the long search costs little next to the valid segments, and only one valid (full-length)
+check is paid per kept waypoint; checking every waypoint in order instead (``remove_redundant`` on the raw path)
+re-checks ever longer valid segments, ~O(K) full checks.
 
 A path is a joint-space polyline (K, dof) whose consecutive segments passed ``edge_valid``. Each random step picks
 two points at uniformly random arc-length positions s_a < s_b (each on some segment, so possibly in a segment's
@@ -53,7 +60,8 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
 
     ``edge_valid(q0, q1) -> bool`` checks a straight segment. Stops after ``max_iters`` random attempts,
     ``max_idle`` attempts in a row that shortened nothing (as OMPL's ``maxEmptySteps``; None: never) or
-    ``time_budget`` seconds, then runs the redundant-waypoint pass (which is not time-limited: at most K - 2 checks).
+    ``time_budget`` seconds (shared with the greedy pass before them), then runs the redundant-waypoint pass
+    (which is not time-limited: at most K - 2 checks).
     """
     path = np.array(path, dtype=np.float64, copy=True)
     if path.ndim != 2:
@@ -64,6 +72,7 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
     first, last = path[0].copy(), path[-1].copy()
     path = _dedupe(path)
     deadline = time.perf_counter() + max(0.0, float(time_budget))
+    path = furthest_visible(path, edge_valid, deadline)
     idle = 0
     for _ in range(int(max_iters)):
         if len(path) <= 2 or time.perf_counter() > deadline or (max_idle is not None and idle >= max_idle):
@@ -93,6 +102,25 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
     path = remove_redundant(path, edge_valid)
     path[0], path[-1] = first, last
     return path
+
+
+def furthest_visible(path, edge_valid, deadline: float = np.inf) -> np.ndarray:
+    """Greedy pass: from the last kept waypoint, keep the furthest later waypoint joined to it by a valid straight
+    segment (trying from the end backwards; the next waypoint is joined by the path's own segment). Past the
+    deadline the rest of the path is kept as it is."""
+    path = _dedupe(np.asarray(path, dtype=np.float64))
+    last = len(path) - 1
+    kept, i = [0], 0
+    while i < last:
+        j = i + 1
+        if time.perf_counter() <= deadline:
+            for k in range(last, i + 1, -1):
+                if edge_valid(path[i], path[k]):
+                    j = k
+                    break
+        kept.append(j)
+        i = j
+    return path[kept]
 
 
 def remove_redundant(path, edge_valid) -> np.ndarray:

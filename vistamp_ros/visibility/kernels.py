@@ -212,12 +212,44 @@ def visible_counts_parallel(geom, apexes, axes, half_angle, rng, center, r, unit
 
 @njit(cache=True)
 def cone_point_counts(points, apexes, axes, cos_half, rng, out):
-    """out[i] = how many of ``points (P, 3)`` lie in beam i (apex, unit axis, within range); no occlusion."""
+    """out[i] = how many of ``points (P, 3)`` lie in beam i (apex, unit axis, within range); no occlusion.
+
+    A beam that cannot reach the points' bounding ball (centroid c, radius R) counts 0 without visiting them: the
+    ball is out of range (|c - a| - R > range) or wholly outside the cone, i.e. the angle between the axis and
+    c - a exceeds half + asin(R / |c - a|) (compared as cosines, with a 1e-9 margin so that rounding never rejects
+    a ball the cone touches). Most stored beams of a roadmap point elsewhere, so this is one test per beam."""
+    n_p = points.shape[0]
+    cx, cy, cz = 0.0, 0.0, 0.0
+    for j in range(n_p):
+        cx += points[j, 0]
+        cy += points[j, 1]
+        cz += points[j, 2]
+    if n_p > 0:
+        cx, cy, cz = cx / n_p, cy / n_p, cz / n_p
+    big = 0.0
+    for j in range(n_p):
+        q = (points[j, 0] - cx) ** 2 + (points[j, 1] - cy) ** 2 + (points[j, 2] - cz) ** 2
+        if q > big:
+            big = q
+    ball = np.sqrt(big) * (1.0 + 1e-12) + 1e-12
+    sin_half = np.sqrt(max(0.0, 1.0 - cos_half * cos_half))
     for i in range(apexes.shape[0]):
         ax, ay, az = apexes[i, 0], apexes[i, 1], apexes[i, 2]
         ux, uy, uz = axes[i, 0], axes[i, 1], axes[i, 2]
+        ex, ey, ez = cx - ax, cy - ay, cz - az
+        d = np.sqrt(ex * ex + ey * ey + ez * ez)
+        if d - ball > rng:
+            out[i] = 0
+            continue
+        if d > ball:
+            sin_b = ball / d
+            cos_b = np.sqrt(1.0 - sin_b * sin_b)
+            cos_sum = cos_half * cos_b - sin_half * sin_b  # cos(half + beta); half, beta <= pi/2 keep it monotone
+            if cos_half >= 0.0 and (ex * ux + ey * uy + ez * uz) < (cos_sum - 1e-9) * d:
+                out[i] = 0
+                continue
         count = 0
-        for j in range(points.shape[0]):
+        for j in range(n_p):
             dx, dy, dz = points[j, 0] - ax, points[j, 1] - ay, points[j, 2] - az
             dist = np.sqrt(dx * dx + dy * dy + dz * dz)
             if dist <= rng and dx * ux + dy * uy + dz * uz >= cos_half * dist:
