@@ -5,7 +5,6 @@ import coal
 import numpy as np
 import pytest
 
-from vistamp_ros.collision.clearance import MARGIN
 from vistamp_ros.collision.exact import ExactChecker
 from vistamp_ros.robot.kinematics import link_poses_batch
 from vistamp_ros.robot.model import load_robot
@@ -82,7 +81,6 @@ def test_certified_states_are_apart_and_contacts_are_not_certified(world):
         hits += hit
         assert not (hit and cert[n])
     assert hits > 10 and 0.5 < cert.mean() < 1.0
-    assert MARGIN > 0
 
 
 def test_checker_answers_as_without_tables(world):

@@ -174,7 +174,8 @@ class ExactChecker:
             ok[todo] = np.all(w.min(axis=2) + t >= wlo, axis=1) & np.all(w.max(axis=2) + t <= self._ws_hi, axis=1)
         return ok
 
-    def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None, Q: np.ndarray | None = None) -> np.ndarray:
+    def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None,
+                     Q: np.ndarray | None = None) -> np.ndarray:
         """(N,) validity of the link poses P (N, L, 4, 4) of the states Q (N, dof); ``pair_on`` (N, pairs) bool
         limits the self pairs tested per state (a pair whose relative pose is known to be already tested elsewhere).
         Without Q, no clearance table is used."""
@@ -184,8 +185,7 @@ class ExactChecker:
         # Only objects whose AABB meets the box around every link of every state can touch anything.
         box_lo = lo[:, geom].min(axis=(0, 1)) if geom.any() else np.full(3, np.inf)
         box_hi = hi[:, geom].max(axis=(0, 1)) if geom.any() else np.full(3, -np.inf)
-        objs = np.flatnonzero(np.all((self._olo <= box_hi) & (self._ohi >= box_lo), axis=1)) if len(self._olo) else []
-        objs = np.asarray(objs, dtype=np.int64)
+        objs = np.flatnonzero(np.all((self._olo <= box_hi) & (self._ohi >= box_lo), axis=1)).astype(np.int64)
         if pair_on is None:
             pair_on = np.ones((len(P), len(self._pairs)), dtype=np.bool_)
         env, slf = _broadphase(lo, hi, ok, geom, np.ascontiguousarray(self._olo[objs]).reshape(-1, 3),

@@ -13,10 +13,11 @@ batched; 5k nodes - brute force ~35 us, cKDTree ~0.1 ms; a 50k-node rebuild ~25 
 up to ~1k nodes and the tree for the bulk, queried in batches where the planner can.
 
 Edges: adjacency dicts (neighbour -> weight) for O(1) membership plus flat arrays from which a CSR is built lazily
-for a bidirectional Dijkstra (numba, binary heaps, start side against all goals at once); edges added since the last build go to a
-small tail CSR, so a query that adds a start node and a few edges does not re-sort all of them. Components:
-union-find with path halving and union by size. Per node: cached flashlight apex/axis (NaN until set) so FOV scans need no FK, and named
-per-target float caches (NaN = not evaluated yet; e.g. the visible fraction for one target).
+for a bidirectional Dijkstra (numba, binary heaps, the start side against all goals at once); edges added since
+the last build go to a small tail CSR, so a query that adds a start node and a few edges does not re-sort all of
+them. Components: union-find with path halving and union by size. Per node: cached flashlight apex/axis (NaN until
+set) so FOV scans need no FK, and named per-target float caches (NaN = not evaluated yet; e.g. the visible fraction
+for one target).
 """
 
 from __future__ import annotations
@@ -102,7 +103,8 @@ def _heap_pop(hk, hv, size):
 
 
 @nb.njit(cache=True)
-def _dijkstra(indptr, indices, weights, tail_ptr, tail_idx, tail_w, n, start, goals, allowed, Q, lo, hi):
+def _bidirectional_dijkstra(indptr, indices, weights, tail_ptr, tail_idx, tail_w, n, start, goals, allowed, Q, lo,
+                            hi):
     """Bidirectional Dijkstra between ``start`` and the set ``goals`` over the union of two CSR adjacencies (the
     indexed edges and the tail added since), with lazy-deletion binary heaps: side 0 grows from the start, side 1
     from every goal at once, always the side whose heap top is lower. Each relaxed edge u -> v that reaches a node
@@ -435,8 +437,9 @@ class Roadmap:
         main, tail = self._get_csr()
         ok = np.ones(self._n, dtype=np.bool_) if allowed is None else np.asarray(allowed, dtype=np.bool_)
         lo, hi = (np.full(self.dof, -np.inf), np.full(self.dof, np.inf)) if box is None else (box.lo, box.hi)
-        return _dijkstra(*main, *tail, self._n, int(start), np.ascontiguousarray(goals, dtype=np.int64), ok,
-                         self._q[: self._n], np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
+        return _bidirectional_dijkstra(*main, *tail, self._n, int(start), np.ascontiguousarray(goals, dtype=np.int64),
+                                       ok, self._q[: self._n], np.asarray(lo, dtype=np.float64),
+                                       np.asarray(hi, dtype=np.float64))
 
     def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None,
                       box: "JointBox | None" = None) -> tuple[list[int], float] | None:
