@@ -110,3 +110,30 @@ def test_checker_answers_as_without_tables(world):
         found.append(exact.first_invalid_segment(path))
         assert found[-1] == plain.first_invalid_segment(path)
     assert -1 in found and len(set(found)) > 2  # free paths and paths failing at different segments
+
+
+def test_full_tables_are_cached_per_model_and_match_the_lazy_fill(world, tmp_path, monkeypatch):
+    """A precomputed table is stored once, loaded without a distance call, equals the lazily filled one cell by
+    cell, and a changed mesh gets a file of its own (small grids keep this cheap)."""
+    from vistamp_ros.collision.clearance import clearance_tables
+
+    monkeypatch.setenv("VISTAMP_CACHE_DIR", str(tmp_path))
+    robot, _, exact, _ = world
+    p, _ = _forearm_wrist2(robot, exact)
+    pairs, meshes = exact._pairs[[p]], list(robot.link_meshes)
+    built = clearance_tables(robot, pairs, exact.link_geoms, meshes, cells=12)[0]
+    assert built.n_computed == 144 and len(list(tmp_path.glob("clearance-*.npy"))) == 1
+    loaded = clearance_tables(robot, pairs, exact.link_geoms, meshes, cells=12)[0]
+    assert loaded.n_computed == 0
+    lazy = clearance_tables(robot, pairs, exact.link_geoms, meshes, cells=12, precompute=False)[0]
+    assert np.isnan(lazy.table).all()
+    k = np.arange(144)
+    Q = np.zeros((144, robot.dof))
+    Q[:, lazy.q1], Q[:, lazy.q2] = (k // 12) * lazy.h, (k % 12) * lazy.h
+    lazy.certified(Q)
+    np.testing.assert_array_equal(lazy.table, loaded.table)
+    np.testing.assert_array_equal(built.table, loaded.table)
+    b = pairs[0, 1]
+    meshes[b] = (np.asarray(meshes[b][0]) * 1.01, meshes[b][1])
+    clearance_tables(robot, pairs, exact.link_geoms, meshes, cells=12)
+    assert len(list(tmp_path.glob("clearance-*.npy"))) == 2

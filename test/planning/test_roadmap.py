@@ -256,3 +256,18 @@ def test_shortest_path_stays_in_the_joint_box():
     start_outside = JointBox(np.array([0.5, -1.0]), np.array([3.0, 2.0]))  # the start is always allowed
     path, _ = rm.shortest_path(0, [2], box=start_outside)
     assert path[0] == 0 and path[-1] == 2
+
+
+def test_counting_sort_csr_matches_a_stable_argsort():
+    from vistamp_ros.planning.roadmap import _csr
+
+    rng = np.random.default_rng(3)
+    n = 500
+    src, dst = rng.integers(0, n - 1, 4000), rng.integers(0, n, 4000)  # node n - 1 has no edges
+    w = rng.random(4000)
+    indptr, idx, ww = _csr(src, dst, w, n)
+    order = np.argsort(src, kind="stable")
+    np.testing.assert_array_equal(indptr, np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]))
+    np.testing.assert_array_equal(idx, dst[order])
+    np.testing.assert_array_equal(ww, w[order])
+    assert indptr[-1] == indptr[-2] == 4000

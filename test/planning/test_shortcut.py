@@ -126,3 +126,30 @@ def test_furthest_visible_keeps_the_furthest_valid_waypoint():
         assert not any(edge(path[i], path[k]) for k in range(j + 1, len(path)))
     # past the deadline the path is kept as it is
     np.testing.assert_array_equal(furthest_visible(path, edge, deadline=0.0), path)
+
+
+def _on_segment(p, u, v, tol=1e-9):
+    d = v - u
+    t = np.clip(np.dot(p - u, d) / max(np.dot(d, d), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(u + t * d - p) <= tol
+
+
+def test_every_output_segment_lies_on_a_checked_segment():
+    """The partial segments at the cut points are not re-checked: each output segment must lie on an input
+    segment or on a segment ``edge_valid`` accepted, end points included."""
+    accepted = []
+    edge = EdgeChecker()
+
+    def recording(a, b):
+        ok = edge(a, b)
+        if ok:
+            accepted.append((np.array(a, float), np.array(b, float)))
+        return ok
+
+    path = _detour(50)
+    checked = list(zip(path[:-1], path[1:]))
+    out = shortcut(path, recording, np.random.default_rng(3), max_iters=200, time_budget=10.0)
+    assert len(out) < len(path)
+    for p, q in zip(out[:-1], out[1:]):
+        assert any(_on_segment(p, u, v) and _on_segment(q, u, v) for u, v in checked + accepted)
+    assert _all_valid(out, EdgeChecker())

@@ -23,6 +23,7 @@ from vistamp_ros.planning.vi_tree import (
     visibility_list,
 )
 from vistamp_ros.scene.model import MeshObstacle, Scene
+from vistamp_ros.visibility.raycast import Occluder
 
 from .conftest import wall_window_scene
 
@@ -344,11 +345,7 @@ def test_build_is_deterministic_and_keyed(wall_scene, wall_occluder):
 def test_empty_scene_is_one_split_then_leaves():
     scene = Scene(name="empty", workspace_lo=np.zeros(3), workspace_hi=np.array([2.0, 1.0, 1.0]))
 
-    class Clear:
-        def segments_clear(self, s, e):
-            return np.ones(len(s), dtype=bool)
-
-    tree = build_vi_tree(scene, Clear(), VITreeOptions(n_samples=100))
+    tree = build_vi_tree(scene, Occluder(scene), VITreeOptions(n_samples=100))
     # the root has no outside region and must split; with nothing occluding, both halves are leaves (VI = 1)
     assert tree.n_nodes == 3 and tree.n_leaves == 2
     assert tree.leaf_visibility().tolist() == [[False, True], [True, False]]

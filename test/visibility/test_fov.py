@@ -261,3 +261,60 @@ def test_cone_point_counts_ball_reject_matches_brute_force():
         np.testing.assert_array_equal(out, want)
         partial += np.count_nonzero((want > 0) & (want < len(points)))
     assert partial > 100  # many beams cut the ball: the reject is exercised right at its edge
+
+
+def _ball_points(rng, sphere: Sphere, n: int) -> np.ndarray:
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d[: n // 2] *= rng.uniform(0.0, 1.0, (n // 2, 1)) ** (1 / 3)  # half inside, half on the sphere
+    return sphere.center + sphere.radius * d
+
+
+def test_shadow_candidates_hold_every_blocker():
+    """No candidate near the shadow of a ball: every segment from the apex into the ball is clear (numpy brute
+    force on points inside and on the ball); a ball inside an obstacle always has that obstacle as a candidate;
+    in a sparse scene the lists are mostly short, in a cluttered one they can overflow (-1: the BVH is used)."""
+    from vistamp_ros.visibility import kernels as K
+
+    rng = np.random.default_rng(11)
+    stack = np.empty(K.STACK_SIZE, dtype=np.int64)
+    cand = np.empty(K.SHADOW_MAX_CANDIDATES, dtype=np.int64)
+    sizes = []
+    for clutter in (dict(n_boxes=8, n_spheres=2, n_uv=1, n_loose=6), dict(n_boxes=80, n_spheres=8, n_uv=3,
+                                                                          n_loose=200)):
+        scene = random_scene(rng, extent=3.0, **clutter)
+        occ = Occluder(scene)
+        for _ in range(150):
+            sphere = Sphere(rng.uniform(-3, 3, 3), rng.uniform(0.02, 0.6))
+            apex = rng.uniform(-3, 3, 3)
+            k = K.shadow_candidates(occ.geom, *apex, *sphere.center, sphere.radius, stack, cand)
+            if k == 0:
+                pts = _ball_points(rng, sphere, 120)
+                assert numpy_segments_clear(scene, np.repeat(apex[None], len(pts), axis=0), pts, t0=0.0).all()
+            sizes.append(k)
+        box = scene.boxes.reshape(-1, 2, 3)[0]
+        inside = Sphere(0.5 * (box[0] + box[1]), 0.01)
+        assert K.shadow_candidates(occ.geom, *(box[1] + 2.0), *inside.center, inside.radius, stack, cand) != 0
+    sizes = np.array(sizes)
+    assert (sizes == 0).sum() > 20 and ((sizes > 0) & (sizes <= 4)).sum() > 20 and (sizes == -1).any()
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_counts_with_the_shadow_proof_match_brute_force_in_sparse_scenes(seed):
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, n_boxes=6, n_spheres=2, n_uv=1, n_loose=4, extent=2.5)
+    occ = Occluder(scene)
+    unit = ball_samples(100, rng)
+    fractions = []
+    for _ in range(6):
+        sphere = Sphere(rng.uniform(-2, 2, 3), rng.uniform(0.1, 0.5))
+        fov = FieldOfView(rng.uniform(0.1, 0.5), rng.uniform(1.5, 3.5))
+        for cone in aimed_cones(rng, sphere, 6, fov):
+            ref, ties = brute_count(cone, sphere, scene, unit)
+            if ties:
+                continue
+            assert visible_count(cone, sphere, occ, unit) == ref
+            assert sees(cone, sphere, occ, 0.5, unit) == (ref >= 50)
+            fractions.append(ref / 100)
+    fractions = np.array(fractions)
+    assert (fractions == 1).any() and ((fractions > 0) & (fractions < 1)).any()

@@ -288,3 +288,48 @@ def test_bvh_depth_stays_bounded_on_nested_boxes():
     rng = np.random.default_rng(1)
     s, e = random_segments(rng, 300, max_len=0.3)
     np.testing.assert_array_equal(Occluder(scene).segments_clear(s, e), numpy_segments_clear(scene, s, e))
+
+
+@pytest.mark.parametrize("clutter", [dict(n_boxes=10, n_spheres=2, n_uv=1, n_loose=10), dict()], ids=["sparse", "dense"])
+def test_clear_matrix_matches_segments_clear(clutter):
+    """Every (start, end) pair, from compact and from spread-out start sets (short and overflowing candidate
+    lists), serial and parallel: the same answers as the per-segment BVH walk and the numpy brute force."""
+    rng = np.random.default_rng(5)
+    scene = random_scene(rng, **clutter)
+    occ = Occluder(scene)
+    answers = []
+    for spread in (0.05, 0.4, 2.0):
+        centre = rng.uniform(-2.5, 2.5, 3)
+        starts = centre + rng.uniform(-spread, spread, (40, 3))
+        ends = rng.uniform(-3.5, 3.5, (70, 3))
+        ref = occ.segments_clear(np.repeat(starts, len(ends), axis=0), np.tile(ends, (len(starts), 1)))
+        ref = ref.reshape(len(starts), len(ends))
+        np.testing.assert_array_equal(occ.clear_matrix(starts, ends, parallel=False), ref)
+        np.testing.assert_array_equal(occ.clear_matrix(starts, ends, parallel=True), ref)
+        brute = numpy_segments_clear(scene, np.repeat(starts[:5], len(ends), axis=0), np.tile(ends, (5, 1)))
+        np.testing.assert_array_equal(ref[:5].ravel(), brute)
+        answers.append(ref.mean())
+    assert all(0.05 < a < 0.98 for a in answers)
+    assert occ.clear_matrix(np.zeros((0, 3)), ends).shape == (0, len(ends))
+
+
+def test_clear_pairs_packed_is_the_symmetric_pair_relation():
+    rng = np.random.default_rng(8)
+    scene = random_scene(rng, n_boxes=25, n_spheres=3, n_uv=1, n_loose=20)
+    occ = Occluder(scene)
+    pts = rng.uniform(-3.0, 3.0, (90, 3))
+    pad = rng.uniform(0.0, 0.3, 90)
+    reach = 2.0
+    packed, n_clear, n_tested = occ.clear_pairs_packed(pts, pad, reach)
+    bits = np.unpackbits(packed, axis=1, count=90).astype(bool)
+    i, j = np.triu_indices(90, 1)
+    near = np.linalg.norm(pts[i] - pts[j], axis=1) <= reach + pad[i] + pad[j]
+    expect = np.zeros((90, 90), dtype=bool)
+    expect[i[near], j[near]] = occ.segments_clear(pts[i[near]], pts[j[near]])
+    expect |= expect.T
+    np.testing.assert_array_equal(bits, expect)
+    assert n_tested == near.sum() and n_clear == expect.sum() // 2 and 0 < n_clear < n_tested < len(i)
+    everything, _, tested_all = occ.clear_pairs_packed(pts, pad, np.inf)
+    assert tested_all == len(i) and np.unpackbits(everything, axis=1, count=90).sum() >= bits.sum()
+    with pytest.raises(ValueError, match="pad has"):
+        occ.clear_pairs_packed(pts, pad[:3], reach)

@@ -15,23 +15,34 @@ invariant under both rotations (o2 is rigid in joint 1's child frame, o1 lies on
 
 and the pair is certainly apart when d(c) > |e1| r1 + |e2| r2 + margin; only the other states need
 ``coal.collide``. The margin (10 um) covers the rounding of the distance and of the angles.
+
+Cache. A full table costs G^2 distance calls (128^2 x ~155 us = 2.5 s per pair). It is a property of the robot
+model alone, so it is filled once and stored on disk (``$VISTAMP_CACHE_DIR`` or ``~/.cache/vistamp_ros``, as the
+fast tier's tables and sphere covers), keyed by both meshes and the pair's relative pose at every cell centre: a
+different mesh, kinematics or grid is a different file. With ``precompute=False`` the cells are filled lazily
+instead, the first time a state lands in them, and nothing is stored.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+
 import coal
 import numpy as np
 
+from vistamp_ros.robot.collision_model import cache_root
 from vistamp_ros.robot.kinematics import REVOLUTE, frame_poses_batch
 
 MARGIN = 1e-5  # m
+_VERSION = b"clearance-v1"
 
 
 class PairClearance:
     """Lazily filled clearance table of one self pair (see the module docstring)."""
 
-    def __init__(self, robot, geom_a, geom_b, verts_b: np.ndarray, frame_a: int, frame_b: int, joints: tuple,
-                 cells: int = 128):
+    def __init__(self, robot, geom_a, geom_b, mesh_a: tuple, mesh_b: tuple, frame_a: int, frame_b: int,
+                 joints: tuple, cells: int = 128, precompute: bool = True):
         self.robot, self.geom_a, self.geom_b = robot, geom_a, geom_b
         self.frame_a, self.frame_b = int(frame_a), int(frame_b)
         self.q1, self.q2 = (int(robot.chain_qidx[j]) for j in joints)
@@ -40,12 +51,51 @@ class PairClearance:
         F = frame_poses_batch(robot, np.zeros((1, robot.dof)), np.arange(len(robot.chain_qidx) + 1))[0]
         o1, o2 = F[joints[0] + 1, :3, 3], F[joints[1] + 1, :3, 3]  # chain frame j + 1 sits on joint j's axis
         Fb = F[self.frame_b]
-        world_b = np.asarray(verts_b, dtype=np.float64) @ Fb[:3, :3].T + Fb[:3, 3]
+        world_b = np.asarray(mesh_b[0], dtype=np.float64) @ Fb[:3, :3].T + Fb[:3, 3]
         self.r2 = float(np.max(np.linalg.norm(world_b - o2, axis=1)))
         self.r1 = float(np.linalg.norm(o2 - o1)) + self.r2
         self.table = np.full((self.cells, self.cells), np.nan)
         self.n_computed = 0
         self._req, self._res = coal.DistanceRequest(), coal.DistanceResult()
+        if precompute:
+            self._load_or_fill(mesh_a, mesh_b)
+
+    def _centre_states(self, k1: np.ndarray, k2: np.ndarray) -> np.ndarray:
+        Q = np.zeros((len(k1), self.robot.dof))
+        Q[:, self.q1], Q[:, self.q2] = k1 * self.h, k2 * self.h
+        return Q
+
+    def _cache_path(self, mesh_a: tuple, mesh_b: tuple):
+        k = np.arange(self.cells * self.cells)
+        P = frame_poses_batch(self.robot, self._centre_states(k // self.cells, k % self.cells),
+                              np.array([self.frame_a, self.frame_b]))
+        relative = np.linalg.solve(P[:, 0], P[:, 1])  # pose of b in a's frame at every cell centre
+        h = hashlib.sha256(_VERSION)
+        for arr in (*mesh_a, *mesh_b):
+            h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        h.update(np.round(relative, 12).tobytes())
+        return cache_root() / f"clearance-{h.hexdigest()[:24]}.npy"
+
+    def _load_or_fill(self, mesh_a: tuple, mesh_b: tuple) -> None:
+        """Load the full table from the disk cache, or fill every cell and store it (a miss or an unwritable
+        cache only costs time)."""
+        path = self._cache_path(mesh_a, mesh_b)
+        try:
+            table = np.load(path)
+            if table.shape == self.table.shape and not np.isnan(table).any():
+                self.table = table
+                return
+        except (OSError, ValueError):
+            pass
+        k = np.arange(self.cells * self.cells)
+        self._fill(k // self.cells, k % self.cells)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+            np.save(tmp, self.table)
+            os.replace(tmp, path)
+        except OSError:
+            pass
 
     def _cells(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cell index and offset from its centre (|offset| <= h / 2 up to rounding) of angles t."""
@@ -54,8 +104,7 @@ class PairClearance:
         return k % self.cells, offset
 
     def _fill(self, k1: np.ndarray, k2: np.ndarray) -> None:
-        Q = np.zeros((len(k1), self.robot.dof))
-        Q[:, self.q1], Q[:, self.q2] = k1 * self.h, k2 * self.h
+        Q = self._centre_states(k1, k2)
         P = frame_poses_batch(self.robot, Q, np.array([self.frame_a, self.frame_b]))
         for n in range(len(Q)):
             ta = coal.Transform3s(np.ascontiguousarray(P[n, 0, :3, :3]), np.ascontiguousarray(P[n, 0, :3, 3]))
@@ -78,9 +127,10 @@ class PairClearance:
         return d > e1 * self.r1 + e2 * self.r2 + MARGIN
 
 
-def clearance_tables(robot, pairs: np.ndarray, geoms: list, verts: list, cells: int = 128) -> dict:
+def clearance_tables(robot, pairs: np.ndarray, geoms: list, meshes: list, cells: int = 128,
+                     precompute: bool = True) -> dict:
     """{pair index: PairClearance} for every listed self pair with exactly two revolute joints between its links
-    (and no prismatic one) on the robot's serial chain."""
+    (and no prismatic one) on the robot's serial chain. ``meshes[link]`` = (vertices, faces) or None."""
     out = {}
     frames, qidx, types = (np.asarray(x) for x in (robot.link_frame, robot.chain_qidx, robot.chain_type))
     for p, (a, b) in enumerate(np.asarray(pairs, dtype=np.int64).reshape(-1, 2)):
@@ -90,5 +140,6 @@ def clearance_tables(robot, pairs: np.ndarray, geoms: list, verts: list, cells: 
         moving = [j for j in range(fa, fb) if qidx[j] >= 0]
         if len(moving) != 2 or any(types[j] != REVOLUTE for j in moving):
             continue
-        out[p] = PairClearance(robot, geoms[la], geoms[lb], verts[lb], fa, fb, tuple(moving), cells)
+        out[p] = PairClearance(robot, geoms[la], geoms[lb], meshes[la], meshes[lb], fa, fb, tuple(moving), cells,
+                               precompute)
     return out

@@ -86,7 +86,8 @@ def _tf(T: np.ndarray) -> coal.Transform3s:
 class ExactChecker:
     """coal on real meshes; ``state_valid``, ``states_valid``, ``edge_valid``, ``edges_valid``, ``min_distance``."""
 
-    def __init__(self, robot, scene, fk=None, chunk: int = 2048, clearance_cells: int = 128):
+    def __init__(self, robot, scene, fk=None, chunk: int = 2048, clearance_cells: int = 128,
+                 clearance_precompute: bool = True):
         self.robot = robot
         self.scene = scene
         self._fk = fk if fk is not None else _default_fk()
@@ -121,9 +122,11 @@ class ExactChecker:
         self.floor_exempt = floor_exempt_links(robot, self._fk)
         self._pairs = np.asarray(getattr(robot, "self_collision_pairs", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
         # Clearance tables need the robot's own chain to describe the link poses: none with a custom FK.
-        verts = [None if m is None else np.asarray(m[0], dtype=np.float64) for m in robot.link_meshes]
+        # Full tables come from the disk cache (filled once per robot model); clearance_precompute=False fills
+        # cells lazily instead.
         self.clearance = ({} if fk is not None or clearance_cells <= 0 else
-                          clearance_tables(robot, self._pairs, self.link_geoms, verts, clearance_cells))
+                          clearance_tables(robot, self._pairs, self.link_geoms, list(robot.link_meshes),
+                                           clearance_cells, clearance_precompute))
 
         self.obj_geoms, self.obj_tfs, olo, ohi, self.obj_names = [], [], [], [], []
         for i, (blo, bhi) in enumerate(np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)):

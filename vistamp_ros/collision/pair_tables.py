@@ -33,6 +33,8 @@ from pathlib import Path
 import coal
 import numpy as np
 
+from vistamp_ros.robot.collision_model import cache_root
+
 TWO_PI = 2.0 * np.pi
 _REVOLUTE, _FIXED = 1, 0
 _SLACK = 1e-4
@@ -89,8 +91,7 @@ def _cache_path(robot, a, b, joints, n0, levels) -> Path:
         h.update(np.ascontiguousarray(robot.chain_axis[j]).tobytes())
         h.update(np.int64(robot.chain_type[j]).tobytes())
     h.update(np.array([len(joints), n0, levels], dtype=np.int64).tobytes())
-    root = Path(os.environ.get("VISTAMP_CACHE_DIR", Path.home() / ".cache" / "vistamp_ros"))
-    return root / f"pairtable-{h.hexdigest()[:24]}.npy"
+    return cache_root() / f"pairtable-{h.hexdigest()[:24]}.npy"
 
 
 def build_pair_table(robot, fk, a: int, b: int, n0: int = 8, levels: int | None = None) -> np.ndarray | None:

@@ -44,6 +44,25 @@ def roadmap_key(scene, robot, extra: str = "") -> str:
 
 
 @nb.njit(cache=True)
+def _csr(src, dst, w, n):
+    """CSR (indptr (n+1,), indices, weights) of the half-edges src -> dst by a counting sort over src (stable: a
+    node's neighbours keep the edge order, as ``np.argsort(src, kind="stable")`` would give, in O(m + n))."""
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for k in range(src.shape[0]):
+        indptr[src[k] + 1] += 1
+    for i in range(n):
+        indptr[i + 1] += indptr[i]
+    pos = indptr[:-1].copy()
+    idx = np.empty(src.shape[0], dtype=np.int64)
+    ww = np.empty(src.shape[0], dtype=np.float64)
+    for k in range(src.shape[0]):
+        p = pos[src[k]]
+        idx[p], ww[p] = dst[k], w[k]
+        pos[src[k]] = p + 1
+    return indptr, idx, ww
+
+
+@nb.njit(cache=True)
 def _brute_knn(X, lo, hi, Q, k):
     """k nearest rows of X[lo:hi] to each row of Q (squared distances, ascending); -1 / inf pad."""
     m = Q.shape[0]
@@ -417,16 +436,15 @@ class Roadmap:
     def _build_csr(self, lo: int, hi: int, n: int):
         """CSR (indptr (n+1,), indices, weights) of the undirected edges lo..hi-1, blocked ones at infinity."""
         u, v, w = self._eu[lo:hi], self._ev[lo:hi], self._ew[lo:hi]
-        src, dst, ww = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w]).astype(np.float64)
-        order = np.argsort(src, kind="stable")
-        indptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
+        src = np.concatenate([u, v]).astype(np.int64)
+        dst = np.concatenate([v, u]).astype(np.int64)
+        ww = np.concatenate([w, w]).astype(np.float64)
         ww[self._blocked_mask(src, dst)] = np.inf
-        return indptr, dst[order].astype(np.int64), ww[order]
+        return _csr(src, dst, ww, n)
 
     def _get_csr(self):
-        """(indexed CSR, tail CSR). The indexed part covers the first ``m0`` edges and is rebuilt (an argsort of all
-        2m half-edges, ~5 ms at 100k edges) only when the tail of edges added since outgrows ``max(4096, m0 / 8)``
+        """(indexed CSR, tail CSR). The indexed part covers the first ``m0`` edges and is rebuilt (a counting sort of
+        all 2m half-edges, ~2 ms at 150k edges) only when the tail of edges added since outgrows ``max(4096, m0 / 8)``
         or an edge is blocked; the tail's CSR is rebuilt per query (a bincount over the nodes and a small sort)."""
         if self._csr is None or self._m - self._csr[1] > max(4096, self._csr[1] // 8):
             self._csr = (self._build_csr(0, self._m, self._n), self._m)

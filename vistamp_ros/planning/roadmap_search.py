@@ -5,8 +5,10 @@ All three keep one aggregated roadmap G across queries and answer a query (s, P_
 1. connect s to G by C-space distance (k nearest, collision-checked edges);
 2. scan the FOVs stored at G's nodes for goals (the paper: "the FOV is saved at every graph node"): the nodes of
    s's component first, nearest to s first, until one sees the target; then a few hundred of the others;
-3. until a path from s to a goal exists: add a batch of samples connected to their k nearest, retry connecting s,
-   and ask the planner's *goal sampler* for new goal states, connected like any other node;
+3. until a path from s to a goal exists: ask the planner's *goal sampler* for new goal states, connected like any
+   other node, then add a batch of samples connected to their k nearest and retry connecting s. (The paper lists
+   the batch first; goals first lets a mature roadmap answer from the new goals alone, without the batch: the
+   loop checks for a path after each half, so every iteration still runs both unless the query is answered.)
 4. return the shortest path from s to the goals (Dijkstra).
 
 Additions for mobile manipulators, shared by all three planners (they need the robot yaml's ``arm.stow_pose``):
@@ -274,6 +276,10 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
                 **_stats(roadmap, n_before, m_before, iterations, len(goals)), start_joined=int(start_joined),
                 goals_joined=goals_joined)
         iterations += 1
+        if goal_sampler is not None:
+            _add_sampled_goals(ctx, roadmap, s, goals, goal_sampler, target, alpha, rng, options, node_ok)
+            if (found := _path_to_goals(roadmap, s, goals, node_ok)) is not None:
+                break
         tg = time.perf_counter()
         batch = ctx.sample(rng, options.n_batch, options.stow_fraction)
         batch = batch[ctx.valid_many(batch)]
@@ -287,24 +293,29 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
             connect_retracted(ctx, roadmap, batch_goals, options)
             goals.extend(_accepted(roadmap, batch_goals, node_ok))
         counters.add_time("grow", time.perf_counter() - tg)
-        if goal_sampler is not None:
-            ts = time.perf_counter()
-            base_ok = reachable_bases(ctx, roadmap, s, options.footprint_cell)
-            new_goals = goal_sampler(ctx, target, alpha, rng, base_ok)
-            if len(new_goals):
-                goal_ids = add_states(ctx, roadmap, new_goals)
-                connect_nodes(ctx, roadmap, goal_ids, options)
-                k = options.retract_rrt_goals
-                connect_retracted(ctx, roadmap, goal_ids[:k], options, rng)
-                connect_retracted(ctx, roadmap, goal_ids[k:], options)
-                goals.extend(_accepted(roadmap, goal_ids, node_ok))
-            counters.add_time("goal_sampling", time.perf_counter() - ts)
     node_ids, _ = found
     counters.goals_found += len(goals)
     outcome = SearchOutcome.found(roadmap.nodes[node_ids], **_stats(roadmap, n_before, m_before, iterations,
                                                                  len(goals)))
     outcome.node_ids = [int(n) for n in node_ids]
     return outcome
+
+
+def _add_sampled_goals(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int], goal_sampler: GoalSampler,
+                       target: Sphere, alpha: float, rng: np.random.Generator, options: RoadmapOptions,
+                       node_ok: JointBox | None) -> None:
+    """Step 3's goal half: new goal states from the planner's sampler, connected like any node (and retracted)."""
+    ts = time.perf_counter()
+    base_ok = reachable_bases(ctx, roadmap, s, options.footprint_cell)
+    new_goals = goal_sampler(ctx, target, alpha, rng, base_ok)
+    if len(new_goals):
+        goal_ids = add_states(ctx, roadmap, new_goals)
+        connect_nodes(ctx, roadmap, goal_ids, options)
+        k = options.retract_rrt_goals
+        connect_retracted(ctx, roadmap, goal_ids[:k], options, rng)
+        connect_retracted(ctx, roadmap, goal_ids[k:], options)
+        goals.extend(_accepted(roadmap, goal_ids, node_ok))
+    ctx.counters.add_time("goal_sampling", time.perf_counter() - ts)
 
 
 def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int]) -> tuple[bool, int]:

@@ -287,6 +287,15 @@ def _box_sphere_dist2(lo: np.ndarray, hi: np.ndarray, c: np.ndarray) -> np.ndarr
     return np.sum(d * d, axis=-1)
 
 
+@nb.njit(cache=True, inline="always")
+def _meets_span(x, alo, ahi, lo, hi):
+    """Does the box [lo, hi] meet the AABB of the point x and the box [alo, ahi] (closed)?"""
+    for a in range(3):
+        if hi[a] < min(x[a], alo[a]) or lo[a] > max(x[a], ahi[a]):
+            return False
+    return True
+
+
 @nb.njit(cache=True)
 def _hull_free(x, alo, ahi, olo, ohi, n_slices):
     """For each point x_i: True if the convex hull of x_i and the box [alo, ahi] meets no obstacle AABB.
@@ -299,7 +308,14 @@ def _hull_free(x, alo, ahi, olo, ohi, n_slices):
     out = np.ones(n, dtype=np.bool_)
     slo = np.empty(3)
     shi = np.empty(3)
+    near = np.empty(m, dtype=np.int64)
     for i in range(n):
+        # only obstacles meeting the AABB of x and A (which holds every slice box) can meet a slice box
+        n_near = 0
+        for b in range(m):
+            if _meets_span(x[i], alo, ahi, olo[b], ohi[b]):
+                near[n_near] = b
+                n_near += 1
         for k in range(n_slices):
             t0 = k / n_slices
             t1 = (k + 1) / n_slices
@@ -310,7 +326,8 @@ def _hull_free(x, alo, ahi, olo, ohi, n_slices):
                 h1 = (1.0 - t1) * x[i, a] + t1 * ahi[a]
                 slo[a] = min(l0, l1)
                 shi[a] = max(h0, h1)
-            for b in range(m):
+            for q in range(n_near):
+                b = near[q]
                 if (slo[0] <= ohi[b, 0] and olo[b, 0] <= shi[0] and slo[1] <= ohi[b, 1] and olo[b, 1] <= shi[1]
                         and slo[2] <= ohi[b, 2] and olo[b, 2] <= shi[2]):
                     out[i] = False
@@ -338,6 +355,8 @@ def _shadow_blocked(x, alo, ahi, blo, bhi):
     out = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         for b in range(m):
+            if not _meets_span(x[i], alo, ahi, blo[b], bhi[b]):  # a blocking box meets every segment
+                continue
             for k in range(3):
                 for side in range(2):
                     c = blo[b, k] if side == 0 else bhi[b, k]
@@ -647,8 +666,9 @@ class _Builder:
             any_seen |= free
             self.rays_saved += int(free.sum()) * len(s_in)
             # provably hidden from every in-sample by one obstacle box: settled "seen by none" without rays
-            hidden = ~free & _shadow_blocked(s_out, s_in.min(axis=0), s_in.max(axis=0), self.boxes_lo,
-                                             self.boxes_hi)
+            hidden = np.zeros(n_out, dtype=bool)
+            hidden[~free] = _shadow_blocked(s_out[~free], s_in.min(axis=0), s_in.max(axis=0), self.boxes_lo,
+                                            self.boxes_hi)
             all_seen &= ~hidden
             self.rays_saved += int(hidden.sum()) * len(s_in)
         else:
@@ -662,9 +682,7 @@ class _Builder:
                 break
             rows = max(2, min(rays, self.opt.rays_per_chunk) // len(active))
             block = s_in[start : start + rows]
-            starts = np.repeat(block, len(active), axis=0)
-            ends = np.tile(s_out[active], (len(block), 1))
-            vis = np.asarray(self.occluder.segments_clear(starts, ends), dtype=bool).reshape(len(block), len(active))
+            vis = self.occluder.clear_matrix(block, s_out[active])
             self.rays += vis.size
             all_seen[active] &= vis.all(axis=0)
             any_seen[active] |= vis.any(axis=0)
@@ -688,6 +706,14 @@ class _Builder:
         boxes = self.boxes_arr[self.leaf_nodes_arr]
         half_diag = 0.5 * np.linalg.norm(boxes[:, 1] - boxes[:, 0], axis=1)
         R = self.opt.beam_range
+        if self.opt.pair_rays == 1:  # the paper's one centre-to-centre ray per pair: one kernel call
+            reach = R if self.opt.prune_pairs_beyond_range else np.inf
+            live_packed, self.n_visible_pairs, tested = self.occluder.clear_pairs_packed(pts[live], half_diag[live],
+                                                                                          reach)
+            self.rays += tested
+            bits = np.zeros((m, m), dtype=bool)
+            bits[np.ix_(live, live)] = np.unpackbits(live_packed, axis=1, count=len(live)).astype(bool)
+            return np.packbits(bits, axis=1)
         block = max(1, (1 << 22) // max(1, len(live)))
         self.n_visible_pairs = 0
         for s in range(0, len(live), block):

@@ -69,7 +69,8 @@ def _flashlight_mesh(radius, length):
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
-def _cache_dir() -> Path:
+def cache_root() -> Path:
+    """Where robot-model tables (sphere covers, pair and clearance tables) are cached on disk."""
     return Path(os.environ.get("VISTAMP_CACHE_DIR", Path.home() / ".cache" / "vistamp_ros"))
 
 
@@ -79,7 +80,7 @@ def cached_cover(vertices, faces, n: int, margin: float) -> tuple[np.ndarray, np
     for arr in (np.ascontiguousarray(vertices, np.float64), np.ascontiguousarray(faces, np.int64)):
         h.update(arr.tobytes())
     h.update(np.array([n, margin], dtype=np.float64).tobytes())
-    path = _cache_dir() / f"spheres-{h.hexdigest()[:24]}.npz"
+    path = cache_root() / f"spheres-{h.hexdigest()[:24]}.npz"
     try:
         with np.load(path) as z:
             return z["centres"].copy(), z["radii"].copy()

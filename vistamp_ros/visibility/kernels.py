@@ -63,6 +63,19 @@ def _inv(d):
 
 
 @njit(cache=True, inline="always")
+def _primitive_hit(geom, p, ox, oy, oz, dx, dy, dz, t0, t1):
+    """Does primitive p (leaf order) meet o + t d, t in [t0, t1]? (``segment_tests`` predicates.)"""
+    kind, ref, box_lo, box_hi, sph, tv0, te1, te2, tn = geom[5:]
+    m = ref[p]
+    if kind[p] == KIND_BOX:
+        return seg_box(ox, oy, oz, dx, dy, dz, t0, t1, box_lo[m, 0], box_lo[m, 1], box_lo[m, 2],
+                       box_hi[m, 0], box_hi[m, 1], box_hi[m, 2])
+    if kind[p] == KIND_SPHERE:
+        return seg_sphere(ox, oy, oz, dx, dy, dz, t0, t1, sph[m, 0], sph[m, 1], sph[m, 2], sph[m, 3])
+    return seg_triangle(ox, oy, oz, dx, dy, dz, t0, t1, tv0[m], te1[m], te2[m], tn[m])
+
+
+@njit(cache=True, inline="always")
 def segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack):
     """Does any primitive of ``geom`` meet o + t d, t in [t0, t1]? ``stack``: int64 scratch (STACK_SIZE,).
 
@@ -99,16 +112,7 @@ def segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack):
                 top += 1
             continue
         for p in range(node_start[node], node_start[node] + node_count[node]):
-            k = kind[p]
-            m = ref[p]
-            if k == KIND_BOX:
-                hit = seg_box(ox, oy, oz, dx, dy, dz, t0, t1, box_lo[m, 0], box_lo[m, 1], box_lo[m, 2],
-                              box_hi[m, 0], box_hi[m, 1], box_hi[m, 2])
-            elif k == KIND_SPHERE:
-                hit = seg_sphere(ox, oy, oz, dx, dy, dz, t0, t1, sph[m, 0], sph[m, 1], sph[m, 2], sph[m, 3])
-            else:
-                hit = seg_triangle(ox, oy, oz, dx, dy, dz, t0, t1, tv0[m], te1[m], te2[m], tn[m])
-            if hit:
+            if _primitive_hit(geom, p, ox, oy, oz, dx, dy, dz, t0, t1):
                 return True
     return False
 
@@ -136,9 +140,183 @@ def segments_clear_parallel(geom, starts, ends, t0, t1, out):
             out[i] = _clear_one(geom, starts[i], ends[i], t0, t1, stack)
 
 
+SHADOW_PIECES = 4
+SHADOW_MAX_CANDIDATES = 24  # more primitives near a shadow than this: walk the BVH per ray
+SHADOW_SLACK = 1e-9  # m, added to every inflation: covers the rounding of the inflated slab tests
+
+
+@njit(cache=True, inline="always")
+def _padded_box_hit(ox, oy, oz, ix, iy, iz, lox, loy, loz, hix, hiy, hiz, pad):
+    """Does o + t d, t in [0, 1], meet the box [lo - pad, hi + pad]? (1/d given, inf where d == 0.)"""
+    tmin, tmax = _slab_axis_inv(ox, ix, lox - pad, hix + pad, 0.0, 1.0)
+    if tmin > tmax:
+        return False
+    tmin, tmax = _slab_axis_inv(oy, iy, loy - pad, hiy + pad, tmin, tmax)
+    if tmin > tmax:
+        return False
+    tmin, tmax = _slab_axis_inv(oz, iz, loz - pad, hiz + pad, tmin, tmax)
+    return tmin <= tmax
+
+
+@njit(cache=True)
+def _capsule_candidates(geom, ox, oy, oz, dx, dy, dz, pad, stack, cand, n_cand):
+    """Append to ``cand[:n_cand]`` (without repeats) every primitive that might come within ``pad`` of the segment
+    o + t d, t in [0, 1]; returns the new count, or -1 once more than ``len(cand)`` are needed. Conservative: a
+    ball of radius pad around a point of the segment meets a set only if the segment meets the set's axis-aligned
+    box inflated by pad, so node boxes and primitive boxes (a box itself, a sphere's or a triangle's bounding box)
+    are tested inflated."""
+    node_lo, node_hi, node_left, node_start, node_count, kind, ref, box_lo, box_hi, sph, tv0, te1, te2, tn = geom
+    if node_lo.shape[0] == 0:
+        return n_cand
+    ix, iy, iz = _inv(dx), _inv(dy), _inv(dz)
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = stack[top]
+        if not _padded_box_hit(ox, oy, oz, ix, iy, iz, node_lo[node, 0], node_lo[node, 1], node_lo[node, 2],
+                               node_hi[node, 0], node_hi[node, 1], node_hi[node, 2], pad):
+            continue
+        child = node_left[node]
+        if child >= 0:
+            stack[top] = child
+            stack[top + 1] = child + 1
+            top += 2
+            continue
+        for p in range(node_start[node], node_start[node] + node_count[node]):
+            k = kind[p]
+            m = ref[p]
+            if k == KIND_BOX:
+                lx, ly, lz = box_lo[m, 0], box_lo[m, 1], box_lo[m, 2]
+                hx, hy, hz = box_hi[m, 0], box_hi[m, 1], box_hi[m, 2]
+            elif k == KIND_SPHERE:
+                lx, ly, lz = sph[m, 0] - sph[m, 3], sph[m, 1] - sph[m, 3], sph[m, 2] - sph[m, 3]
+                hx, hy, hz = sph[m, 0] + sph[m, 3], sph[m, 1] + sph[m, 3], sph[m, 2] + sph[m, 3]
+            else:
+                ax, bx, cx = tv0[m, 0], tv0[m, 0] + te1[m, 0], tv0[m, 0] + te2[m, 0]
+                ay, by, cy = tv0[m, 1], tv0[m, 1] + te1[m, 1], tv0[m, 1] + te2[m, 1]
+                az, bz, cz = tv0[m, 2], tv0[m, 2] + te1[m, 2], tv0[m, 2] + te2[m, 2]
+                lx, ly, lz = min(ax, bx, cx), min(ay, by, cy), min(az, bz, cz)
+                hx, hy, hz = max(ax, bx, cx), max(ay, by, cy), max(az, bz, cz)
+            if not _padded_box_hit(ox, oy, oz, ix, iy, iz, lx, ly, lz, hx, hy, hz, pad):
+                continue
+            seen = False
+            for j in range(n_cand):
+                if cand[j] == p:
+                    seen = True
+                    break
+            if seen:
+                continue
+            if n_cand == cand.shape[0]:
+                return -1
+            cand[n_cand] = p
+            n_cand += 1
+    return n_cand
+
+
+@njit(cache=True)
+def shadow_candidates(geom, ax, ay, az, cx, cy, cz, r_out, stack, cand):
+    """The primitives that might meet a segment from the apex a to a point of the ball B(c, r_out), into
+    ``cand``; returns their count, or -1 when there are more than ``len(cand)``.
+
+    Such a segment a + t (p - a), t in [0, 1], |p - c| <= r_out, stays within t r_out of the axis point
+    a + t (c - a). Cut the axis into SHADOW_PIECES pieces [t_k, t_k+1]: the part of this shadow over piece k lies in
+    the capsule around the piece with radius t_k+1 r_out (``_capsule_candidates``), thin near the apex where the
+    walls around a window or door come closest. Any primitive that blocks such a segment is in the list."""
+    wx, wy, wz = (cx - ax) / SHADOW_PIECES, (cy - ay) / SHADOW_PIECES, (cz - az) / SHADOW_PIECES
+    n_cand = 0
+    for k in range(SHADOW_PIECES):
+        pad = r_out * (k + 1) / SHADOW_PIECES + SHADOW_SLACK
+        n_cand = _capsule_candidates(geom, ax + k * wx, ay + k * wy, az + k * wz, wx, wy, wz, pad, stack, cand,
+                                     n_cand)
+        if n_cand < 0:
+            return -1
+    return n_cand
+
+
+@njit(cache=True, inline="always")
+def _clear_column(geom, starts, ex, ey, ez, c, r_out, t0, t1, stack, cand, out, j):
+    """out[:, j]: the segments starts[i] -> e clear? Candidates listed once for the shadow of e into B(c, r_out)."""
+    n_cand = shadow_candidates(geom, ex, ey, ez, c[0], c[1], c[2], r_out, stack, cand)
+    for i in range(starts.shape[0]):
+        ox, oy, oz = starts[i, 0], starts[i, 1], starts[i, 2]
+        dx, dy, dz = ex - ox, ey - oy, ez - oz
+        if n_cand < 0:
+            out[i, j] = not segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack)
+            continue
+        clear = True
+        for k in range(n_cand):
+            if _primitive_hit(geom, cand[k], ox, oy, oz, dx, dy, dz, t0, t1):
+                clear = False
+                break
+        out[i, j] = clear
+
+
+@njit(cache=True)
+def _bounding_ball(points):
+    c = np.empty(3)
+    for a in range(3):
+        c[a] = 0.5 * (points[:, a].min() + points[:, a].max())
+    r = 0.0
+    for i in range(points.shape[0]):
+        q = (points[i, 0] - c[0]) ** 2 + (points[i, 1] - c[1]) ** 2 + (points[i, 2] - c[2]) ** 2
+        if q > r:
+            r = q
+    return c, np.sqrt(r) * (1.0 + 1e-12)
+
+
+@njit(cache=True)
+def clear_matrix_serial(geom, starts, ends, t0, t1, out):
+    """out[i, j] = ``segments_clear`` of starts[i] -> ends[j], for every pair. All segments into one end point lie
+    in the shadow of that point into the starts' bounding ball, so its candidate primitives are listed once
+    (``shadow_candidates``) and each of its segments is tested against them only (the same predicates as the
+    BVH walk, so the same answers); the BVH when there are too many."""
+    stack = np.empty(STACK_SIZE, dtype=np.int64)
+    cand = np.empty(SHADOW_MAX_CANDIDATES, dtype=np.int64)
+    c, r_out = _bounding_ball(starts)
+    for j in range(ends.shape[0]):
+        _clear_column(geom, starts, ends[j, 0], ends[j, 1], ends[j, 2], c, r_out, t0, t1, stack, cand, out, j)
+
+
+@njit(cache=True, parallel=True)
+def clear_matrix_parallel(geom, starts, ends, t0, t1, out):
+    c, r_out = _bounding_ball(starts)
+    n = ends.shape[0]
+    n_chunks = (n + 15) // 16
+    for ch in prange(n_chunks):
+        stack = np.empty(STACK_SIZE, dtype=np.int64)
+        cand = np.empty(SHADOW_MAX_CANDIDATES, dtype=np.int64)
+        for j in range(ch * 16, min(n, (ch + 1) * 16)):
+            _clear_column(geom, starts, ends[j, 0], ends[j, 1], ends[j, 2], c, r_out, t0, t1, stack, cand, out, j)
+
+
+@njit(cache=True, parallel=True)
+def clear_pairs_packed(geom, points, pad, reach, t0, t1, packed):
+    """Upper triangle of the symmetric "segment clear" relation between points, bit-packed: for i < j with
+    |p_i - p_j| <= reach + pad_i + pad_j and points[i] -> points[j] clear, bit j of row i is set (row i's byte
+    j >> 3, mask 0x80 >> (j & 7), as ``np.packbits``). Returns (pairs tested, bits set). Rows are dealt to the
+    threads from both ends (0, n-1, 1, n-2, ...) so the triangle's work is balanced; a thread writes its rows only."""
+    n = points.shape[0]
+    counts = np.zeros(n, dtype=np.int64)
+    tested = np.zeros(n, dtype=np.int64)
+    for k in prange(n):
+        i = k // 2 if k % 2 == 0 else n - 1 - k // 2
+        stack = np.empty(STACK_SIZE, dtype=np.int64)
+        ox, oy, oz = points[i, 0], points[i, 1], points[i, 2]
+        for j in range(i + 1, n):
+            dx, dy, dz = points[j, 0] - ox, points[j, 1] - oy, points[j, 2] - oz
+            if np.sqrt(dx * dx + dy * dy + dz * dz) > reach + pad[i] + pad[j]:
+                continue
+            tested[i] += 1
+            if not segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack):
+                packed[i, j >> 3] |= np.uint8(0x80 >> (j & 7))
+                counts[i] += 1
+    return tested.sum(), counts.sum()
+
+
 @njit(cache=True)
 def _count_visible(geom, ax, ay, az, ux, uy, uz, cos_half, half_angle, rng, cx, cy, cz, r, r_out, unit, t0, t1,
-                   need, stack):
+                   need, stack, cand):
     """Visible sample count of one cone; with ``need`` >= 0 stops as soon as the answer to
     ``count >= need`` is known (then the returned count is only a bound on the side of the decision)."""
     n = unit.shape[0]
@@ -153,6 +331,9 @@ def _count_visible(geom, ax, ay, az, ux, uy, uz, cos_half, half_angle, rng, cx, 
         phi = np.arctan2(np.sqrt(crx * crx + cry * cry + crz * crz), ux * wx + uy * wy + uz * wz)
         if phi - np.arcsin(r_out / dist_c) > half_angle + 1e-9:
             return 0
+    # The few primitives near the shadow of the ball are the only ones any ray can meet: test each ray against
+    # them instead of walking the BVH (the same predicates, so the same answer); too many: the BVH.
+    n_cand = shadow_candidates(geom, ax, ay, az, cx, cy, cz, r_out, stack, cand)
     count = 0
     for j in range(n):
         if need >= 0:
@@ -169,7 +350,15 @@ def _count_visible(geom, ax, ay, az, ux, uy, uz, cos_half, half_angle, rng, cx, 
             continue
         if dx * ux + dy * uy + dz * uz < dist * cos_half:
             continue
-        if not segment_blocked(geom, ax, ay, az, dx, dy, dz, t0, t1, stack):
+        if n_cand < 0:
+            blocked = segment_blocked(geom, ax, ay, az, dx, dy, dz, t0, t1, stack)
+        else:
+            blocked = False
+            for k in range(n_cand):
+                if _primitive_hit(geom, cand[k], ax, ay, az, dx, dy, dz, t0, t1):
+                    blocked = True
+                    break
+        if not blocked:
             count += 1
     return count
 
@@ -188,12 +377,13 @@ def _sample_radius(r, unit):
 @njit(cache=True)
 def visible_counts_serial(geom, apexes, axes, half_angle, rng, center, r, unit, t0, t1, need, out):
     stack = np.empty(STACK_SIZE, dtype=np.int64)
+    cand = np.empty(SHADOW_MAX_CANDIDATES, dtype=np.int64)
     c = np.cos(half_angle)
     r_out = _sample_radius(r, unit)
     for i in range(apexes.shape[0]):
         out[i] = _count_visible(geom, apexes[i, 0], apexes[i, 1], apexes[i, 2], axes[i, 0], axes[i, 1], axes[i, 2],
                                 c, half_angle, rng, center[0], center[1], center[2], r, r_out, unit, t0, t1, need,
-                                stack)
+                                stack, cand)
 
 
 @njit(cache=True, parallel=True)
@@ -204,10 +394,11 @@ def visible_counts_parallel(geom, apexes, axes, half_angle, rng, center, r, unit
     n_chunks = (n + 15) // 16
     for ch in prange(n_chunks):
         stack = np.empty(STACK_SIZE, dtype=np.int64)
+        cand = np.empty(SHADOW_MAX_CANDIDATES, dtype=np.int64)
         for i in range(ch * 16, min(n, (ch + 1) * 16)):
             out[i] = _count_visible(geom, apexes[i, 0], apexes[i, 1], apexes[i, 2], axes[i, 0], axes[i, 1],
                                     axes[i, 2], c, half_angle, rng, center[0], center[1], center[2], r, r_out,
-                                    unit, t0, t1, need, stack)
+                                    unit, t0, t1, need, stack, cand)
 
 
 @njit(cache=True)

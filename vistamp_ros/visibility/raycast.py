@@ -127,6 +127,36 @@ class Occluder:
         kernel(self._geom, s, e, self.t0, self.t1, out)
         return out
 
+    def clear_matrix(self, starts, ends, parallel: bool | None = None) -> np.ndarray:
+        """(S, E) bool: ``segments_clear`` of ``starts[i] -> ends[j]`` for every pair (one candidate list per end
+        point, ``kernels.clear_matrix_serial``)."""
+        s = _as_points(starts, "starts")
+        e = _as_points(ends, "ends")
+        out = np.empty((len(s), len(e)), dtype=np.bool_)
+        if out.size == 0:
+            return out
+        if parallel is None:
+            parallel = out.size >= PARALLEL_MIN_SEGMENTS
+        kernel = K.clear_matrix_parallel if parallel else K.clear_matrix_serial
+        kernel(self._geom, s, e, self.t0, self.t1, out)
+        return out
+
+    def clear_pairs_packed(self, points, pad, reach: float) -> tuple[np.ndarray, int, int]:
+        """(symmetric bit-packed (n, ceil(n/8)) uint8 matrix, clear pairs i < j, pairs tested): bit j of row i is set
+        when |p_i - p_j| <= reach + pad_i + pad_j and nothing blocks the segment p_i -> p_j (``segments_clear``,
+        tested once per unordered pair, from the lower index). ``reach = inf`` tests every pair."""
+        p = _as_points(points, "points")
+        pad = np.ascontiguousarray(pad, dtype=np.float64).reshape(-1)
+        if len(pad) != len(p):
+            raise ValueError(f"pad has {len(pad)} entries for {len(p)} points")
+        n = len(p)
+        packed = np.zeros((n, (n + 7) // 8), dtype=np.uint8)
+        if n < 2:
+            return packed, 0, 0
+        tested, clear = K.clear_pairs_packed(self._geom, p, pad, float(reach), self.t0, self.t1, packed)
+        bits = np.unpackbits(packed, axis=1, count=n).astype(bool)
+        return np.packbits(bits | bits.T, axis=1), int(clear), int(tested)
+
     def segments_clear_from(self, apex, ends, parallel: bool | None = None) -> np.ndarray:
         """(N,) bool: ``segments_clear`` for segments from one point ``apex`` (3,) to each row of ``ends``."""
         a = _as_points(apex, "apex")
