@@ -24,7 +24,8 @@ Deviations from the paper, all of them documented improvements:
 * two exact geometric tests settle out-samples before any ray is cast (``_hull_free``: the hull of the point and
   the in-samples' AABB meets no obstacle, so all rays are clear; ``_shadow_blocked``: one obstacle box cuts every
   such segment, so all are blocked). On the test scenes they remove 80-95 % of the rays and the tree is identical
-  with them switched off (tested);
+  with them switched off (tested). The remaining rays run as one ``Occluder.clear_matrix`` per chunk (in-samples x
+  out-samples, each out-sample's segments tested against the few primitives near its hull with the in-samples);
 * leaf-to-leaf visibility (Alg. 1) uses one ray between the leaves' *representative points*: the box centre, or,
   when the centre is inside an obstacle, the free in-sample nearest to it. It is computed once per unordered pair
   and stored SYMMETRIC (the reference filled one triangle only). Pairs farther apart than
@@ -427,16 +428,16 @@ class VITreeOptions:
       per-call overhead), ``geometric_shortcuts`` / ``hull_slices`` (the exact ``_hull_free`` / ``_shadow_blocked``
       tests that settle out-samples without rays).
 
-    Measured cost with the defaults (2 shared, loaded cores; this repo's Occluder): 4 x 4 x 2.5 m wall-with-window
-    test scene -> 4.6k leaves, 1.0e8 rays, ~80 s; ``config/scenes/double_room`` (90 boxes) -> 27.7k leaves,
-    4.8e8 rays, ~530 s (of which 134 s leaf pairs), 7 MB npz, query ~25 ms. ``min_side = 0.2`` on the double room:
-    6.6k leaves, 7.6e7 rays, ~100 s, query ~5 ms.
+    Measured cost with the defaults (2 cores, otherwise idle): ``config/scenes/double_room`` (90 boxes) -> 6380
+    leaves, 4.0e7 rays (2.8e8 more settled by the geometric tests), 5.3e6 visible leaf pairs, ~10 s (8 s structure,
+    2 s leaf pairs); ``ur5_cell`` -> 1154 leaves, 2 s. (Paper's min_side = 0.1 m on the double room, measured with an
+    older ray kernel: 27.7k leaves, 4.8e8 rays, ~530 s.)
     """
 
     n_samples: int = 600  # reference: ~1200 on a GPU; 600 gives the same leaf count within ~4 % (measured)
     inside_fraction: float = 0.25
     tau: float = 0.7
-    min_side: float = 0.2  # paper: 0.1 m; 0.2 m keeps double_room at ~6.4k leaves / ~36 s on 2 CPU cores
+    min_side: float = 0.2  # paper: 0.1 m; 0.2 m keeps double_room at ~6.4k leaves / ~10 s on 2 CPU cores
     beam_range: float = 3.0
     pair_rays: int = 1
     prune_pairs_beyond_range: bool = True
