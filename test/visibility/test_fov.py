@@ -45,23 +45,31 @@ def aimed_cones(rng, sphere: Sphere, n: int, fov: FieldOfView, spread=0.15, dist
     return [Cone(a, u, fov) for a, u in zip(apexes, axes)]
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_visible_fraction_matches_brute_force(seed):
-    rng = np.random.default_rng(seed)
-    scene = random_scene(rng, n_boxes=40, extent=2.5)
+def _fractions_checked_against_brute_force(rng, scene, rounds: int, skip_ties: bool) -> np.ndarray:
+    """Cones aimed at random balls: count, fraction and ``sees`` at 0.5 must match the brute force; returns the
+    brute-force fractions. Near-ties (a point within 1e-10 of the cone's edge or range) fail unless skipped."""
     occ = Occluder(scene)
     unit = ball_samples(100, rng)
     fractions = []
-    for _ in range(4):
+    for _ in range(rounds):
         sphere = Sphere(rng.uniform(-2, 2, 3), rng.uniform(0.1, 0.5))
         fov = FieldOfView(rng.uniform(0.1, 0.5), rng.uniform(1.5, 3.5))
         for cone in aimed_cones(rng, sphere, 6, fov):
             ref, ties = brute_count(cone, sphere, scene, unit)
+            if ties and skip_ties:
+                continue
             assert ties == 0
             assert visible_count(cone, sphere, occ, unit) == ref
             assert visible_fraction(cone, sphere, occ, unit) == ref / 100
+            assert sees(cone, sphere, occ, 0.5, unit) == (ref >= 50)
             fractions.append(ref / 100)
-    fractions = np.array(fractions)
+    return np.array(fractions)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_visible_fraction_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    fractions = _fractions_checked_against_brute_force(rng, random_scene(rng, n_boxes=40, extent=2.5), 4, False)
     assert (fractions == 0).any() and (fractions > 0.5).any() and ((fractions > 0) & (fractions < 1)).any()
 
 
@@ -300,21 +308,9 @@ def test_shadow_candidates_hold_every_blocker():
 
 
 @pytest.mark.parametrize("seed", [3, 4])
-def test_counts_with_the_shadow_proof_match_brute_force_in_sparse_scenes(seed):
+def test_counts_with_shadow_candidates_match_brute_force_in_sparse_scenes(seed):
+    """Sparse scenes: short candidate lists, so most rays take the candidate path instead of the BVH walk."""
     rng = np.random.default_rng(seed)
     scene = random_scene(rng, n_boxes=6, n_spheres=2, n_uv=1, n_loose=4, extent=2.5)
-    occ = Occluder(scene)
-    unit = ball_samples(100, rng)
-    fractions = []
-    for _ in range(6):
-        sphere = Sphere(rng.uniform(-2, 2, 3), rng.uniform(0.1, 0.5))
-        fov = FieldOfView(rng.uniform(0.1, 0.5), rng.uniform(1.5, 3.5))
-        for cone in aimed_cones(rng, sphere, 6, fov):
-            ref, ties = brute_count(cone, sphere, scene, unit)
-            if ties:
-                continue
-            assert visible_count(cone, sphere, occ, unit) == ref
-            assert sees(cone, sphere, occ, 0.5, unit) == (ref >= 50)
-            fractions.append(ref / 100)
-    fractions = np.array(fractions)
+    fractions = _fractions_checked_against_brute_force(rng, scene, 6, True)
     assert (fractions == 1).any() and ((fractions > 0) & (fractions < 1)).any()

@@ -3,7 +3,7 @@
 Take a self pair (a, b) of a serial chain with exactly two revolute joints j1 < j2 between the links (e.g. the
 UR5's forearm and wrist 2, joined through wrist 1 and wrist 2). The pose of b relative to a depends on their angles
 (t1, t2) only, and 2 pi-periodically. Grid the torus with G x G cells of width h = 2 pi / G and keep the exact mesh
-distance d(c) at each cell centre c, computed with ``coal.distance`` the first time a state lands in the cell.
+distance d(c) at each cell centre c, computed with ``coal.distance`` (see Cache below for when).
 
 Bound. In a's frame, turning joint 2 by e2 moves a point x of b along a circle about joint 2's axis, by at most
 |e2| ||x - o2|| (o2: a point on that axis); turning joint 1 by e1 moves it by at most |e1| ||x - o1||. Both
@@ -26,12 +26,11 @@ instead, the first time a state lands in them, and nothing is stored.
 from __future__ import annotations
 
 import hashlib
-import os
 
 import coal
 import numpy as np
 
-from vistamp_ros.robot.collision_model import cache_root
+from vistamp_ros.robot.collision_model import cache_root, write_cache_file
 from vistamp_ros.robot.kinematics import REVOLUTE, frame_poses_batch
 
 MARGIN = 1e-5  # m
@@ -39,7 +38,7 @@ _VERSION = b"clearance-v1"
 
 
 class PairClearance:
-    """Lazily filled clearance table of one self pair (see the module docstring)."""
+    """Clearance table of one self pair: loaded or filled whole, or filled lazily (see the module docstring)."""
 
     def __init__(self, robot, geom_a, geom_b, mesh_a: tuple, mesh_b: tuple, frame_a: int, frame_b: int,
                  joints: tuple, cells: int = 128, precompute: bool = True):
@@ -89,13 +88,7 @@ class PairClearance:
             pass
         k = np.arange(self.cells * self.cells)
         self._fill(k // self.cells, k % self.cells)
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
-            np.save(tmp, self.table)
-            os.replace(tmp, path)
-        except OSError:
-            pass
+        write_cache_file(path, lambda tmp: np.save(tmp, self.table))
 
     def _cells(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cell index and offset from its centre (|offset| <= h / 2 up to rounding) of angles t."""

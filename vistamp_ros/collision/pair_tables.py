@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import os
 from pathlib import Path
 
 import coal
 import numpy as np
 
-from vistamp_ros.robot.collision_model import cache_root
+from vistamp_ros.robot.collision_model import cache_root, write_cache_file
 
 TWO_PI = 2.0 * np.pi
 _REVOLUTE, _FIXED = 1, 0
@@ -137,13 +136,7 @@ def build_pair_table(robot, fk, a: int, b: int, n0: int = 8, levels: int | None 
         cells = (2 * cells[~free][:, None, :] + kids[None]).reshape(-1, k)
         if not len(cells):
             break
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
-        np.save(tmp, table)
-        os.replace(tmp, path)
-    except OSError:
-        pass
+    write_cache_file(path, lambda tmp: np.save(tmp, table))
     return table
 
 

@@ -445,7 +445,7 @@ class Roadmap:
     def _get_csr(self):
         """(indexed CSR, tail CSR). The indexed part covers the first ``m0`` edges and is rebuilt (a counting sort of
         all 2m half-edges, ~2 ms at 150k edges) only when the tail of edges added since outgrows ``max(4096, m0 / 8)``
-        or an edge is blocked; the tail's CSR is rebuilt per query (a bincount over the nodes and a small sort)."""
+        or an edge is blocked; the tail's CSR is rebuilt per query (the same counting sort, of the few tail edges)."""
         if self._csr is None or self._m - self._csr[1] > max(4096, self._csr[1] // 8):
             self._csr = (self._build_csr(0, self._m, self._n), self._m)
         main, m0 = self._csr

@@ -74,6 +74,19 @@ def cache_root() -> Path:
     return Path(os.environ.get("VISTAMP_CACHE_DIR", Path.home() / ".cache" / "vistamp_ros"))
 
 
+def write_cache_file(path: Path, write) -> None:
+    """Store a cache file atomically: ``write(tmp)`` to a per-process temporary name with the same suffix, then
+    rename it over ``path`` (concurrent writers of one key leave one whole file). An unwritable cache only costs
+    time: errors are ignored."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp{path.suffix}")
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
 def cached_cover(vertices, faces, n: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """`cover_mesh` through an on-disk cache (a miss or an unwritable cache only costs time)."""
     h = hashlib.sha256(_COVER_VERSION)
@@ -87,13 +100,7 @@ def cached_cover(vertices, faces, n: int, margin: float) -> tuple[np.ndarray, np
     except (OSError, KeyError, ValueError):
         pass
     centres, radii = cover_mesh(vertices, faces, n, margin)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-        np.savez(tmp, centres=centres, radii=radii)
-        os.replace(tmp, path)
-    except OSError:
-        pass
+    write_cache_file(path, lambda tmp: np.savez(tmp, centres=centres, radii=radii))
     return centres, radii
 
 

@@ -335,7 +335,8 @@ def _count_visible(geom, ax, ay, az, ux, uy, uz, cos_half, half_angle, rng, cx, 
         if phi - np.arcsin(r_out / dist_c) > half_angle + 1e-9:
             return 0
     # The few primitives near the shadow of the ball are the only ones any ray can meet: test each ray against
-    # them instead of walking the BVH (the same predicates, so the same answer); too many: the BVH.
+    # them instead of walking the BVH (the same predicates, so the same answer); too many: the BVH. (Written out
+    # here and in _clear_column: one shared inline helper for the two made this kernel 2x slower, measured.)
     n_cand = shadow_candidates(geom, ax, ay, az, cx, cy, cz, r_out, stack, cand)
     kind, ref, box_lo, box_hi, sph, tv0, te1, te2, tn = geom[5:]
     count = 0
