@@ -125,4 +125,17 @@ else
   log "vistamp_ros installed ($(since "$t"))"
 fi
 
+# 5. Warm-up: compile the numba kernels (cached next to the sources) and fill the robot-model caches (sphere
+#    covers, pair and clearance tables), so the first query after an install does not pay for them.
+h_warm="$(hash_tree "$ROOT/vistamp_ros")-$(hash_tree "$ROOT/config")-$h_pkg"
+if stamp_ok warmup "$h_warm"; then
+  log "warm-up (numba kernels, robot-model caches): up to date"
+else
+  t="$(now)"
+  log "warm-up: compiling the numba kernels and filling the robot-model caches (~2-4 min on a cold machine)"
+  (cd "$ROOT" && "$PY" -m vistamp_ros.benchmark.warmup) || die "warm-up failed: a planner crashed"
+  stamp_set warmup "$h_warm"
+  log "warm-up done ($(since "$t"))"
+fi
+
 log "ready: $VENV ($(since "$T0"))"

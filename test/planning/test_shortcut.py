@@ -153,3 +153,21 @@ def test_every_output_segment_lies_on_a_checked_segment():
     for p, q in zip(out[:-1], out[1:]):
         assert any(_on_segment(p, u, v) and _on_segment(q, u, v) for u, v in checked + accepted)
     assert _all_valid(out, EdgeChecker())
+
+
+def test_min_relative_gain_skips_checks_of_small_cuts():
+    """Cuts gaining less than the share of the current length are not checked; the result stays valid."""
+    path = _detour(60)
+    edge = EdgeChecker()
+    out = shortcut(path, edge, np.random.default_rng(1), max_iters=300, time_budget=10.0, min_relative_gain=0.02)
+    assert _all_valid(out, EdgeChecker()) and path_length(out) < 0.9 * path_length(path)
+    plain = EdgeChecker()
+    shortcut(path, plain, np.random.default_rng(1), max_iters=300, time_budget=10.0)
+    assert edge.calls < plain.calls
+    # a share of 1 can never be gained: only the greedy and redundant-waypoint passes check anything
+    none = EdgeChecker()
+    skipped = shortcut(path, none, np.random.default_rng(1), max_iters=300, time_budget=10.0, min_relative_gain=1.0)
+    zero = EdgeChecker()
+    shortcut(path, zero, np.random.default_rng(1), max_iters=0, time_budget=10.0)
+    assert none.calls == zero.calls
+    assert _all_valid(skipped, EdgeChecker())

@@ -5,10 +5,13 @@ obstacles, listed self pairs), evaluated on the real geometry and independent of
 
 * every link mesh is a coal ``BVHModelOBBRSS`` in its link frame; scene boxes are ``coal.Box`` (solid),
   scene spheres ``coal.Sphere`` (solid), each scene mesh one ``BVHModelOBBRSS`` (triangles: a surface);
-* broadphase = an AABB prefilter (a small numba loop over states, links and objects): a link's world AABB is
-  ``centre = R c + t``, ``half = |R| h`` for its local AABB (c, h); only (state, link, object) triples and
-  (state, self pair) pairs whose AABBs overlap reach ``coal.collide`` (called with explicit transforms, two
-  preallocated ``Transform3s`` set per call, so no stale-AABB pitfall of ``CollisionObject.setTransform``);
+* broadphase = a bounding-box prefilter (a small numba loop over states, links and objects): a link's world AABB
+  is ``centre = R c + t``, ``half = |R| h`` for its local AABB (c, h); only (state, link, object) triples and
+  (state, self pair) pairs whose AABBs overlap and whose oriented boxes (the local AABB at the link's pose; an
+  object's AABB) no separating axis splits reach ``coal.collide`` (called with explicit transforms, two
+  preallocated ``Transform3s`` set per call, so no stale-AABB pitfall of ``CollisionObject.setTransform``). The
+  oriented-box test drops ~80 % of the self-pair calls the AABBs let through on the UR5 (forearm vs wrist 3 and
+  the flashlight: long links at an angle, whose world AABBs overlap while the links are apart);
 * workspace: the convex-hull vertices of each link mesh in the world must lie inside the workspace box (a
   mesh is inside a box iff its hull is), lower z skipped for floor-exempt links;
 * self: ``coal.collide`` of the two link meshes for each pair in ``robot.self_collision_pairs``, except where a
@@ -43,16 +46,52 @@ def _bvh(vertices: np.ndarray, faces: np.ndarray) -> coal.BVHModelOBBRSS:
     return model
 
 
+@nb.njit(cache=True, inline="always")
+def _obbs_apart(Ra, ca, ha, Rb, cb, hb) -> bool:
+    """Separating-axis test of two oriented boxes (rotation R: columns = box axes, centre c, half extents h): True
+    iff one of the 15 axes (3 + 3 face normals, 9 edge cross products) separates them. |R_ab| is padded by 1e-9 so
+    that near-parallel edges (degenerate cross axes) and rounding never separate boxes that touch."""
+    Rr = np.empty((3, 3))
+    A = np.empty((3, 3))
+    t = np.empty(3)
+    for i in range(3):
+        t[i] = Ra[0, i] * (cb[0] - ca[0]) + Ra[1, i] * (cb[1] - ca[1]) + Ra[2, i] * (cb[2] - ca[2])
+        for j in range(3):
+            Rr[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
+            A[i, j] = abs(Rr[i, j]) + 1e-9
+    for i in range(3):
+        if abs(t[i]) > ha[i] + hb[0] * A[i, 0] + hb[1] * A[i, 1] + hb[2] * A[i, 2] + 1e-9:
+            return True
+    for j in range(3):
+        if (abs(t[0] * Rr[0, j] + t[1] * Rr[1, j] + t[2] * Rr[2, j])
+                > ha[0] * A[0, j] + ha[1] * A[1, j] + ha[2] * A[2, j] + hb[j] + 1e-9):
+            return True
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            ra = ha[i1] * A[i2, j] + ha[i2] * A[i1, j]
+            rb = hb[j1] * A[i, j2] + hb[j2] * A[i, j1]
+            if abs(t[i2] * Rr[i1, j] - t[i1] * Rr[i2, j]) > ra + rb + 1e-9:
+                return True
+    return False
+
+
 @nb.njit(cache=True)
-def _broadphase(lo, hi, ok, geom, olo, ohi, pairs, pair_on):
-    """AABB overlap tests for the states still ``ok``: (k, 3) rows (state, link, object) and (k2, 2) rows (state,
+def _broadphase(lo, hi, R, c, h, ok, geom, olo, ohi, pairs, pair_on):
+    """Bounding-box tests for the states still ``ok``: (k, 3) rows (state, link, object) and (k2, 2) rows (state,
     pair), both in state order. ``lo, hi (N, L, 3)`` link AABBs, ``olo, ohi (O, 3)`` object AABBs, ``pair_on (N,
-    pairs)`` the self pairs to test per state."""
+    pairs)`` the self pairs to test per state. A row is kept when the world AABBs overlap and the link's oriented
+    box (its mesh's local AABB at rotation ``R (N, L, 3, 3)``, centre ``c (N, L, 3)``, half extents ``h (L, 3)``)
+    is not separated from the object's AABB / the other link's oriented box."""
     n_states, n_links = lo.shape[0], lo.shape[1]
     env = np.empty((max(16, 4 * n_states), 3), dtype=np.int64)
     n_env = 0
     slf = np.empty((max(16, 2 * n_states), 2), dtype=np.int64)
     n_slf = 0
+    eye = np.eye(3)
+    oc = 0.5 * (olo + ohi)
+    oh = 0.5 * (ohi - olo)
     for n in range(n_states):
         if not ok[n]:
             continue
@@ -61,7 +100,8 @@ def _broadphase(lo, hi, ok, geom, olo, ohi, pairs, pair_on):
                 continue
             for o in range(olo.shape[0]):
                 if (lo[n, lk, 0] <= ohi[o, 0] and hi[n, lk, 0] >= olo[o, 0] and lo[n, lk, 1] <= ohi[o, 1]
-                        and hi[n, lk, 1] >= olo[o, 1] and lo[n, lk, 2] <= ohi[o, 2] and hi[n, lk, 2] >= olo[o, 2]):
+                        and hi[n, lk, 1] >= olo[o, 1] and lo[n, lk, 2] <= ohi[o, 2] and hi[n, lk, 2] >= olo[o, 2]
+                        and not _obbs_apart(R[n, lk], c[n, lk], h[lk], eye, oc[o], oh[o])):
                     if n_env == env.shape[0]:
                         env = np.concatenate((env, np.empty_like(env)))
                     env[n_env, 0], env[n_env, 1], env[n_env, 2] = n, lk, o
@@ -71,12 +111,58 @@ def _broadphase(lo, hi, ok, geom, olo, ohi, pairs, pair_on):
             if not (pair_on[n, p] and geom[a] and geom[b]):
                 continue
             if (lo[n, a, 0] <= hi[n, b, 0] and hi[n, a, 0] >= lo[n, b, 0] and lo[n, a, 1] <= hi[n, b, 1]
-                    and hi[n, a, 1] >= lo[n, b, 1] and lo[n, a, 2] <= hi[n, b, 2] and hi[n, a, 2] >= lo[n, b, 2]):
+                    and hi[n, a, 1] >= lo[n, b, 1] and lo[n, a, 2] <= hi[n, b, 2] and hi[n, a, 2] >= lo[n, b, 2]
+                    and not _obbs_apart(R[n, a], c[n, a], h[a], R[n, b], c[n, b], h[b])):
                 if n_slf == slf.shape[0]:
                     slf = np.concatenate((slf, np.empty_like(slf)))
                 slf[n_slf, 0], slf[n_slf, 1] = n, p
                 n_slf += 1
     return env[:n_env], slf[:n_slf]
+
+
+@nb.njit(cache=True)
+def _boxes_in_workspace(P, lc, lh, has_geom, hull_pts, hull_start, ws_lo, ws_hi, floor_exempt):
+    """World AABBs lo, hi (N, L, 3) of the links' local AABBs (centre lc, half extents lh (L, 3)) at poses P (N, L,
+    4, 4), their centres (N, L, 3), (N,) ok: every link's convex hull (``hull_pts[hull_start[l]:hull_start[l +
+    1]]``) inside [ws_lo, ws_hi] -- a mesh is inside a box iff its hull is; the lower z bound is skipped for
+    floor-exempt links; a link whose world AABB is inside needs no vertex test --, and the box (3,), (3,) around
+    the AABBs of all links with geometry in all states."""
+    n_states, n_links = P.shape[0], P.shape[1]
+    lo = np.empty((n_states, n_links, 3))
+    hi = np.empty((n_states, n_links, 3))
+    c = np.empty((n_states, n_links, 3))
+    ok = np.ones(n_states, dtype=np.bool_)
+    all_lo = np.full(3, np.inf)
+    all_hi = np.full(3, -np.inf)
+    for n in range(n_states):
+        for lk in range(n_links):
+            for a in range(3):
+                m = P[n, lk, a, 3]
+                e = 0.0
+                for b in range(3):
+                    m += P[n, lk, a, b] * lc[lk, b]
+                    e += abs(P[n, lk, a, b]) * lh[lk, b]
+                c[n, lk, a] = m
+                lo[n, lk, a] = m - e
+                hi[n, lk, a] = m + e
+                if has_geom[lk]:
+                    all_lo[a] = min(all_lo[a], m - e)
+                    all_hi[a] = max(all_hi[a], m + e)
+            if not ok[n] or hull_start[lk + 1] == hull_start[lk]:
+                continue
+            z_lo = -np.inf if floor_exempt[lk] else ws_lo[2]
+            if (lo[n, lk, 0] >= ws_lo[0] and lo[n, lk, 1] >= ws_lo[1] and lo[n, lk, 2] >= z_lo
+                    and hi[n, lk, 0] <= ws_hi[0] and hi[n, lk, 1] <= ws_hi[1] and hi[n, lk, 2] <= ws_hi[2]):
+                continue
+            for v in range(hull_start[lk], hull_start[lk + 1]):
+                for a in range(3):
+                    w = (P[n, lk, a, 0] * hull_pts[v, 0] + P[n, lk, a, 1] * hull_pts[v, 1]
+                         + P[n, lk, a, 2] * hull_pts[v, 2] + P[n, lk, a, 3])
+                    if w > ws_hi[a] or w < (z_lo if a == 2 else ws_lo[a]):
+                        ok[n] = False
+                if not ok[n]:
+                    break
+    return lo, hi, c, ok, all_lo, all_hi
 
 
 def _tf(T: np.ndarray) -> coal.Transform3s:
@@ -118,7 +204,9 @@ class ExactChecker:
         lo, hi = np.array(lo), np.array(hi)
         self._lc = np.where(self._has_geom[:, None], 0.5 * (lo + hi), 0.0)
         self._lh = np.where(self._has_geom[:, None], 0.5 * (hi - lo), -np.inf)
-        self._hulls = hulls
+        self._lh_finite = np.where(self._has_geom[:, None], self._lh, 0.0)
+        self._hull_pts = np.ascontiguousarray(np.concatenate(hulls), dtype=np.float64).reshape(-1, 3)
+        self._hull_start = np.concatenate([[0], np.cumsum([len(h) for h in hulls])]).astype(np.int64)
         self.floor_exempt = floor_exempt_links(robot, self._fk)
         self._pairs = np.asarray(getattr(robot, "self_collision_pairs", np.zeros((0, 2))), dtype=np.int64).reshape(-1, 2)
         # Clearance tables need the robot's own chain to describe the link poses: none with a custom FK.
@@ -147,55 +235,43 @@ class ExactChecker:
         self._ohi = np.array(ohi).reshape(-1, 3)
         self._ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64).reshape(3)
         self._ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64).reshape(3)
+        # (pairs, dof): the joints between each self pair's links on the chain (``_pairs_moving``)
+        self._pair_joints = np.zeros((len(self._pairs), robot.dof), dtype=np.int64)
+        if not self._custom_fk:
+            frames, qidx = np.asarray(robot.link_frame), np.asarray(robot.chain_qidx)
+            for p, (a, b) in enumerate(self._pairs):
+                f0, f1 = sorted((int(frames[a]), int(frames[b])))
+                k = qidx[f0:f1]
+                self._pair_joints[p, k[k >= 0]] = 1
 
     @property
     def n_checks(self) -> int:
         return self.n_state_checks
 
-    def _link_aabbs(self, P: np.ndarray):
-        """World AABBs (N,L,3) lo, hi of the link meshes for poses P (N,L,4,4)."""
-        R = P[:, :, :3, :3]
-        c = np.matmul(R, self._lc[None, :, :, None])[..., 0] + P[:, :, :3, 3]
-        h = np.matmul(np.abs(R), np.where(np.isfinite(self._lh), self._lh, 0.0)[None, :, :, None])[..., 0]
-        return c - h, c + h
-
-    def _in_workspace(self, P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """Every link's hull inside the workspace box; links whose world AABB (lo, hi) is inside need no more."""
-        ok = np.ones(len(P), dtype=bool)
-        for lk, hull in enumerate(self._hulls):
-            if not len(hull):
-                continue
-            wlo = self._ws_lo.copy()
-            if self.floor_exempt[lk]:
-                wlo[2] = -np.inf
-            todo = np.flatnonzero(ok & ~(np.all(lo[:, lk] >= wlo, axis=1) & np.all(hi[:, lk] <= self._ws_hi, axis=1)))
-            if not len(todo):
-                continue
-            # world coordinate k of hull vertex v = R[k] . v + t[k]: one GEMM (3n, 3) @ (3, V)
-            w = (np.ascontiguousarray(P[todo, lk, :3, :3]).reshape(-1, 3) @ hull.T).reshape(len(todo), 3, -1)
-            t = P[todo, lk, :3, 3]
-            ok[todo] = np.all(w.min(axis=2) + t >= wlo, axis=1) & np.all(w.max(axis=2) + t <= self._ws_hi, axis=1)
-        return ok
+    def _link_boxes(self, P: np.ndarray):
+        """For poses P (N,L,4,4): the links' world AABBs lo, hi (N,L,3), the centres (N,L,3) of their local AABBs
+        (the oriented boxes of ``_broadphase``), (N,) whether every link's hull lies inside the workspace, and the
+        box around all those AABBs."""
+        return _boxes_in_workspace(np.ascontiguousarray(P, dtype=np.float64), self._lc, self._lh_finite,
+                                   self._has_geom, self._hull_pts, self._hull_start, self._ws_lo, self._ws_hi, self.floor_exempt)
 
     def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None,
                      Q: np.ndarray | None = None) -> np.ndarray:
         """(N,) validity of the link poses P (N, L, 4, 4) of the states Q (N, dof); ``pair_on`` (N, pairs) bool
         limits the self pairs tested per state (a pair whose relative pose is known to be already tested elsewhere).
         Without Q, no clearance table is used."""
-        lo, hi = self._link_aabbs(P)
-        ok = self._in_workspace(P, lo, hi)
+        lo, hi, centres, ok, box_lo, box_hi = self._link_boxes(P)
         geom = self._has_geom
         # Only objects whose AABB meets the box around every link of every state can touch anything.
-        box_lo = lo[:, geom].min(axis=(0, 1)) if geom.any() else np.full(3, np.inf)
-        box_hi = hi[:, geom].max(axis=(0, 1)) if geom.any() else np.full(3, -np.inf)
         objs = np.flatnonzero(np.all((self._olo <= box_hi) & (self._ohi >= box_lo), axis=1)).astype(np.int64)
         if pair_on is None:
             pair_on = np.ones((len(P), len(self._pairs)), dtype=np.bool_)
-        env, slf = _broadphase(lo, hi, ok, geom, np.ascontiguousarray(self._olo[objs]).reshape(-1, 3),
+        R = np.ascontiguousarray(P[:, :, :3, :3])
+        env, slf = _broadphase(lo, hi, R, centres, self._lh_finite, ok, geom,
+                               np.ascontiguousarray(self._olo[objs]).reshape(-1, 3),
                                np.ascontiguousarray(self._ohi[objs]).reshape(-1, 3), self._pairs.reshape(-1, 2),
                                np.ascontiguousarray(pair_on, dtype=np.bool_))
         # Two coal.Transform3s, set per call from C-contiguous views (4x cheaper than constructing one).
-        R = np.ascontiguousarray(P[:, :, :3, :3])
         t = np.ascontiguousarray(P[:, :, :3, 3])
         tf_a, tf_b = self._tf_a, self._tf_b
         collide, req, res, geoms = coal.collide, self._req, self._res, self.link_geoms
@@ -282,15 +358,9 @@ class ExactChecker:
 
     def _pairs_moving(self, dq: np.ndarray) -> np.ndarray:
         """(E, pairs) bool: on an edge with joint steps dq (E, dof), some joint between the pair's links moves."""
-        out = np.ones((len(dq), len(self._pairs)), dtype=bool)
         if self._custom_fk:  # the robot's chain need not describe a custom FK: test every pair
-            return out
-        frames, qidx = np.asarray(self.robot.link_frame), np.asarray(self.robot.chain_qidx)
-        for p, (a, b) in enumerate(self._pairs):
-            f0, f1 = sorted((int(frames[a]), int(frames[b])))
-            k = qidx[f0:f1]
-            out[:, p] = np.any(dq[:, k[k >= 0]] != 0.0, axis=1)
-        return out
+            return np.ones((len(dq), len(self._pairs)), dtype=bool)
+        return ((dq != 0.0).astype(np.int64) @ self._pair_joints.T) > 0
 
     def min_distance(self, q, include_self: bool = True) -> float:
         """Smallest coal distance between any link mesh and any scene object or listed self pair (<= 0 in
@@ -299,7 +369,7 @@ class ExactChecker:
         best distance found."""
         Q = check_state_array(self.robot, q, "q")
         P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
-        lo, hi = self._link_aabbs(P)
+        lo, hi, _, _, _, _ = self._link_boxes(P)
         lo, hi, P = lo[0], hi[0], P[0]
         cands = []  # (AABB gap, link, other geometry, its transform)
         for lk, g in enumerate(self.link_geoms):

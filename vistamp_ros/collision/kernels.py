@@ -6,14 +6,17 @@ A robot is given as primitives fixed to its collision links, in link frames:
 * balls ``sph (S, 4)`` = (x, y, z, r), sorted by link, link l owning ``sph[link_start[l]:link_start[l+1]]``;
 * oriented boxes ``rbox_c (B, 3)`` centre, ``rbox_h (B, 3)`` half extents (axes = the link's axes), sorted by link
   (``box_start``) -- used for links that *are* boxes (the mobile base), whose ball cover would overshoot;
-* per link a bounding ball (``link_bc (L, 3)`` local centre, ``link_br (L,)``) for the self-pair prefilter;
+* per link a bounding ball (``link_bc (L, 3)`` local centre, ``link_br (L,)``) for the self-pair prefilter and
+  the link-level skip of step 2;
 * ``floor (S,)`` / ``rbox_floor (B,)``: whether the primitive must stay above ``ws_lo[2]``.
 
 Per state (link poses (L, 4, 4) -> world primitives), the state is valid iff
 
 1. every primitive lies inside [ws_lo, ws_hi] (a box via its world AABB, centre +- |R| h, which is exact for
    containment in an axis-aligned box), the lower z bound only where ``floor`` is set;
-2. no primitive touches a scene obstacle (grid query, first hit exits);
+2. no primitive touches a scene obstacle (grid query, first hit exits); a link whose bounding ball lies inside
+   the workspace (floor bound included) and touches no obstacle skips its balls' tests of steps 1 and 2 (on the
+   cell's path states 5 %, on random states 20 %, in free space 50 % more states/s);
 3. for each pair (a, b) in ``pairs`` not certified free by its table (``pair_tables.py``; ``tab_off[p] < 0`` =
    no table) and whose bounding balls meet, no primitive of a touches one of b.
 """
@@ -80,7 +83,20 @@ def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_
             if obb_hits_grid(wb[bq], wR[bq], rbox_h[bq], box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
                              cell_start, cell_items, cell_clear):
                 return False
-        for s in range(link_start[lk], link_start[lk + 1]):
+        s0, s1 = link_start[lk], link_start[lk + 1]
+        if s1 == s0:
+            continue
+        # The link's bounding ball inside the workspace (floor bound included) and touching no obstacle: so is
+        # every ball of the link, whose own tests are skipped (their world centres are still needed by the pairs).
+        bx = _xf(P, lk, link_bc[lk, 0], link_bc[lk, 1], link_bc[lk, 2], 0)
+        by = _xf(P, lk, link_bc[lk, 0], link_bc[lk, 1], link_bc[lk, 2], 1)
+        bz = _xf(P, lk, link_bc[lk, 0], link_bc[lk, 1], link_bc[lk, 2], 2)
+        br = link_br[lk]
+        clear = (bx - br >= ws_lo[0] and bx + br <= ws_hi[0] and by - br >= ws_lo[1] and by + br <= ws_hi[1]
+                 and bz - br >= ws_lo[2] and bz + br <= ws_hi[2]
+                 and not sphere_hits_grid(bx, by, bz, br, box_lo, box_hi, box_c, box_h, osph, tris, origin, inv, dims,
+                                          cell_start, cell_items, cell_clear))
+        for s in range(s0, s1):
             r = sph[s, 3]
             cx = _xf(P, lk, sph[s, 0], sph[s, 1], sph[s, 2], 0)
             cy = _xf(P, lk, sph[s, 0], sph[s, 1], sph[s, 2], 1)
@@ -88,6 +104,8 @@ def _state_valid(P, q, wc, wb, wR, sph, floor, link_start, rbox_c, rbox_h, rbox_
             wc[s, 0] = cx
             wc[s, 1] = cy
             wc[s, 2] = cz
+            if clear:
+                continue
             if cx - r < ws_lo[0] or cx + r > ws_hi[0] or cy - r < ws_lo[1] or cy + r > ws_hi[1]:
                 return False
             if cz + r > ws_hi[2] or (floor[s] and cz - r < ws_lo[2]):

@@ -48,6 +48,9 @@ class SessionOptions:
     max_time_limit: float = 600.0
     shortcut_iters: int = 40  # random attempts (20 sim queries: path length within noise of 100's, 40 % less time)
     shortcut_idle: int = 10  # stop shortcutting after this many attempts in a row that gained nothing
+    # Skip random shortcuts gaining under this share of the path length (recorded FOV-PRM paths: shortcut time
+    # -1/3 in the cell, -15 % in the sim, for 0.3 % / 0.8 % longer paths)
+    shortcut_min_gain: float = 0.001
     verify_resolution: float = 0.005  # exact-mesh check of every intermediate state (rad / m)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
     fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
@@ -254,7 +257,7 @@ class PlanningSession:
         ts = time.perf_counter()
         short = shortcut(path, self.ctx.edge_valid, rng, max_iters=self.options.shortcut_iters,
                          time_budget=max(0.0, min(1.0, 0.5 * (hard_deadline - ts))),
-                         max_idle=self.options.shortcut_idle)
+                         max_idle=self.options.shortcut_idle, min_relative_gain=self.options.shortcut_min_gain)
         stats["time_shortcut"] = time.perf_counter() - ts
         tv = time.perf_counter()
         verdict = verify_plan(self.robot, self.scene, self.exact, short, problem.target, problem.alpha, self.fov,

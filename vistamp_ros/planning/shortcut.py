@@ -54,10 +54,14 @@ def _point_at(path: np.ndarray, cum: np.ndarray, s: float) -> tuple[int, np.ndar
 
 
 def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, time_budget: float = 1.0,
-             weights=None, min_gain: float = 1e-9, max_idle: int | None = None) -> np.ndarray:
+             weights=None, min_gain: float = 1e-9, max_idle: int | None = None,
+             min_relative_gain: float = 0.0) -> np.ndarray:
     """Shorten ``path`` (K, dof); returns a new (K', dof) path with the same first and last waypoints.
 
-    ``edge_valid(q0, q1) -> bool`` checks a straight segment. Stops after ``max_iters`` random attempts,
+    ``edge_valid(q0, q1) -> bool`` checks a straight segment. A random shortcut is only checked when it would
+    shorten the path by more than ``min_gain`` and by more than ``min_relative_gain`` times its current length
+    (nearly collinear cuts gain little and are the most expensive to check: they are usually valid, so every
+    state of them is checked). Stops after ``max_iters`` random attempts,
     ``max_idle`` attempts in a row that shortened nothing (as OMPL's ``maxEmptySteps``; None: never) or
     ``time_budget`` seconds (shared with the greedy pass before them), then runs the redundant-waypoint pass
     (which is not time-limited: at most K - 2 checks).
@@ -88,7 +92,7 @@ def shortcut(path, edge_valid, rng: np.random.Generator, max_iters: int = 200, t
         if j <= i:  # both on one segment: nothing to gain
             continue
         new_len = float(np.linalg.norm((b - a) * w))
-        if (s_b - s_a) - new_len <= min_gain:
+        if (s_b - s_a) - new_len <= max(min_gain, min_relative_gain * total):
             continue
         if not edge_valid(a, b):
             continue
