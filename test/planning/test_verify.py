@@ -67,3 +67,10 @@ def test_verdicts_name_the_first_colliding_segment_and_the_limits():
     far[3] = 7.0
     limits = verify.verify_plan(robot, scene, exact, np.array([home, far]), target, 0.5, robot.fov)
     assert not limits.ok and "outside" in limits.message and limits.failed_segment == -1
+
+
+def test_verification_samples_are_fixed_and_read_only():
+    a, b = verify.verification_samples(), verify.verification_samples()
+    assert a is b and a.shape == (verify.VERIFY_POINTS, 3) and np.all(np.linalg.norm(a, axis=1) <= 1.0)
+    with pytest.raises(ValueError):
+        a[0, 0] = 2.0

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from functools import lru_cache
+
 import numpy as np
 
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
@@ -18,6 +20,7 @@ from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
 
 VERIFY_POINTS = 2048
+SEGMENT_PIECES = 8  # pieces of the apex-to-centre axis whose grown boxes cull the obstacles (see below)
 # Segments end a hair before the target point so a target resting on a board is not occluded by that board.
 END_EPSILON = 1e-9
 
@@ -30,14 +33,18 @@ class Verdict:
     failed_segment: int = -1  # index k of the first segment k -> k+1 that collides (-1: none / another failure)
 
 
+@lru_cache(maxsize=4)
 def verification_samples(n: int = VERIFY_POINTS) -> np.ndarray:
-    """A fixed set of n points uniform in the unit ball (seeded, so every verification uses the same points)."""
+    """A fixed set of n points uniform in the unit ball (seeded, so every verification uses the same points; drawn
+    once per n and returned read-only: drawing them took ~0.5 ms of every verification)."""
     rng = np.random.default_rng(0x5EED)
     out = np.empty((0, 3))
     while len(out) < n:
         cand = rng.uniform(-1.0, 1.0, size=(2 * n, 3))
         out = np.concatenate([out, cand[np.einsum("ij,ij->i", cand, cand) <= 1.0]])
-    return out[:n]
+    out = out[:n].copy()
+    out.setflags(write=False)
+    return out
 
 
 def _blocked_by_boxes(start: np.ndarray, ends: np.ndarray, boxes: np.ndarray) -> np.ndarray:
@@ -111,15 +118,24 @@ def reference_visible_fraction(apex: np.ndarray, axis: np.ndarray, fov: FieldOfV
     candidates = points[in_cone]
     if len(candidates) == 0:
         return 0.0
-    # Every segment lies in the box spanned by the apex and the ball: obstacles outside it cannot block one.
-    lo = np.minimum(apex, target.center - target.radius)
-    hi = np.maximum(apex, target.center + target.radius)
+    # A segment from the apex a to a point p of B(c, r) stays within t r of the axis point a + t (c - a) (the two
+    # points differ by t (p - c)). So the segments' part with t in [t0, t1] lies in the box around a + t0 (c - a),
+    # a + t1 (c - a), grown by t1 r: only obstacles whose AABB meets one of these boxes can block a segment.
+    t = np.linspace(0.0, 1.0, SEGMENT_PIECES + 1)
+    axis_pts = apex + t[:, None] * (target.center - apex)
+    grow = (t[1:] * target.radius)[:, None]
+    piece_lo = np.minimum(axis_pts[:-1], axis_pts[1:]) - grow
+    piece_hi = np.maximum(axis_pts[:-1], axis_pts[1:]) + grow
+
+    def near(obj_lo, obj_hi):
+        return np.any(np.all((obj_lo[:, None] <= piece_hi) & (obj_hi[:, None] >= piece_lo), axis=2), axis=1)
+
     boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
-    boxes = boxes[np.all((boxes[:, 0] <= hi) & (boxes[:, 1] >= lo), axis=1)]
+    boxes = boxes[near(boxes[:, 0], boxes[:, 1])]
     spheres = np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)
-    spheres = spheres[np.all((spheres[:, :3] - spheres[:, 3:] <= hi) & (spheres[:, :3] + spheres[:, 3:] >= lo), axis=1)]
+    spheres = spheres[near(spheres[:, :3] - spheres[:, 3:], spheres[:, :3] + spheres[:, 3:])]
     tris = np.asarray(scene.all_triangles(), dtype=np.float64).reshape(-1, 3, 3)
-    tris = tris[np.all((tris.min(axis=1) <= hi) & (tris.max(axis=1) >= lo), axis=1)]
+    tris = tris[near(tris.min(axis=1), tris.max(axis=1))]
     blocked = _blocked_by_boxes(apex, candidates, boxes)
     blocked |= _blocked_by_spheres(apex, candidates, spheres)
     blocked |= _blocked_by_triangles(apex, candidates, tris)
