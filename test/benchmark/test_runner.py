@@ -4,7 +4,12 @@ skips finished trials and keeps a PRM roadmap, summary numbers equal a direct co
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -126,3 +131,41 @@ def test_kernel_table_in_summary(tmp_path):
     write_reports(tmp_path)
     text = (tmp_path / "summary.md").read_text()
     assert "## kernels: ur5_mobile / double_room" in text and "occlusion segments/s (serial)" in text
+
+
+def test_refuses_to_start_over_saved_state(tmp_path):
+    """A fresh run into a directory holding another run's roadmaps would inherit them: it must refuse."""
+    out = tmp_path / "s"
+    (out / "state" / "sim_prm").mkdir(parents=True)
+    (out / "state" / "sim_prm" / "roadmap_prm.npz").write_bytes(b"left by an interrupted run")
+    with pytest.raises(SystemExit, match="--resume"):
+        main(TINY + ["--planners", "prm", "--trials", "1", "--workers", "1", "--out", str(out)])
+    assert not (out / "trials.jsonl").exists() or (out / "trials.jsonl").stat().st_size == 0
+
+
+def test_sigterm_stops_the_worker_processes(tmp_path):
+    """Terminating vistamp-bench (pkill) must not leave workers running on (and writing state) without it."""
+    out = tmp_path / "t"
+    cmd = [sys.executable, "-m", "vistamp_ros.benchmark.cli", *TINY, "--planners", "fov_rrt", "--trials", "400",
+           "--workers", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        trials = out / "trials.jsonl"
+        while not (trials.exists() and trials.stat().st_size > 0):  # a worker is running trials
+            assert proc.poll() is None and time.monotonic() < deadline, "the run ended before a trial was written"
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+        deadline = time.monotonic() + 20
+        while True:  # every process of the run's session (workers, resource tracker) is gone
+            try:
+                os.killpg(proc.pid, 0)
+            except ProcessLookupError:
+                break
+            assert time.monotonic() < deadline, "processes of the benchmark outlived it"
+            time.sleep(0.2)
+        assert len(_records(out)) < 400
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

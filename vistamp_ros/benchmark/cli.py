@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -104,9 +105,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from vistamp_ros.benchmark.runner import run
 
-    cfg = build_config(args, argv)
-    t0 = time.time()
-    info = run(cfg)
+    # SIGTERM (e.g. pkill) unwinds like Ctrl-C, so the runner stops its worker processes instead of orphaning them
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+    try:
+        cfg = build_config(args, argv)
+        t0 = time.time()
+        info = run(cfg)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print((cfg.out / "summary.md").read_text())
     print(f"wrote {cfg.out} in {time.time() - t0:.0f} s; crashes: {json.dumps(info['crashes'])}")
     return 0

@@ -210,6 +210,19 @@ def execute(tasks: list[Task], cfg: RunConfig, sink: _Sink) -> list[dict]:
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
     pending, running, finished, crashes, dead_polls = list(tasks), {}, set(), [], {}
+    try:
+        _drive(pending, running, finished, crashes, dead_polls, cfg, sink, logs, ctx, q)
+    finally:  # interrupted (Ctrl-C, SIGTERM: see cli.main) or failed: no worker may go on writing state
+        for p, _t in running.values():
+            if p.is_alive():
+                p.terminate()
+        for p, _t in running.values():
+            p.join(timeout=10)
+    return crashes
+
+
+def _drive(pending, running, finished, crashes, dead_polls, cfg, sink, logs, ctx, q) -> None:
+    """Start workers while there are free slots, pass their messages to the sink, reap finished or dead ones."""
     while pending or running:
         while pending and len(running) < max(1, cfg.workers):
             t = pending.pop(0)
@@ -240,7 +253,6 @@ def execute(tasks: list[Task], cfg: RunConfig, sink: _Sink) -> list[dict]:
                                 "error": sink.tasks.get(key, {}).get("error", {}).get("error", "")})
                 p.join()
                 del running[key]
-    return crashes
 
 
 # ----- the whole run -------------------------------------------------------------------------------------------
@@ -252,6 +264,11 @@ def run(cfg: RunConfig) -> dict:
     trials_path = cfg.out / "trials.jsonl"
     if trials_path.exists() and not cfg.resume and trials_path.stat().st_size > 0:
         raise SystemExit(f"{trials_path} exists: pass --resume to continue it, or choose another --out")
+    state = cfg.out / "state"
+    if not cfg.resume and state.is_dir() and any(p.is_file() for p in state.rglob("*")):
+        # a fresh run must not start from roadmaps / VI-trees another (e.g. interrupted) run left behind
+        raise SystemExit(f"{state} holds saved roadmaps from an earlier run: pass --resume to continue from them, "
+                         f"or choose another --out")
     info = machine.machine_info()
     prev = _read_json(cfg.out / "machine.json") if cfg.resume else {}
     (cfg.out / "machine.json").write_text(json.dumps({**prev, "start": info}, indent=1))
