@@ -63,6 +63,10 @@ def test_verdicts_name_the_first_colliding_segment_and_the_limits():
     assert not exact.state_valid(wall)
     bad = verify.verify_plan(robot, scene, exact, np.array([step, home, wall, home]), target, 0.5, robot.fov)
     assert not bad.ok and bad.failed_segment == 1 and "segment 1->2" in bad.message
+    for plan, part in ((np.array([wall, home]), "start"), (np.array([home, step, wall]), "goal"),
+                       (wall[None], "start")):
+        end = verify.verify_plan(robot, scene, exact, plan, target, 0.5, robot.fov)
+        assert not end.ok and f"the {part} state collides" in end.message and end.failed_segment == -1
     far = home.copy()
     far[3] = 7.0
     limits = verify.verify_plan(robot, scene, exact, np.array([home, far]), target, 0.5, robot.fov)

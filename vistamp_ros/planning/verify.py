@@ -156,11 +156,13 @@ def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray
         k, j = np.argwhere(outside)[0]
         return Verdict(False, f"waypoint {k} puts joint {robot.joint_names[j]} at {path[k, j]:.4f}, outside "
                               f"[{lower[j]:.4f}, {upper[j]:.4f}]", 0.0)
-    if not exact_checker.state_valid(path[0]):
-        return Verdict(False, "the start state collides on the exact meshes", 0.0)
-    if not exact_checker.state_valid(path[-1]):
-        return Verdict(False, "the goal state collides on the exact meshes", 0.0)
+    # The segment check covers every grid state, both ends of the path included; only when it fails are the end
+    # states checked on their own, to say which part collides.
     k = exact_checker.first_invalid_segment(path, resolution) if len(path) > 1 else -1
+    if (k >= 0 or len(path) == 1) and not exact_checker.state_valid(path[0]):
+        return Verdict(False, "the start state collides on the exact meshes", 0.0)
+    if k >= 0 and not exact_checker.state_valid(path[-1]):
+        return Verdict(False, "the goal state collides on the exact meshes", 0.0)
     if k >= 0:
         return Verdict(False, f"segment {k}->{k + 1} collides on the exact meshes", 0.0, k)
     apex, axis = flashlight_ray(robot, path[-1])
