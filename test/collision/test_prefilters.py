@@ -10,7 +10,7 @@ import coal
 import numpy as np
 import pytest
 
-from vistamp_ros.collision.exact import ExactChecker, _boxes_in_workspace, _obbs_apart
+from vistamp_ros.collision.exact import ExactChecker, _boxes_in_workspace, _obbs_apart, _tf
 from vistamp_ros.collision.fast import FastChecker
 from vistamp_ros.robot.kinematics import link_poses_batch
 from vistamp_ros.robot.model import load_robot
@@ -58,12 +58,12 @@ def test_link_boxes_and_workspace_kernel_matches_numpy(cell):
     rng = np.random.default_rng(4)
     P = np.ascontiguousarray(link_poses_batch(robot, rng.uniform(robot.lower, robot.upper, (400, robot.dof))))
     ws_lo, ws_hi = np.array([-0.6, -0.7, 0.05]), np.array([0.7, 0.6, 1.1])  # tight: many states poke out
-    lo, hi, c, ok, all_lo, all_hi = _boxes_in_workspace(P, exact._lc, exact._lh_finite, exact._has_geom,
+    lo, hi, c, ok, all_lo, all_hi = _boxes_in_workspace(P, exact._lc, exact._lh, exact._has_geom,
                                                          exact._hull_pts, exact._hull_start, ws_lo, ws_hi,
                                                          exact.floor_exempt)
     R, t = P[:, :, :3, :3], P[:, :, :3, 3]
     c_ref = np.einsum("nlij,lj->nli", R, exact._lc) + t
-    h_ref = np.einsum("nlij,lj->nli", np.abs(R), exact._lh_finite)
+    h_ref = np.einsum("nlij,lj->nli", np.abs(R), exact._lh)
     np.testing.assert_allclose(c, c_ref, atol=1e-12)
     np.testing.assert_allclose(lo, c_ref - h_ref, atol=1e-12)
     np.testing.assert_allclose(hi, c_ref + h_ref, atol=1e-12)
@@ -87,7 +87,6 @@ def _coal_everywhere(exact, robot, Q):
     """Verdicts of coal on every (link, object) and every listed self pair, plus the hull workspace test."""
     P = link_poses_batch(robot, Q)
     req, res = coal.CollisionRequest(), coal.CollisionResult()
-    tf = lambda T: coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))  # noqa: E731
     out = exact._link_boxes(P)[3]  # the workspace part, checked against numpy above
     for n in range(len(Q)):
         if not out[n]:
@@ -97,13 +96,13 @@ def _coal_everywhere(exact, robot, Q):
                 continue
             for og, otf in zip(exact.obj_geoms, exact.obj_tfs):
                 res.clear()
-                if coal.collide(g, tf(P[n, lk]), og, otf, req, res):
+                if coal.collide(g, _tf(P[n, lk]), og, otf, req, res):
                     out[n] = False
         for a, b in exact._pairs:
             if exact.link_geoms[a] is None or exact.link_geoms[b] is None:
                 continue
             res.clear()
-            if coal.collide(exact.link_geoms[a], tf(P[n, a]), exact.link_geoms[b], tf(P[n, b]), req, res):
+            if coal.collide(exact.link_geoms[a], _tf(P[n, a]), exact.link_geoms[b], _tf(P[n, b]), req, res):
                 out[n] = False
     return out
 

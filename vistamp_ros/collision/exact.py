@@ -203,8 +203,7 @@ class ExactChecker:
         self._has_geom = np.array([g is not None for g in self.link_geoms])
         lo, hi = np.array(lo), np.array(hi)
         self._lc = np.where(self._has_geom[:, None], 0.5 * (lo + hi), 0.0)
-        self._lh = np.where(self._has_geom[:, None], 0.5 * (hi - lo), -np.inf)
-        self._lh_finite = np.where(self._has_geom[:, None], self._lh, 0.0)
+        self._lh = np.where(self._has_geom[:, None], 0.5 * (hi - lo), 0.0)  # links without a mesh: a point
         self._hull_pts = np.ascontiguousarray(np.concatenate(hulls), dtype=np.float64).reshape(-1, 3)
         self._hull_start = np.concatenate([[0], np.cumsum([len(h) for h in hulls])]).astype(np.int64)
         self.floor_exempt = floor_exempt_links(robot, self._fk)
@@ -252,8 +251,8 @@ class ExactChecker:
         """For poses P (N,L,4,4): the links' world AABBs lo, hi (N,L,3), the centres (N,L,3) of their local AABBs
         (the oriented boxes of ``_broadphase``), (N,) whether every link's hull lies inside the workspace, and the
         box around all those AABBs."""
-        return _boxes_in_workspace(np.ascontiguousarray(P, dtype=np.float64), self._lc, self._lh_finite,
-                                   self._has_geom, self._hull_pts, self._hull_start, self._ws_lo, self._ws_hi, self.floor_exempt)
+        return _boxes_in_workspace(np.ascontiguousarray(P, dtype=np.float64), self._lc, self._lh, self._has_geom,
+                                   self._hull_pts, self._hull_start, self._ws_lo, self._ws_hi, self.floor_exempt)
 
     def _valid_poses(self, P: np.ndarray, pair_on: np.ndarray | None = None,
                      Q: np.ndarray | None = None) -> np.ndarray:
@@ -267,7 +266,7 @@ class ExactChecker:
         if pair_on is None:
             pair_on = np.ones((len(P), len(self._pairs)), dtype=np.bool_)
         R = np.ascontiguousarray(P[:, :, :3, :3])
-        env, slf = _broadphase(lo, hi, R, centres, self._lh_finite, ok, geom,
+        env, slf = _broadphase(lo, hi, R, centres, self._lh, ok, geom,
                                np.ascontiguousarray(self._olo[objs]).reshape(-1, 3),
                                np.ascontiguousarray(self._ohi[objs]).reshape(-1, 3), self._pairs.reshape(-1, 2),
                                np.ascontiguousarray(pair_on, dtype=np.bool_))

@@ -9,7 +9,6 @@ triangles) on a dense fixed sample of the ball, not by the numba occluder the pl
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from functools import lru_cache
 
 import numpy as np
