@@ -4,7 +4,7 @@ exact tier's whole-path check against per-edge checks, on the real robots and sc
 import numpy as np
 import pytest
 
-from vistamp_ros.collision.common import edge_steps, interpolate
+from vistamp_ros.collision.common import edge_steps, edge_steps_one, interpolate
 from vistamp_ros.collision.exact import ExactChecker
 from vistamp_ros.collision.fast import FastChecker
 from vistamp_ros.robot.kinematics import link_poses_batch
@@ -48,6 +48,32 @@ def test_fused_fast_edge_equals_the_batched_kernel(world):
     np.testing.assert_array_equal(got, want)
     assert 0.1 < got.mean() < 0.95, "the sample should hold both free and colliding edges"
     assert fused.n_state_checks == batched.n_state_checks  # same states, same order, same early exit
+
+
+def test_scalar_step_count_equals_the_batched_one(world):
+    robot, _scene, _exact = world
+    rng = np.random.default_rng(14)
+    A = rng.uniform(robot.lower, robot.upper, (500, robot.dof))
+    B = A + rng.normal(0.0, 1.0, A.shape) * rng.choice([1e-4, 0.05, 1.0], size=(500, 1))
+    B[:50] = A[:50]  # zero-length edges: one segment
+    for step in (0.01, 0.005, 0.3):
+        want = edge_steps(robot, A, B, step)
+        assert [edge_steps_one(robot, a, b, step) for a, b in zip(A, B)] == want.tolist()
+    with pytest.raises(ValueError, match="max_step"):
+        edge_steps_one(robot, A[0], B[0], 0.0)
+
+
+def test_single_state_input_is_checked(world):
+    robot, scene, _exact = world
+    fast = FastChecker(robot, scene)
+    q = 0.5 * (robot.lower + robot.upper)
+    assert fast.state_valid(q.tolist()) == fast.state_valid(q) == fast.states_valid(q[None])[0]
+    with pytest.raises(ValueError, match="non-finite"):
+        fast.state_valid(np.full(robot.dof, np.nan))
+    with pytest.raises(ValueError, match="expected"):
+        fast.state_valid(np.zeros(robot.dof + 1))
+    with pytest.raises(ValueError, match="non-finite"):
+        fast.edge_valid(q, np.full(robot.dof, np.inf))
 
 
 def test_fused_fast_edge_is_conservative_against_the_meshes(world):

@@ -15,6 +15,7 @@ Also ``floor_exempt_links``, the links exempt from the floor bound in both tiers
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -49,6 +50,18 @@ def edge_steps(robot, q0, q1, max_step: float) -> np.ndarray:
         raise ValueError(f"max_step must be positive and finite, got {max_step}")
     d = edge_distance(robot, np.asarray(q1) - np.asarray(q0))
     return np.maximum(1, np.ceil(d / max_step - 1e-12)).astype(np.int64)
+
+
+def edge_steps_one(robot, q0: np.ndarray, q1: np.ndarray, max_step: float) -> int:
+    """``edge_steps`` of one edge q0 -> q1 (dof,), in scalar arithmetic (it runs per edge in the RRT loops)."""
+    if not (max_step > 0 and math.isfinite(max_step)):
+        raise ValueError(f"max_step must be positive and finite, got {max_step}")
+    dq = [abs(b - a) for a, b in zip(q0.tolist(), q1.tolist())]
+    if int(getattr(robot, "n_base", 0)) >= 2:
+        d = max([math.hypot(dq[0], dq[1])] + dq[2:])
+    else:
+        d = max(dq)
+    return max(1, math.ceil(d / max_step - 1e-12))
 
 
 @lru_cache(maxsize=4096)

@@ -25,11 +25,14 @@ stays inside them).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from vistamp_ros.collision import kernels
 from vistamp_ros.collision import pair_tables as _tables_mod
-from vistamp_ros.collision.common import floor_exempt_links, bisection_order, check_state_array, edge_steps, interpolate
+from vistamp_ros.collision.common import (bisection_order, check_state_array, edge_steps, edge_steps_one,
+                                         floor_exempt_links, interpolate)
 from vistamp_ros.collision.robot_pack import pack_robot
 
 _EPS_RADIUS = 1e-9
@@ -136,7 +139,23 @@ class FastChecker:
         return out
 
     # -- public ------------------------------------------------------------------------------------------
+    def _one_state(self, q, what: str) -> np.ndarray:
+        """``q`` as a float64 (dof,) C-contiguous finite array: a plain check for what the planners pass (cheap,
+        as it runs per state in the RRT loops), else ``check_state_array``'s full one."""
+        if (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (self.robot.dof,)
+                and q.flags.c_contiguous and math.isfinite(q.sum())):
+            return q
+        Q = check_state_array(self.robot, q, what)
+        if len(Q) != 1:
+            raise ValueError(f"{what}: expected one state of shape ({self.robot.dof},), got {np.shape(q)}")
+        return Q[0]
+
     def state_valid(self, q) -> bool:
+        if self._fused:
+            q = self._one_state(q, "q")
+            checked = kernels.check_edge(q, q, 0, *self._chain, *self._argv)
+            self.n_state_checks += 1
+            return checked > 0
         Q = check_state_array(self.robot, q, "q")
         if len(Q) != 1:
             raise ValueError(f"q: expected one state of shape ({self.robot.dof},), got {np.shape(q)}")
@@ -165,9 +184,9 @@ class FastChecker:
             Q = self.edge_states(q0, q1, max_step)
             out = np.zeros(1, dtype=np.bool_)
             return bool(self._run(Q, np.array([0, len(Q)], dtype=np.int64), out)[0])
-        q0 = check_state_array(self.robot, q0, "q0")[0]
-        q1 = check_state_array(self.robot, q1, "q1")[0]
-        n = int(edge_steps(self.robot, q0[None], q1[None], max_step)[0])
+        q0 = self._one_state(q0, "q0")
+        q1 = self._one_state(q1, "q1")
+        n = edge_steps_one(self.robot, q0, q1, max_step)
         checked = kernels.check_edge(q0, q1, n, *self._chain, *self._argv)
         self.n_state_checks += abs(int(checked))
         return checked > 0

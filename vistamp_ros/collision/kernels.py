@@ -193,7 +193,8 @@ def check_edge(q0, q1, n, jtype, qidx, origin, axis, link_frame, sph, floor, lin
     """The straight edge q0 -> q1 at states t = i / n, fused: each state is interpolated, put through FK
     (``robot.kinematics._chain_frames``) and checked only when reached, in ``common.bisection_order`` (end state,
     start, then midpoints coarse to fine), so a colliding edge usually exits after a few states and FK is never
-    computed for states that are not checked.  Returns the number of states checked, negated if one was invalid."""
+    computed for states that are not checked.  n = 0 checks q1 alone.  Returns the number of states checked, negated
+    if one was invalid."""
     n_links = link_frame.shape[0]
     F = np.empty((jtype.shape[0] + 1, 3, 4))
     P = np.zeros((n_links, 4, 4))
@@ -214,6 +215,8 @@ def check_edge(q0, q1, n, jtype, qidx, origin, axis, link_frame, sph, floor, lin
             i = n
             k_next = 1
         elif k_next == 1:
+            if n == 0:  # n = 0: the single state q1 (``FastChecker.state_valid``)
+                return checked
             i = 0
             k_next = 2
         else:

@@ -6,6 +6,8 @@ The planners only talk to the world through this object, so the algorithms read 
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -73,6 +75,7 @@ class PlanningContext:
         self.edge_resolution = edge_resolution  # the paper's bisection resolution, 0.01
         self.alpha_samples = ball_samples(ALPHA_TEST_POINTS, np.random.default_rng(20240611))
         self.counters = Counters()
+        self._sight_cache: tuple = (None, None, 0)  # (target key, its points, count needed)
         self.trusted_start: np.ndarray | None = None
         # Per query: the (lower, upper) window IK goals' arm angles are wrapped into (None: the joint limits); the
         # session narrows it to the limits shifted by the start's winding offset.
@@ -166,6 +169,11 @@ class PlanningContext:
     def beams(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return flashlight_rays(self.robot, qs)
 
+    def apex_and_mount(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions of the beam apex and of the arm mount (``arm_mount``), from one FK pass."""
+        poses = frame_poses_batch(self.robot, np.asarray(q)[None], [self.robot.apex_frame, self.robot.armbase_frame])
+        return poses[0, 0, :3, 3], poses[0, 1, :3, 3]
+
     def arm_mount(self, q: np.ndarray) -> np.ndarray:
         """World position of the arm's base_link frame (the shoulder axis foot)."""
         return frame_poses_batch(self.robot, np.asarray(q)[None], [self.robot.armbase_frame])[0, 0, :3, 3]
@@ -197,6 +205,20 @@ class PlanningContext:
             return 0.0
         clear = self.occluder.segments_clear_from(apex, points[in_range])
         return float(np.count_nonzero(clear)) / len(points)
+
+    def first_with_line_of_sight(self, apexes: np.ndarray, target: Sphere, share: float) -> int:
+        """Index of the first apex whose ``line_of_sight_fraction`` is >= ``share``, -1 if none (one kernel call,
+        each apex stopping once its answer is known)."""
+        key = (tuple(target.center.tolist()), float(target.radius), float(share))
+        if self._sight_cache[0] != key:  # one target per query: its points and count are built once
+            points = np.ascontiguousarray(target.center + target.radius * self.alpha_samples)
+            n = len(points)
+            need = max(0, math.ceil(share * n) - 1)
+            while need / n < share:  # the least count k with k / n >= share, in the float arithmetic of the fraction
+                need += 1
+            self._sight_cache = (key, points, need)
+        _, points, need = self._sight_cache
+        return self.occluder.first_seeing(apexes, points, self.fov.range, need)
 
     def candidates_in_beam(self, apexes: np.ndarray, axes: np.ndarray, target: Sphere, alpha: float) -> np.ndarray:
         """Cheap necessary condition for many beams at once: at least ~alpha of the ball's sample in the cone.

@@ -69,8 +69,7 @@ def plan_fov_rrt(ctx: PlanningContext, start: np.ndarray, target: Sphere, alpha:
 
 def glance_points(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions) -> np.ndarray:
     """The beam apex FK(q), then points above the arm mount and leaning towards the target (reachable by the arm)."""
-    apex = ctx.beam(q).apex
-    mount = ctx.arm_mount(q)
+    apex, mount = ctx.apex_and_mount(q)
     points = [apex]
     towards = target.center[:2] - mount[:2]
     norm = float(np.linalg.norm(towards))
@@ -90,7 +89,7 @@ def glance_points(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: 
 
 
 def _first_glance(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions):
-    for p in glance_points(ctx, q, target, options):
-        if ctx.line_of_sight_fraction(p, target) >= options.n_visibility:
-            return p
-    return None
+    """The first glance point whose line of sight to the target passes the "is close" share, or None."""
+    points = glance_points(ctx, q, target, options)
+    k = ctx.first_with_line_of_sight(points, target, options.n_visibility)
+    return points[k] if k >= 0 else None

@@ -18,6 +18,8 @@ import numpy as np
 from vistamp_ros.planning.context import PlanningContext
 from vistamp_ros.planning.tree import SearchTree, steer
 
+SAMPLE_BATCH = 64
+
 
 def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Generator, deadline: float,
                     max_extension: float, on_new_node: Callable[[SearchTree, int], int | None],
@@ -28,16 +30,20 @@ def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Gene
     """
     tree = SearchTree(start, ctx.robot.joint_weights)
     goal = on_new_node(tree, 0)
+    samples, used = np.zeros((0, len(start))), 0
     while goal is None:
         if time.perf_counter() >= deadline:
             return tree, None, True
         if tree.size >= max_nodes:
             return tree, None, False
-        q_rand = ctx.sample(rng, 1)[0]
+        if used == len(samples):  # drawn in batches: one generator call per SAMPLE_BATCH iterations
+            samples, used = ctx.sample(rng, SAMPLE_BATCH), 0
+        q_rand = samples[used]
+        used += 1
         near = tree.nearest(q_rand)
         while goal is None:
             q_near = tree.node(near)
-            dist = float(ctx.distance(q_near, q_rand))
+            dist = tree.distance_to(near, q_rand)
             q_new = steer(q_near, q_rand, dist, max_extension)
             if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
                 break

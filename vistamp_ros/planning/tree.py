@@ -1,13 +1,16 @@
 """A growing search tree for the RRT variants: contiguous node storage, parents, weighted nearest neighbour.
 
-Nearest-neighbour queries are a brute-force weighted distance over the contiguous array: at the tree sizes an RRT
-reaches within seconds (<= ~10^4 nodes, 9 dims) one vectorised pass is ~10-50 us, cheaper than maintaining a
-k-d tree under insertion (the authors rebuilt theirs on every insert).
+Nearest-neighbour queries are a brute-force weighted distance over the contiguous array, one compiled pass: at the
+tree sizes an RRT reaches within seconds (<= ~10^4 nodes, 9 dims) it takes a few microseconds, cheaper than
+maintaining a k-d tree under insertion (the authors rebuilt theirs on every insert).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 
 class SearchTree:
@@ -41,8 +44,14 @@ class SearchTree:
         return self._q[: self.size]
 
     def nearest(self, q: np.ndarray) -> int:
-        diff = self._scaled[: self.size] - q * self._sqrt_w
-        return int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
+        return int(_nearest_row(self._scaled, self.size, np.ascontiguousarray(q * self._sqrt_w, dtype=np.float64)))
+
+    def distance_to(self, i: int, q: np.ndarray) -> float:
+        """Weighted distance from node i to q (``RobotModel.distance``)."""
+        d = 0.0
+        for a, b, w in zip(self._q[i].tolist(), q.tolist(), self._sqrt_w.tolist()):
+            d += (w * (b - a)) ** 2
+        return math.sqrt(d)
 
     def path_to(self, i: int) -> np.ndarray:
         """Root-to-node path."""
@@ -58,3 +67,17 @@ def steer(q_from: np.ndarray, q_to: np.ndarray, distance: float, max_extension: 
     if distance <= max_extension:
         return q_to.copy()
     return q_from + (q_to - q_from) * (max_extension / distance)
+
+
+@njit(cache=True)
+def _nearest_row(rows, n, x):
+    """Index of the first of rows[:n] nearest to x in the Euclidean norm (rows and x already scaled)."""
+    best, best_d = 0, np.inf
+    for i in range(n):
+        d = 0.0
+        for k in range(x.shape[0]):
+            t = rows[i, k] - x[k]
+            d += t * t
+        if d < best_d:
+            best, best_d = i, d
+    return best

@@ -7,7 +7,10 @@ and ``S_out`` uniformly in the part of the workspace outside ``b`` but within be
     VI(S_in) = |{x in S_out : every p in S_in sees x}| / |{x in S_out : some p in S_in sees x}|
 
 with one ray per (p, x) pair (``occluder.segments_clear``). The node is a leaf when ``VI > tau`` or when its
-longest side is below ``min_side``; otherwise it is split at the midpoint of its longest axis.
+longest side is below ``min_side``; otherwise it is split at the midpoint of its longest axis. The recursion is
+run level by level: the nodes of one depth are independent, and one compiled call classifies all of them
+(``vi_tree_kernels.classify_nodes``, threads over nodes, each node with its own sample stream seeded from the
+injected generator, so the tree does not depend on the thread count).
 
 Deviations from the paper, all of them documented improvements:
 
@@ -21,8 +24,8 @@ Deviations from the paper, all of them documented improvements:
   in-samples are added, so the running ratio is an upper bound of the final one and the node is split as soon as it
   drops to ``tau``. The decision is identical to the full computation; the stored score of a split node is that
   upper bound. Out-samples already seen by some but not all in-samples are settled and receive no more rays;
-* two exact geometric tests settle out-samples before any ray is cast (``_hull_free``: the hull of the point and
-  the in-samples' AABB meets no obstacle, so all rays are clear; ``_shadow_blocked``: one obstacle box cuts every
+* two exact geometric tests settle out-samples before any ray is cast (``hull_free``: the hull of the point and
+  the in-samples' AABB meets no obstacle, so all rays are clear; ``shadow_blocked``: one obstacle box cuts every
   such segment, so all are blocked). On the test scenes they remove 80-95 % of the rays and the tree is identical
   with them switched off (tested). The remaining rays run as one ``Occluder.clear_matrix`` per chunk (in-samples x
   out-samples, each out-sample's segments tested against the few primitives near its hull with the in-samples);
@@ -55,13 +58,14 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 
-import numba as nb
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning import vi_tree_kernels as VK
 from vistamp_ros.scene.model import Scene
 
 FORMAT_VERSION = 1
+VI_TREE_FORMAT = 2  # 2: per-node splitmix64 sample streams (the same options give another tree than format 1)
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -134,9 +138,6 @@ def load_npz_checked(path, expected_key: str, kind: str, version: int = FORMAT_V
 # Points inside obstacles
 # --------------------------------------------------------------------------------------------------------------
 
-_PARITY_DIR = np.array([3.0, 2.0, 1.0]) / np.sqrt(14.0)  # a direction not parallel to axis-aligned faces/edges
-
-
 class SolidTester:
     """Point-in-obstacle tests for a scene: closed boxes and balls exactly; triangle meshes by ray parity.
 
@@ -149,7 +150,7 @@ class SolidTester:
         self.boxes_lo = np.ascontiguousarray(self.boxes[:, 0])
         self.boxes_hi = np.ascontiguousarray(self.boxes[:, 1])
         self.spheres = np.ascontiguousarray(np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4))
-        self.meshes = []  # (bounds (2,3), triangles (F,3,3)) of the closed meshes
+        bounds, tris = [], []  # of the closed meshes
         for mesh in scene.meshes:
             faces = np.asarray(mesh.faces, dtype=np.int64)
             if len(faces) == 0:
@@ -157,16 +158,20 @@ class SolidTester:
             edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
             _, counts = np.unique(edges, axis=0, return_counts=True)
             if np.all(counts == 2):
-                self.meshes.append((mesh.bounds, np.asarray(mesh.triangles, dtype=np.float64)))
+                bounds.append(np.asarray(mesh.bounds, dtype=np.float64))
+                tris.append(np.asarray(mesh.triangles, dtype=np.float64).reshape(-1, 3, 3))
+        tri = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+        bnd = np.asarray(bounds, dtype=np.float64).reshape(-1, 2, 3)
+        c = np.ascontiguousarray
+        #: the closed meshes as the kernels take them: (v0, e1, e2, bounds lo, bounds hi, triangle offsets)
+        self.mesh_arrays = (c(tri[:, 0]), c(tri[:, 1] - tri[:, 0]), c(tri[:, 2] - tri[:, 0]), c(bnd[:, 0]),
+                            c(bnd[:, 1]), np.cumsum([0] + [len(t) for t in tris]).astype(np.int64))
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) bool: the point lies in (or on the boundary of) some box / ball, or inside a closed mesh."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        inside = _in_boxes_or_balls(pts, self.boxes_lo, self.boxes_hi, self.spheres)
-        for bounds, tris in self.meshes:
-            cand = np.flatnonzero(~inside & np.all((pts >= bounds[0]) & (pts <= bounds[1]), axis=1))
-            if len(cand):
-                inside[cand] = _parity_inside(pts[cand], tris)
+        inside = VK.in_boxes_or_balls(pts, self.boxes_lo, self.boxes_hi, self.spheres)
+        VK.parity_inside(pts, *self.mesh_arrays, inside)
         return inside
 
     def box_in_single_obstacle(self, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -179,48 +184,6 @@ class SolidTester:
             if np.any(np.einsum("ij,ij->i", far, far) <= self.spheres[:, 3] ** 2):
                 return True
         return False
-
-
-@nb.njit(cache=True)
-def _in_boxes_or_balls(pts, blo, bhi, sph):
-    out = np.zeros(pts.shape[0], dtype=np.bool_)
-    for i in range(pts.shape[0]):
-        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
-        for b in range(blo.shape[0]):
-            if blo[b, 0] <= x <= bhi[b, 0] and blo[b, 1] <= y <= bhi[b, 1] and blo[b, 2] <= z <= bhi[b, 2]:
-                out[i] = True
-                break
-        if out[i]:
-            continue
-        for b in range(sph.shape[0]):
-            dx, dy, dz = x - sph[b, 0], y - sph[b, 1], z - sph[b, 2]
-            if dx * dx + dy * dy + dz * dz <= sph[b, 3] * sph[b, 3]:
-                out[i] = True
-                break
-    return out
-
-
-def _parity_inside(pts: np.ndarray, tris: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
-    """Odd number of triangle crossings of the ray p + t d, t > 0 (Moller-Trumbore, vectorised)."""
-    d = _PARITY_DIR
-    v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
-    pvec = np.cross(d, e2)  # (F,3)
-    det = np.einsum("ij,ij->i", e1, pvec)
-    ok = np.abs(det) > 1e-14
-    v0, e1, e2, pvec, det = v0[ok], e1[ok], e2[ok], pvec[ok], det[ok]
-    inv = 1.0 / det
-    out = np.zeros(len(pts), dtype=bool)
-    rows = max(1, chunk // max(1, len(v0)))
-    for s in range(0, len(pts), rows):
-        p = pts[s : s + rows, None, :]
-        tvec = p - v0[None]
-        u = np.einsum("nfk,fk->nf", tvec, pvec) * inv
-        qvec = np.cross(tvec, e1[None])
-        v = np.einsum("k,nfk->nf", d, qvec) * inv
-        t = np.einsum("nfk,fk->nf", qvec, e2) * inv
-        hit = (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-        out[s : s + rows] = (hit.sum(axis=1) % 2) == 1
-    return out
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -288,114 +251,6 @@ def _box_sphere_dist2(lo: np.ndarray, hi: np.ndarray, c: np.ndarray) -> np.ndarr
     return np.sum(d * d, axis=-1)
 
 
-@nb.njit(cache=True, inline="always")
-def _meets_span(x, alo, ahi, lo, hi):
-    """Does the box [lo, hi] meet the AABB of the point x and the box [alo, ahi] (closed)?"""
-    for a in range(3):
-        if hi[a] < min(x[a], alo[a]) or lo[a] > max(x[a], ahi[a]):
-            return False
-    return True
-
-
-@nb.njit(cache=True)
-def _hull_free(x, alo, ahi, olo, ohi, n_slices):
-    """For each point x_i: True if the convex hull of x_i and the box [alo, ahi] meets no obstacle AABB.
-
-    The hull is the union over t in [0, 1] of the boxes (1 - t) x + t [alo, ahi], whose corners move linearly in t,
-    so over a slice [t_k, t_k+1] it lies in the AABB of the two end boxes. A point whose K slice boxes overlap no
-    obstacle AABB (closed test) is seen by every point of [alo, ahi]: no ray is needed.
-    """
-    n, m = x.shape[0], olo.shape[0]
-    out = np.ones(n, dtype=np.bool_)
-    slo = np.empty(3)
-    shi = np.empty(3)
-    near = np.empty(m, dtype=np.int64)
-    for i in range(n):
-        # only obstacles meeting the AABB of x and A (which holds every slice box) can meet a slice box
-        n_near = 0
-        for b in range(m):
-            if _meets_span(x[i], alo, ahi, olo[b], ohi[b]):
-                near[n_near] = b
-                n_near += 1
-        for k in range(n_slices):
-            t0 = k / n_slices
-            t1 = (k + 1) / n_slices
-            for a in range(3):
-                l0 = (1.0 - t0) * x[i, a] + t0 * alo[a]
-                l1 = (1.0 - t1) * x[i, a] + t1 * alo[a]
-                h0 = (1.0 - t0) * x[i, a] + t0 * ahi[a]
-                h1 = (1.0 - t1) * x[i, a] + t1 * ahi[a]
-                slo[a] = min(l0, l1)
-                shi[a] = max(h0, h1)
-            for q in range(n_near):
-                b = near[q]
-                if (slo[0] <= ohi[b, 0] and olo[b, 0] <= shi[0] and slo[1] <= ohi[b, 1] and olo[b, 1] <= shi[1]
-                        and slo[2] <= ohi[b, 2] and olo[b, 2] <= shi[2]):
-                    out[i] = False
-                    break
-            if not out[i]:
-                break
-    return out
-
-
-_SHADOW_S_MARGIN = 1e-6  # crossing parameter kept away from the segment ends (the occluder's end margins)
-_SHADOW_XY_MARGIN = 1e-9  # crossing region kept strictly inside the blocking box (rounding of the occluder)
-
-
-@nb.njit(cache=True)
-def _shadow_blocked(x, alo, ahi, blo, bhi):
-    """For each point x_i: True if one obstacle box blocks every segment from x_i to every point of [alo, ahi].
-
-    Sufficient condition: for some box O, axis k and plane c in {O.lo_k, O.hi_k} lying strictly between x_k and
-    the whole of A = [alo, ahi] along k, every segment x -> a crosses the plane at x + s (a - x), s = (c - x_k) /
-    (a_k - x_k); along each other axis j the crossing coordinate x_j + s (a_j - x_j) is monotone in a_j and in a_k,
-    so its range over A is spanned by A's corners. If that range lies inside O's extent on both other axes, every
-    crossing point is in O, and the segment is blocked.
-    """
-    n, m = x.shape[0], blo.shape[0]
-    out = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        for b in range(m):
-            if not _meets_span(x[i], alo, ahi, blo[b], bhi[b]):  # a blocking box meets every segment
-                continue
-            for k in range(3):
-                for side in range(2):
-                    c = blo[b, k] if side == 0 else bhi[b, k]
-                    if x[i, k] < c and c < alo[k]:
-                        pass
-                    elif x[i, k] > c and c > ahi[k]:
-                        pass
-                    else:
-                        continue
-                    ok = True
-                    for j in range(3):
-                        if j == k:
-                            continue
-                        lo_j = np.inf
-                        hi_j = -np.inf
-                        for ck in range(2):
-                            ak = alo[k] if ck == 0 else ahi[k]
-                            sk = (c - x[i, k]) / (ak - x[i, k])
-                            if sk < _SHADOW_S_MARGIN or sk > 1.0 - _SHADOW_S_MARGIN:
-                                ok = False
-                            for cj in range(2):
-                                aj = alo[j] if cj == 0 else ahi[j]
-                                p = x[i, j] + sk * (aj - x[i, j])
-                                lo_j = min(lo_j, p)
-                                hi_j = max(hi_j, p)
-                        if not (ok and lo_j >= blo[b, j] + _SHADOW_XY_MARGIN and hi_j <= bhi[b, j] - _SHADOW_XY_MARGIN):
-                            ok = False
-                            break
-                    if ok:
-                        out[i] = True
-                        break
-                if out[i]:
-                    break
-            if out[i]:
-                break
-    return out
-
-
 def _obstacle_aabbs(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """(lo (B,3), hi (B,3)): boxes, ball AABBs and whole-mesh AABBs (each contains its obstacle)."""
     boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
@@ -425,7 +280,7 @@ class VITreeOptions:
     * ``max_depth``: a safety net only (min_side ends the recursion). ``seed``: used when no rng is injected.
     * Not part of the cache key, since they do not change the tree: ``first_chunk_rays`` / ``rays_per_chunk``
       (the VI matrix is cast in chunks that start at the first size and double: early-termination granularity vs.
-      per-call overhead), ``geometric_shortcuts`` / ``hull_slices`` (the exact ``_hull_free`` / ``_shadow_blocked``
+      per-call overhead), ``geometric_shortcuts`` / ``hull_slices`` (the exact ``hull_free`` / ``shadow_blocked``
       tests that settle out-samples without rays).
 
     Measured cost with the defaults (2 cores, otherwise idle): ``config/scenes/double_room`` (90 boxes) -> 6380
@@ -472,7 +327,7 @@ def vi_tree_key(scene: Scene, options: VITreeOptions) -> str:
     """Cache key: sha of the scene geometry hash and every option that affects the tree (including the seed;
     not the ray chunk sizes)."""
     opts = {k: v for k, v in asdict(options).items() if k not in _NOT_IN_KEY}
-    return cache_key("vi_tree", FORMAT_VERSION, scene.content_hash(), opts)
+    return cache_key("vi_tree", VI_TREE_FORMAT, scene.content_hash(), opts)
 
 
 @dataclass
@@ -568,9 +423,8 @@ class _Builder:
     def __init__(self, scene, occluder, options: VITreeOptions, rng):
         self.scene, self.occluder, self.opt, self.rng = scene, occluder, options, rng
         self.solid = SolidTester(scene)
-        self.obst_lo, self.obst_hi = _obstacle_aabbs(scene)
-        boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
-        self.boxes_lo, self.boxes_hi = np.ascontiguousarray(boxes[:, 0]), np.ascontiguousarray(boxes[:, 1])
+        obst_lo, obst_hi = _obstacle_aabbs(scene)
+        self.obstacles = (self.solid.boxes_lo, self.solid.boxes_hi, self.solid.spheres, obst_lo, obst_hi)
         self.ws_lo = np.asarray(scene.workspace_lo, dtype=np.float64)
         self.ws_hi = np.asarray(scene.workspace_hi, dtype=np.float64)
         self.boxes, self.children, self.parent, self.axis = [], [], [], []
@@ -581,28 +435,49 @@ class _Builder:
 
     # ---- Alg. 2 ------------------------------------------------------------------------------------------------
     def build_structure(self) -> None:
-        self._new_node(np.stack([self.ws_lo, self.ws_hi]), -1, 0)
-        stack = [0]
-        while stack:
-            v = stack.pop()
-            lo, hi = self.boxes[v]
-            leaf, solid, score, rep = self._classify(lo, hi, self.depth[v])
-            self.score[v] = score
-            if leaf:
-                self.is_leaf[v], self.is_solid[v] = True, solid
-                self.leaf_nodes.append(v)
-                self.leaf_points.append(rep)
-                continue
-            ax = int(np.argmax(hi - lo))
-            mid = 0.5 * (lo[ax] + hi[ax])
-            left_hi, right_lo = hi.copy(), lo.copy()
-            left_hi[ax], right_lo[ax] = mid, mid
-            self.axis[v] = ax
-            right = self._new_node(np.stack([right_lo, hi]), v, self.depth[v] + 1)
-            left = self._new_node(np.stack([lo, left_hi]), v, self.depth[v] + 1)
-            # DFS pre-order ids: renumbered in finish(); push right first so left is expanded first
-            self.children[v] = [left, right]
-            stack.extend([right, left])
+        """Alg. 2 level by level: every node of a level is classified in one ``vi_tree_kernels.classify_nodes``
+        call (its own sample stream, seeded from ``rng``), then the nodes that did not become leaves are split at
+        the midpoint of their longest axis."""
+        level = [self._new_node(np.stack([self.ws_lo, self.ws_hi]), -1, 0)]
+        while level:
+            boxes = np.asarray([self.boxes[v] for v in level])
+            depth = np.asarray([self.depth[v] for v in level], dtype=np.int64)
+            seeds = self.rng.integers(0, np.iinfo(np.uint64).max, size=len(level), dtype=np.uint64,
+                                      endpoint=True)
+            leaf, solid, score, rep, counters = self.classify(boxes, depth, seeds)
+            self.rays += int(counters[:, 0].sum())
+            self.rays_saved += int(counters[:, 1].sum())
+            next_level = []
+            for q, v in enumerate(level):
+                self.score[v] = float(score[q])
+                if leaf[q]:
+                    self.is_leaf[v], self.is_solid[v] = True, bool(solid[q])
+                    self.leaf_nodes.append(v)
+                    self.leaf_points.append(rep[q])
+                    continue
+                lo, hi = boxes[q]
+                ax = int(np.argmax(hi - lo))
+                mid = 0.5 * (lo[ax] + hi[ax])
+                left_hi, right_lo = hi.copy(), lo.copy()
+                left_hi[ax], right_lo[ax] = mid, mid
+                self.axis[v] = ax
+                left = self._new_node(np.stack([lo, left_hi]), v, self.depth[v] + 1)
+                right = self._new_node(np.stack([right_lo, hi]), v, self.depth[v] + 1)
+                self.children[v] = [left, right]  # ids are renumbered to DFS pre-order in _renumber()
+                next_level += [left, right]
+            level = next_level
+
+    def classify(self, boxes: np.ndarray, depth: np.ndarray, seeds: np.ndarray) -> tuple:
+        """``vi_tree_kernels.classify_nodes`` for boxes (k, 2, 3) at the given depths, with per-node stream seeds:
+        (is_leaf, is_solid, score, representative points (k, 3), counters (k, 2) = rays cast / saved)."""
+        o = self.opt
+        params = np.array([o.n_inside, o.n_outside, o.max_depth, o.hull_slices, o.first_chunk_rays, o.rays_per_chunk,
+                           o.min_side, o.tau, o.beam_range], dtype=np.float64)
+        boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
+        return VK.classify_nodes(np.ascontiguousarray(boxes[:, 0]), np.ascontiguousarray(boxes[:, 1]),
+                                 np.asarray(depth, dtype=np.int64), np.asarray(seeds, dtype=np.uint64), self.ws_lo,
+                                 self.ws_hi, params, o.geometric_shortcuts, self.obstacles, self.solid.mesh_arrays,
+                                 self.occluder.geom, self.occluder.t0, self.occluder.t1)
 
     def _new_node(self, box, parent, depth) -> int:
         self.boxes.append(box)
@@ -614,86 +489,6 @@ class _Builder:
         self.score.append(np.nan)
         self.depth.append(depth)
         return len(self.boxes) - 1
-
-    def _classify(self, lo, hi, depth):
-        """-> (is_leaf, is_solid, score, representative point)."""
-        centre = 0.5 * (lo + hi)
-        if self.solid.box_in_single_obstacle(lo, hi):
-            return True, True, np.nan, centre
-        small = float(np.max(hi - lo)) < self.opt.min_side or depth >= self.opt.max_depth
-        n_in = min(self.opt.n_inside, 64) if small else self.opt.n_inside
-        s_in = lo + self.rng.random((n_in, 3)) * (hi - lo)
-        s_in = s_in[~self.solid.contains(s_in)]
-        if len(s_in) == 0:
-            return True, True, np.nan, centre
-        rep = centre if not self.solid.contains(centre[None])[0] else s_in[np.argmin(np.sum((s_in - centre) ** 2, 1))]
-        if small:
-            return True, False, np.nan, rep
-        s_out = self._sample_outside(lo, hi)
-        if len(s_out) == 0:
-            # no free point outside the box within beam range: the root (whose outside is empty) must split; any
-            # other box then sees nothing outside, i.e. all its points see the same (empty) set: VI := 1, a leaf
-            if np.all(lo <= self.ws_lo) and np.all(hi >= self.ws_hi):
-                return False, False, np.nan, rep
-            return True, False, 1.0, rep
-        score = self._outward_vi(s_in, s_out)
-        return score > self.opt.tau, False, score, rep
-
-    def _sample_outside(self, lo, hi) -> np.ndarray:
-        """Uniform free points of (box (+) B(beam_range)) & workspace, minus the box (rejection, bounded rounds)."""
-        R, need = self.opt.beam_range, self.opt.n_outside
-        olo, ohi = np.maximum(lo - R, self.ws_lo), np.minimum(hi + R, self.ws_hi)
-        got, total = [], 0
-        for _ in range(8):
-            cand = olo + self.rng.random((2 * need, 3)) * (ohi - olo)
-            inside_box = np.all((cand >= lo) & (cand < hi), axis=1)
-            keep = ~inside_box & (_box_sphere_dist2(lo, hi, cand) <= R * R)
-            cand = cand[keep]
-            cand = cand[~self.solid.contains(cand)]
-            got.append(cand)
-            total += len(cand)
-            if total >= need:
-                break
-        return np.concatenate(got)[:need] if got else np.zeros((0, 3))
-
-    def _outward_vi(self, s_in: np.ndarray, s_out: np.ndarray) -> float:
-        """|seen by all| / |seen by any| with early termination once the (non-increasing) ratio is <= tau."""
-        n_out = len(s_out)
-        all_seen = np.ones(n_out, dtype=bool)
-        any_seen = np.zeros(n_out, dtype=bool)
-        if self.opt.geometric_shortcuts:  # provably seen by every in-sample: settled "seen by all" without rays
-            free = _hull_free(s_out, s_in.min(axis=0), s_in.max(axis=0), self.obst_lo, self.obst_hi,
-                              self.opt.hull_slices)
-            any_seen |= free
-            self.rays_saved += int(free.sum()) * len(s_in)
-            # provably hidden from every in-sample by one obstacle box: settled "seen by none" without rays
-            hidden = np.zeros(n_out, dtype=bool)
-            hidden[~free] = _shadow_blocked(s_out[~free], s_in.min(axis=0), s_in.max(axis=0), self.boxes_lo,
-                                            self.boxes_hi)
-            all_seen &= ~hidden
-            self.rays_saved += int(hidden.sum()) * len(s_in)
-        else:
-            hidden = np.zeros(n_out, dtype=bool)
-        pending = ~any_seen & ~hidden  # the ray loop only handles the rest
-        start, rays = 0, self.opt.first_chunk_rays
-        while start < len(s_in):
-            # settled points - seen by some but not all, or hull-free - need no rays
-            active = np.flatnonzero(pending & (all_seen | ~any_seen))
-            if len(active) == 0:
-                break
-            rows = max(2, min(rays, self.opt.rays_per_chunk) // len(active))
-            block = s_in[start : start + rows]
-            vis = self.occluder.clear_matrix(block, s_out[active])
-            self.rays += vis.size
-            all_seen[active] &= vis.all(axis=0)
-            any_seen[active] |= vis.any(axis=0)
-            start += len(block)
-            rays *= 2
-            n_any = int(any_seen.sum())
-            if n_any and np.count_nonzero(all_seen & any_seen) / n_any <= self.opt.tau:
-                break
-        n_any = int(any_seen.sum())
-        return 1.0 if n_any == 0 else float(np.count_nonzero(all_seen & any_seen)) / n_any
 
     # ---- Alg. 1, leaf part -------------------------------------------------------------------------------------
     def leaf_pair_visibility(self) -> np.ndarray:
@@ -909,7 +704,7 @@ _ARRAYS = ("boxes", "children", "parent", "split_axis", "is_leaf", "is_solid", "
 def save_vi_tree(tree: VITree, path) -> None:
     """Atomically write the tree (npz) with its key, options and stats."""
     arrays = {name: getattr(tree, name) for name in _ARRAYS}
-    arrays.update(kind=np.str_("vi_tree"), format_version=np.int64(FORMAT_VERSION), key=np.str_(tree.key),
+    arrays.update(kind=np.str_("vi_tree"), format_version=np.int64(VI_TREE_FORMAT), key=np.str_(tree.key),
                   options=np.str_(json.dumps(asdict(tree.options))),
                   stats=np.str_(json.dumps(tree.stats, default=float)))
     save_npz_atomic(path, arrays)
@@ -920,7 +715,7 @@ def load_vi_tree(path, expected_key: str, scene: Scene | None = None) -> VITree:
 
     ``expected_key`` is ``vi_tree_key(scene, options)``; ``scene`` (optional) is attached for goal sampling.
     """
-    a = load_npz_checked(path, expected_key, "vi_tree")
+    a = load_npz_checked(path, expected_key, "vi_tree", VI_TREE_FORMAT)
     try:
         options = VITreeOptions(**json.loads(str(a["options"])))
         tree = VITree(**{name: a[name] for name in _ARRAYS}, key=str(a["key"]), options=options,

@@ -131,6 +131,29 @@ def segments_clear_serial(geom, starts, ends, t0, t1, out):
         out[i] = _clear_one(geom, starts[i], ends[i], t0, t1, stack)
 
 
+@njit(cache=True)
+def first_point_seeing(geom, points, ends, max_range, need, t0, t1):
+    """Index of the first of ``points`` (K, 3) from which at least ``need`` of ``ends`` (P, 3) are within
+    ``max_range`` and have a clear segment (the ``segments_clear`` test), -1 if none. A point stops as soon as its
+    answer is known: ``need`` reached, or too few ends left to reach it."""
+    stack = np.empty(STACK_SIZE, dtype=np.int64)
+    n = ends.shape[0]
+    for k in range(points.shape[0]):
+        ox, oy, oz = points[k, 0], points[k, 1], points[k, 2]
+        count = 0
+        for j in range(n):
+            if count >= need or count + (n - j) < need:
+                break
+            dx, dy, dz = ends[j, 0] - ox, ends[j, 1] - oy, ends[j, 2] - oz
+            if np.sqrt(dx * dx + dy * dy + dz * dz) > max_range:
+                continue
+            if not segment_blocked(geom, ox, oy, oz, dx, dy, dz, t0, t1, stack):
+                count += 1
+        if count >= need:
+            return k
+    return -1
+
+
 @njit(cache=True, parallel=True)
 def segments_clear_parallel(geom, starts, ends, t0, t1, out):
     n = starts.shape[0]

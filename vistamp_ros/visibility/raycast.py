@@ -157,6 +157,13 @@ class Occluder:
         bits = np.unpackbits(packed, axis=1, count=n).astype(bool)
         return np.packbits(bits | bits.T, axis=1), int(clear), int(tested)
 
+    def first_seeing(self, points, ends, max_range: float, need: int) -> int:
+        """Index of the first of ``points`` from which at least ``need`` of ``ends`` lie within ``max_range`` with a
+        clear segment (``segments_clear``), -1 if none (``kernels.first_point_seeing``, early exit per point)."""
+        p = _as_points(points, "points")
+        e = _as_points(ends, "ends")
+        return int(K.first_point_seeing(self._geom, p, e, float(max_range), int(need), self.t0, self.t1))
+
     def segments_clear_from(self, apex, ends, parallel: bool | None = None) -> np.ndarray:
         """(N,) bool: ``segments_clear`` for segments from one point ``apex`` (3,) to each row of ``ends``."""
         a = _as_points(apex, "apex")

@@ -1,0 +1,392 @@
+"""numba kernels of the VI-tree build (Alg. 2): one call classifies a whole level of nodes.
+
+``classify_nodes`` does, for every node box of a level and with no Python in the loop, what the per-node
+recursion of Alg. 2 does: draw the in-samples and out-samples, drop those inside obstacles, evaluate the outward
+VI with early termination and decide leaf / solid leaf / split. Nodes of a level are independent, so they run
+under ``prange``. Each node draws its samples from its own splitmix64 stream, seeded from the injected
+``numpy.random.Generator``: the tree depends on the seed only, never on the thread count or the schedule.
+
+Every obstacle that can matter to a node lies in its *reach box* ``[lo - R, hi + R] & workspace``, the convex box
+that holds the node, all of its out-samples and every segment between them. Each node first gathers the
+obstacles meeting that box; the tests below then loop over those only (same answers, fewer candidates).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from vistamp_ros.visibility.kernels import clear_matrix_serial
+
+PARITY_DIR = np.array([3.0, 2.0, 1.0]) / np.sqrt(14.0)  # a direction not parallel to axis-aligned faces/edges
+SHADOW_S_MARGIN = 1e-6  # crossing parameter kept away from the segment ends (the occluder's end margins)
+SHADOW_XY_MARGIN = 1e-9  # crossing region kept strictly inside the blocking box (rounding of the occluder)
+SAMPLE_ROUNDS = 8  # rejection rounds for the out-samples (2 x needed candidates per round)
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_INV_2_53 = 1.0 / 9007199254740992.0
+
+
+@njit(cache=True, inline="always")
+def _uniform(state):
+    """Next double in [0, 1) of the splitmix64 stream whose state is ``state[0]`` (Steele et al., 2014)."""
+    state[0] += _GOLDEN
+    z = state[0]
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * _INV_2_53
+
+
+@njit(cache=True, inline="always")
+def meets_span(x, alo, ahi, lo, hi):
+    """Does the box [lo, hi] meet the AABB of the point x and the box [alo, ahi] (closed)?"""
+    for a in range(3):
+        if hi[a] < min(x[a], alo[a]) or lo[a] > max(x[a], ahi[a]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def in_boxes_or_balls(pts, blo, bhi, sph):
+    """(N,) bool: the point lies in (or on) one of the closed boxes [blo, bhi] or balls (x, y, z, r)."""
+    out = np.zeros(pts.shape[0], dtype=np.bool_)
+    for i in range(pts.shape[0]):
+        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
+        for b in range(blo.shape[0]):
+            if blo[b, 0] <= x <= bhi[b, 0] and blo[b, 1] <= y <= bhi[b, 1] and blo[b, 2] <= z <= bhi[b, 2]:
+                out[i] = True
+                break
+        if out[i]:
+            continue
+        for b in range(sph.shape[0]):
+            dx, dy, dz = x - sph[b, 0], y - sph[b, 1], z - sph[b, 2]
+            if dx * dx + dy * dy + dz * dz <= sph[b, 3] * sph[b, 3]:
+                out[i] = True
+                break
+    return out
+
+
+@njit(cache=True)
+def parity_inside(pts, v0, e1, e2, mesh_lo, mesh_hi, mesh_start, out):
+    """Set out[i] for points inside a closed mesh: an odd number of crossings of the ray p + t d, t > 0, with the
+    mesh's triangles (Moller-Trumbore). Mesh k owns triangles [mesh_start[k], mesh_start[k + 1]); points outside
+    its bounds are skipped. Triangles with |det| <= 1e-14 (parallel to d) never count."""
+    dx, dy, dz = PARITY_DIR[0], PARITY_DIR[1], PARITY_DIR[2]
+    for i in range(pts.shape[0]):
+        if out[i]:
+            continue
+        px, py, pz = pts[i, 0], pts[i, 1], pts[i, 2]
+        for k in range(mesh_lo.shape[0]):
+            if not (mesh_lo[k, 0] <= px <= mesh_hi[k, 0] and mesh_lo[k, 1] <= py <= mesh_hi[k, 1]
+                    and mesh_lo[k, 2] <= pz <= mesh_hi[k, 2]):
+                continue
+            hits = 0
+            for f in range(mesh_start[k], mesh_start[k + 1]):
+                ax, ay, az = e1[f, 0], e1[f, 1], e1[f, 2]
+                bx, by, bz = e2[f, 0], e2[f, 1], e2[f, 2]
+                qx, qy, qz = dy * bz - dz * by, dz * bx - dx * bz, dx * by - dy * bx  # pvec = d x e2
+                det = ax * qx + ay * qy + az * qz
+                if abs(det) <= 1e-14:
+                    continue
+                inv = 1.0 / det
+                tx, ty, tz = px - v0[f, 0], py - v0[f, 1], pz - v0[f, 2]
+                u = (tx * qx + ty * qy + tz * qz) * inv
+                cx, cy, cz = ty * az - tz * ay, tz * ax - tx * az, tx * ay - ty * ax  # qvec = tvec x e1
+                v = (dx * cx + dy * cy + dz * cz) * inv
+                t = (cx * bx + cy * by + cz * bz) * inv
+                if u >= 0.0 and v >= 0.0 and u + v <= 1.0 and t > 0.0:
+                    hits += 1
+            if hits % 2 == 1:
+                out[i] = True
+                break
+
+
+@njit(cache=True)
+def hull_free(x, alo, ahi, olo, ohi, n_slices):
+    """For each point x_i: True if the convex hull of x_i and the box [alo, ahi] meets no obstacle AABB.
+
+    The hull is the union over t in [0, 1] of the boxes (1 - t) x + t [alo, ahi], whose corners move linearly in t,
+    so over a slice [t_k, t_k+1] it lies in the AABB of the two end boxes. A point whose K slice boxes overlap no
+    obstacle AABB (closed test) is seen by every point of [alo, ahi]: no ray is needed.
+    """
+    n, m = x.shape[0], olo.shape[0]
+    out = np.ones(n, dtype=np.bool_)
+    slo = np.empty(3)
+    shi = np.empty(3)
+    near = np.empty(m, dtype=np.int64)
+    for i in range(n):
+        # only obstacles meeting the AABB of x and A (which holds every slice box) can meet a slice box
+        n_near = 0
+        for b in range(m):
+            if meets_span(x[i], alo, ahi, olo[b], ohi[b]):
+                near[n_near] = b
+                n_near += 1
+        for k in range(n_slices):
+            t0 = k / n_slices
+            t1 = (k + 1) / n_slices
+            for a in range(3):
+                l0 = (1.0 - t0) * x[i, a] + t0 * alo[a]
+                l1 = (1.0 - t1) * x[i, a] + t1 * alo[a]
+                h0 = (1.0 - t0) * x[i, a] + t0 * ahi[a]
+                h1 = (1.0 - t1) * x[i, a] + t1 * ahi[a]
+                slo[a] = min(l0, l1)
+                shi[a] = max(h0, h1)
+            for q in range(n_near):
+                b = near[q]
+                if (slo[0] <= ohi[b, 0] and olo[b, 0] <= shi[0] and slo[1] <= ohi[b, 1] and olo[b, 1] <= shi[1]
+                        and slo[2] <= ohi[b, 2] and olo[b, 2] <= shi[2]):
+                    out[i] = False
+                    break
+            if not out[i]:
+                break
+    return out
+
+
+@njit(cache=True)
+def shadow_blocked(x, alo, ahi, blo, bhi):
+    """For each point x_i: True if one obstacle box blocks every segment from x_i to every point of [alo, ahi].
+
+    Sufficient condition: for some box O, axis k and plane c in {O.lo_k, O.hi_k} lying strictly between x_k and
+    the whole of A = [alo, ahi] along k, every segment x -> a crosses the plane at x + s (a - x), s = (c - x_k) /
+    (a_k - x_k); along each other axis j the crossing coordinate x_j + s (a_j - x_j) is monotone in a_j and in a_k,
+    so its range over A is spanned by A's corners. If that range lies inside O's extent on both other axes, every
+    crossing point is in O, and the segment is blocked.
+    """
+    n, m = x.shape[0], blo.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for b in range(m):
+            if not meets_span(x[i], alo, ahi, blo[b], bhi[b]):  # a blocking box meets every segment
+                continue
+            for k in range(3):
+                for side in range(2):
+                    c = blo[b, k] if side == 0 else bhi[b, k]
+                    if x[i, k] < c and c < alo[k]:
+                        pass
+                    elif x[i, k] > c and c > ahi[k]:
+                        pass
+                    else:
+                        continue
+                    ok = True
+                    for j in range(3):
+                        if j == k:
+                            continue
+                        lo_j = np.inf
+                        hi_j = -np.inf
+                        for ck in range(2):
+                            ak = alo[k] if ck == 0 else ahi[k]
+                            sk = (c - x[i, k]) / (ak - x[i, k])
+                            if sk < SHADOW_S_MARGIN or sk > 1.0 - SHADOW_S_MARGIN:
+                                ok = False
+                            for cj in range(2):
+                                aj = alo[j] if cj == 0 else ahi[j]
+                                p = x[i, j] + sk * (aj - x[i, j])
+                                lo_j = min(lo_j, p)
+                                hi_j = max(hi_j, p)
+                        if not (ok and lo_j >= blo[b, j] + SHADOW_XY_MARGIN and hi_j <= bhi[b, j] - SHADOW_XY_MARGIN):
+                            ok = False
+                            break
+                    if ok:
+                        out[i] = True
+                        break
+                if out[i]:
+                    break
+            if out[i]:
+                break
+    return out
+
+
+@njit(cache=True, inline="always")
+def _rows_meeting(lo, hi, qlo, qhi):
+    """Indices of the closed boxes [lo_b, hi_b] that meet the closed box [qlo, qhi]."""
+    keep = np.empty(lo.shape[0], dtype=np.int64)
+    n = 0
+    for b in range(lo.shape[0]):
+        if (lo[b, 0] <= qhi[0] and qlo[0] <= hi[b, 0] and lo[b, 1] <= qhi[1] and qlo[1] <= hi[b, 1]
+                and lo[b, 2] <= qhi[2] and qlo[2] <= hi[b, 2]):
+            keep[n] = b
+            n += 1
+    return keep[:n]
+
+
+@njit(cache=True)
+def _in_single_obstacle(lo, hi, blo, bhi, sph):
+    """The closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
+    for b in range(blo.shape[0]):
+        if (blo[b, 0] <= lo[0] and blo[b, 1] <= lo[1] and blo[b, 2] <= lo[2]
+                and bhi[b, 0] >= hi[0] and bhi[b, 1] >= hi[1] and bhi[b, 2] >= hi[2]):
+            return True
+    for b in range(sph.shape[0]):
+        far = 0.0
+        for a in range(3):
+            d = max(abs(lo[a] - sph[b, a]), abs(hi[a] - sph[b, a]))
+            far += d * d
+        if far <= sph[b, 3] * sph[b, 3]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _free_points(pts, blo, bhi, sph, mesh):
+    """The rows of pts that lie in no obstacle (boxes, balls, closed meshes)."""
+    inside = in_boxes_or_balls(pts, blo, bhi, sph)
+    parity_inside(pts, mesh[0], mesh[1], mesh[2], mesh[3], mesh[4], mesh[5], inside)
+    return pts[~inside]
+
+
+@njit(cache=True)
+def _sample_outside(lo, hi, rlo, rhi, R, need, state, blo, bhi, sph, mesh):
+    """Up to ``need`` uniform free points of (box (+) B(R)) & workspace minus the (half-open) box: rejection from
+    the reach box [rlo, rhi], ``SAMPLE_ROUNDS`` rounds of 2 x need candidates."""
+    out = np.empty((need, 3))
+    total = 0
+    cand = np.empty((2 * need, 3))
+    for _ in range(SAMPLE_ROUNDS):
+        n = 0
+        for i in range(2 * need):
+            inside_box = True
+            d2 = 0.0
+            for a in range(3):
+                p = rlo[a] + _uniform(state) * (rhi[a] - rlo[a])
+                cand[n, a] = p
+                inside_box = inside_box and lo[a] <= p < hi[a]
+                d = max(lo[a] - p, p - hi[a], 0.0)
+                d2 += d * d
+            if not inside_box and d2 <= R * R:
+                n += 1
+        free = _free_points(cand[:n], blo, bhi, sph, mesh)
+        take = min(len(free), need - total)
+        out[total : total + take] = free[:take]
+        total += take
+        if total >= need:
+            break
+    return out[:total]
+
+
+@njit(cache=True)
+def _outward_vi(s_in, s_out, olo, ohi, blo, bhi, shortcuts, hull_slices, tau, first_rays, chunk_rays, geom, t0, t1,
+                counters):
+    """|seen by all| / |seen by any| of the out-samples, with early termination once the running ratio (an upper
+    bound of the final one: "all" only shrinks, "any" only grows) is <= tau. Out-samples settled by the exact
+    geometric tests (``hull_free``: seen by all; ``shadow_blocked``: seen by none) and those already seen by some
+    but not all in-samples get no more rays. counters += (rays cast, rays saved by the geometric tests)."""
+    n_in, n_out = s_in.shape[0], s_out.shape[0]
+    all_seen = np.ones(n_out, dtype=np.bool_)
+    any_seen = np.zeros(n_out, dtype=np.bool_)
+    settled = np.zeros(n_out, dtype=np.bool_)
+    if shortcuts:
+        alo = np.empty(3)
+        ahi = np.empty(3)
+        for a in range(3):
+            alo[a] = s_in[:, a].min()
+            ahi[a] = s_in[:, a].max()
+        free = hull_free(s_out, alo, ahi, olo, ohi, hull_slices)
+        rest = np.flatnonzero(~free)
+        hidden = np.zeros(n_out, dtype=np.bool_)
+        hidden[rest] = shadow_blocked(s_out[rest], alo, ahi, blo, bhi)
+        any_seen |= free  # seen by all
+        all_seen &= ~hidden  # seen by none
+        settled = free | hidden
+        counters[1] += (free.sum() + hidden.sum()) * n_in
+    start, rays = 0, first_rays
+    while start < n_in:
+        # settled points - seen by some but not all, or by the geometric tests - need no rays
+        active = np.flatnonzero(~settled & (all_seen | ~any_seen))
+        if len(active) == 0:
+            break
+        rows = max(2, min(rays, chunk_rays) // len(active))
+        stop = min(n_in, start + rows)
+        ends = s_out[active]
+        vis = np.empty((stop - start, len(active)), dtype=np.bool_)
+        clear_matrix_serial(geom, s_in[start:stop], ends, t0, t1, vis)
+        counters[0] += vis.size
+        for q in range(len(active)):
+            j = active[q]
+            col_all, col_any = True, False
+            for r in range(stop - start):
+                col_all = col_all and vis[r, q]
+                col_any = col_any or vis[r, q]
+            all_seen[j] = all_seen[j] and col_all
+            any_seen[j] = any_seen[j] or col_any
+        start = stop
+        rays *= 2
+        n_any = any_seen.sum()
+        if n_any and (all_seen & any_seen).sum() / n_any <= tau:
+            break
+    n_any = any_seen.sum()
+    return 1.0 if n_any == 0 else (all_seen & any_seen).sum() / n_any
+
+
+@njit(cache=True)
+def _classify(lo, hi, depth, seed, ws_lo, ws_hi, prm, shortcuts, obst, mesh, geom, t0, t1, counters, rep):
+    """One node of Alg. 2 -> (is_leaf, is_solid, score); writes its representative point into ``rep``."""
+    n_inside, n_outside, max_depth, hull_slices, first_rays, chunk_rays = (
+        int(prm[0]), int(prm[1]), int(prm[2]), int(prm[3]), int(prm[4]), int(prm[5]))
+    min_side, tau, R = prm[6], prm[7], prm[8]
+    all_blo, all_bhi, all_sph, all_olo, all_ohi = obst
+    for a in range(3):
+        rep[a] = 0.5 * (lo[a] + hi[a])
+    if _in_single_obstacle(lo, hi, all_blo, all_bhi, all_sph):
+        return True, True, np.nan
+    rlo = np.maximum(lo - R, ws_lo)
+    rhi = np.minimum(hi + R, ws_hi)
+    ib = _rows_meeting(all_blo, all_bhi, rlo, rhi)
+    blo, bhi = all_blo[ib], all_bhi[ib]
+    sph = all_sph[_rows_meeting(all_sph[:, :3] - all_sph[:, 3:], all_sph[:, :3] + all_sph[:, 3:], rlo, rhi)]
+    io = _rows_meeting(all_olo, all_ohi, rlo, rhi)
+    olo, ohi = all_olo[io], all_ohi[io]
+    state = np.array([seed], dtype=np.uint64)
+
+    small = (hi - lo).max() < min_side or depth >= max_depth
+    n_in = min(n_inside, 64) if small else n_inside
+    s_in = np.empty((n_in, 3))
+    for i in range(n_in):
+        for a in range(3):
+            s_in[i, a] = lo[a] + _uniform(state) * (hi[a] - lo[a])
+    s_in = _free_points(s_in, blo, bhi, sph, mesh)
+    if len(s_in) == 0:
+        return True, True, np.nan
+    if len(_free_points(rep.reshape(1, 3), blo, bhi, sph, mesh)) == 0:  # centre in an obstacle: nearest free sample
+        best, best_d = 0, np.inf
+        for i in range(len(s_in)):
+            d = ((s_in[i] - rep) ** 2).sum()
+            if d < best_d:
+                best, best_d = i, d
+        rep[:] = s_in[best]
+    if small:
+        return True, False, np.nan
+    s_out = _sample_outside(lo, hi, rlo, rhi, R, n_outside, state, blo, bhi, sph, mesh)
+    if len(s_out) == 0:
+        # no free point outside the box within beam range: the root (whose outside is empty) must split; any
+        # other box then sees nothing outside, i.e. all its points see the same (empty) set: VI := 1, a leaf
+        root = True
+        for a in range(3):
+            root = root and lo[a] <= ws_lo[a] and hi[a] >= ws_hi[a]
+        return (False, False, np.nan) if root else (True, False, 1.0)
+    score = _outward_vi(s_in, s_out, olo, ohi, blo, bhi, shortcuts, hull_slices, tau, first_rays, chunk_rays, geom,
+                        t0, t1, counters)
+    return score > tau, False, score
+
+
+@njit(cache=True, parallel=True)
+def classify_nodes(lo, hi, depth, seeds, ws_lo, ws_hi, prm, shortcuts, obst, mesh, geom, t0, t1):
+    """Alg. 2's decision for k independent node boxes [lo_i, hi_i]: (is_leaf, is_solid, score, representative
+    point (k, 3), counters (k, 2) = rays cast / saved). ``prm`` = (n_inside, n_outside, max_depth, hull_slices,
+    first_chunk_rays, rays_per_chunk, min_side, tau, beam_range); ``obst`` = (box lo, box hi, balls, obstacle AABB
+    lo, hi); ``mesh`` = the closed meshes (v0, e1, e2, bounds lo, hi, triangle offsets). Nodes are dealt to the
+    threads alternately (node 2i to the first half of the range) so neighbouring, similar boxes are spread out."""
+    k = lo.shape[0]
+    leaf = np.zeros(k, dtype=np.bool_)
+    solid = np.zeros(k, dtype=np.bool_)
+    score = np.full(k, np.nan)
+    rep = np.empty((k, 3))
+    counters = np.zeros((k, 2), dtype=np.int64)
+    half = (k + 1) // 2
+    for q in prange(k):
+        i = 2 * q if q < half else 2 * (q - half) + 1
+        leaf[i], solid[i], score[i] = _classify(lo[i], hi[i], depth[i], seeds[i], ws_lo, ws_hi, prm, shortcuts, obst,
+                                                mesh, geom, t0, t1, counters[i], rep[i])
+    return leaf, solid, score, rep, counters
