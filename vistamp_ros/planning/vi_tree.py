@@ -283,16 +283,17 @@ class VITreeOptions:
       per-call overhead), ``geometric_shortcuts`` / ``hull_slices`` (the exact ``hull_free`` / ``shadow_blocked``
       tests that settle out-samples without rays).
 
-    Measured cost with the defaults (2 cores, otherwise idle): ``config/scenes/double_room`` (90 boxes) -> 6380
-    leaves, 4.0e7 rays (2.8e8 more settled by the geometric tests), 5.3e6 visible leaf pairs, ~10 s (8 s structure,
-    2 s leaf pairs); ``ur5_cell`` -> 1154 leaves, 2 s. (Paper's min_side = 0.1 m on the double room, measured with an
-    older ray kernel: 27.7k leaves, 4.8e8 rays, ~530 s.)
+    Measured cost with the defaults (2 cores, otherwise idle): ``config/scenes/double_room`` (90 boxes) -> 6405
+    leaves, 2.7e7 VI rays + 1.4e7 leaf-pair rays (2.8e8 more settled by the geometric tests), 5.4e6 visible leaf
+    pairs, 4.8 s (2.8 s structure, 2.0 s leaf pairs; 8.5 s on one thread); ``ur5_cell`` -> 1144 leaves, 0.65 s.
+    (Paper's min_side = 0.1 m on the double room, measured with an older ray kernel: 27.7k leaves, 4.8e8 rays,
+    ~530 s.)
     """
 
     n_samples: int = 600  # reference: ~1200 on a GPU; 600 gives the same leaf count within ~4 % (measured)
     inside_fraction: float = 0.25
     tau: float = 0.7
-    min_side: float = 0.2  # paper: 0.1 m; 0.2 m keeps double_room at ~6.4k leaves / ~10 s on 2 CPU cores
+    min_side: float = 0.2  # paper: 0.1 m (~28k leaves, 19x the pairs); 0.2 m: double_room ~6.4k leaves, ~5 s
     beam_range: float = 3.0
     pair_rays: int = 1
     prune_pairs_beyond_range: bool = True

@@ -1,9 +1,9 @@
-"""Inverse kinematics: analytic UR5 arm IK (ur-analytic-ik) and flashlight-pose IK for both robots.
+"""Inverse kinematics: analytic UR5 arm IK (``ur_ik``, compiled) and flashlight-pose IK for both robots.
 
-Frames. ur-analytic-ik solves the UR DH chain from the URDF frame `base` to `tool0`; `base` is our arm root
-`base_link` turned by pi about z (URDF joint ``base_link-base_fixed_joint``, rpy (0, 0, -pi)), with the same joint
-angles. So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we solve
-``Rz(pi) @ T_armbase_tool0``. The library returns up to 8 solutions, angles in [-pi, pi]; each joint with
+Frames. ``ur_ik`` (like ur-analytic-ik, its test reference) solves the UR DH chain from the URDF frame `base` to
+`tool0`; `base` is our arm root `base_link` turned by pi about z (URDF joint ``base_link-base_fixed_joint``, rpy
+(0, 0, -pi)), with the same joint angles. So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we
+solve ``Rz(pi) @ T_armbase_tool0``. The solver returns up to 8 solutions, angles in [-pi, pi]; each joint with
 limits wider than 2 pi has further equivalent values theta + 2 pi k, and `variants="all"` returns every in-limit
 combination (a UR5 with +-2 pi limits has up to 2^5 per solution; the elbow is +-pi), `variants="one"` only the
 representative closest to the middle of each joint's range.
@@ -19,30 +19,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from vistamp_ros.robot import ur_ik
+
 RZ_PI = np.diag([-1.0, -1.0, 1.0, 1.0])
 # Distance from the shoulder-lift axis point to tool0, maximum over the workspace: a2 + a3 + wrist (d5, d6)
 # offsets; a generous bound used only to discard hopeless base samples (IK decides).
 UR5_REACH = 0.425 + 0.39225 + np.hypot(0.09465, 0.0823) + 0.01
 
 
-try:
-    from ur_analytic_ik import ur5 as _UR5
-except ImportError:  # pragma: no cover - reported when IK is used
-    _UR5 = None
-
-
-def _ur5():
-    if _UR5 is None:
-        raise ImportError("ur-analytic-ik is not installed (pip install ur-analytic-ik)")
-    return _UR5
-
-
 @njit(cache=True)
 def _wrap_variants(sol, lower, upper, one):
     """2 pi shifts of the rows of sol (k,6) that fall within [lower, upper]: all combinations, or (one=True) per
     joint only the in-limit value closest to the middle of the range. Values within 1e-9 of a limit are clipped
-    onto it (e.g. the library's pi for an elbow limited to +-pi); a row with a joint that has no in-limit value
-    is dropped."""
+    onto it (e.g. the solver's pi for an elbow limited to +-pi); a row with a joint that has no in-limit value
+    is dropped. Returns (rows (m, 6), index of the source row of each (m,))."""
     tau, eps = 2.0 * np.pi, 1e-9
     k = sol.shape[0]
     vals = np.empty((k, 6, 8))
@@ -74,6 +64,7 @@ def _wrap_variants(sol, lower, upper, one):
             prod *= c
         total += prod
     out = np.empty((total, 6))
+    src = np.empty(total, dtype=np.int64)
     r = 0
     idx = np.zeros(6, dtype=np.int64)
     for i in range(k):
@@ -87,6 +78,7 @@ def _wrap_variants(sol, lower, upper, one):
         while True:
             for j in range(6):
                 out[r, j] = vals[i, j, idx[j]]
+            src[r] = i
             r += 1
             j = 0
             while j < 6:  # mixed-radix increment
@@ -97,7 +89,17 @@ def _wrap_variants(sol, lower, upper, one):
                 j += 1
             if j == 6:
                 break
-    return out[:r]
+    return out[:r], src[:r]
+
+
+def _solve_poses(T_armbase_tool0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All solutions of tool0 poses (N, 4, 4) in base_link coordinates: rows (k, 6) and each row's pose index."""
+    T = np.ascontiguousarray(RZ_PI @ T_armbase_tool0)  # base_link -> the DH frame ``base``
+    sols = np.empty((len(T), 8, 6))
+    counts = np.empty(len(T), dtype=np.int64)
+    ur_ik.solve_many(T, sols, counts)
+    keep = np.arange(8)[None, :] < counts[:, None]
+    return sols[keep], np.nonzero(keep)[0]
 
 
 def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all", arm_limits=None) -> np.ndarray:
@@ -106,16 +108,23 @@ def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all", arm_limits
     Solutions are wrapped into the arm joint limits, or into ``arm_limits`` = (lower, upper) (6,) if given (see
     module docstring for `variants`); k may be 0.
     """
+    rows, _ = _arm_ik_many(robot, np.asarray(T_armbase_tool0, dtype=np.float64).reshape(1, 4, 4), variants,
+                           arm_limits)
+    return rows
+
+
+def _arm_ik_many(robot, T_armbase_tool0: np.ndarray, variants: str, arm_limits) -> tuple[np.ndarray, np.ndarray]:
+    """``arm_ik`` of poses (N, 4, 4) in one compiled call: (solutions (k, 6), pose index of each (k,))."""
     if variants not in ("all", "one"):
         raise ValueError(f"variants must be 'all' or 'one', got {variants!r}")
-    T = np.ascontiguousarray(RZ_PI @ np.asarray(T_armbase_tool0, dtype=np.float64))
-    sols = _ur5().inverse_kinematics(T)
-    if not sols:
-        return np.zeros((0, 6))
+    sols, pose = _solve_poses(T_armbase_tool0)
+    if not len(sols):
+        return np.zeros((0, 6)), np.zeros(0, dtype=np.int64)
     nb = robot.n_base
     lo, hi = (robot.lower[nb:], robot.upper[nb:]) if arm_limits is None else arm_limits
-    return _wrap_variants(np.array(sols, dtype=np.float64), np.asarray(lo, dtype=np.float64),
-                          np.asarray(hi, dtype=np.float64), variants == "one")
+    rows, src = _wrap_variants(sols, np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
+                               variants == "one")
+    return rows, pose[src]
 
 
 def beam_rotations(axis: np.ndarray, rolls: np.ndarray) -> np.ndarray:
@@ -204,21 +213,15 @@ def ik_flashlight(
     T_apex[:, :3, :3] = beam_rotations(axis, rolls)
     T_apex[:, :3, 3] = apex
     T_tool = T_apex @ np.linalg.inv(robot.flashlight_offset)  # (n_roll, 4, 4) world poses of tool0
-    out = []
     if robot.n_base == 0:
-        inv_mount = np.linalg.inv(robot.mount)
-        for T in T_tool:
-            out.append(arm_ik(robot, inv_mount @ T, variants, arm_limits))
-    else:
-        bases = _sample_bases(robot, T_tool[0, :3, 3], rng, n_base_samples)
-        if base_filter is not None and len(bases):
-            bases = bases[base_filter(bases)]
-        for b in bases:
-            inv_armbase = np.linalg.inv(_base_pose(*b) @ robot.mount)
-            for T in T_tool:
-                arm = arm_ik(robot, inv_armbase @ T, variants, arm_limits)
-                if len(arm):
-                    out.append(np.concatenate([np.broadcast_to(b, (len(arm), 3)), arm], axis=1))
-    if not out:
+        rows, _ = _arm_ik_many(robot, np.linalg.inv(robot.mount) @ T_tool, variants, arm_limits)
+        return rows
+    bases = _sample_bases(robot, T_tool[0, :3, 3], rng, n_base_samples)
+    if base_filter is not None and len(bases):
+        bases = bases[base_filter(bases)]
+    if not len(bases):
         return np.zeros((0, robot.dof))
-    return np.concatenate(out, axis=0)
+    inv_armbase = np.linalg.inv(np.stack([_base_pose(*b) for b in bases]) @ robot.mount)  # (B, 4, 4)
+    local = (inv_armbase[:, None] @ T_tool[None, :]).reshape(-1, 4, 4)  # base-major, roll-minor
+    rows, pose = _arm_ik_many(robot, local, variants, arm_limits)
+    return np.concatenate([bases[pose // len(T_tool)], rows], axis=1)
