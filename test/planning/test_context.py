@@ -8,6 +8,7 @@ import pytest
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.context import PlanningContext
 from vistamp_ros.planning.tree import SearchTree
+from vistamp_ros.robot.ik import ik_flashlight
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.scene.loader import load_scene
 
@@ -49,3 +50,21 @@ def test_apex_and_mount_equal_the_beam_and_the_mount(ctx):
         apex, mount = ctx.apex_and_mount(q)
         np.testing.assert_allclose(apex, ctx.beam(q).apex, atol=1e-12)
         np.testing.assert_allclose(mount, ctx.arm_mount(q), atol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.75, 1.0])
+def test_seeing_equals_sees_in_order(ctx, alpha):
+    rng = np.random.default_rng(10)
+    lo, hi = ctx.scene.workspace_lo, ctx.scene.workspace_hi
+    total = 0
+    for _ in range(25):
+        target = Sphere(lo + rng.random(3) * (hi - lo), float(rng.uniform(0.05, 0.3)))
+        d = rng.normal(size=3)
+        apex = target.center + 1.2 * d / np.linalg.norm(d)
+        aimed = ik_flashlight(ctx.robot, apex, target.center - apex, rng, 4, 4, variants="one")[:30]
+        Q = np.concatenate([aimed, ctx.sample(rng, 10)])[rng.permutation(len(aimed) + 10)]
+        want = [i for i, q in enumerate(Q) if ctx.sees(q, target, alpha)]
+        for limit in (1, 3, 40):
+            assert ctx.seeing(Q, target, alpha, limit).tolist() == want[:limit]
+        total += len(want)
+    assert total >= 10

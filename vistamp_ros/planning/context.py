@@ -17,7 +17,7 @@ from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
 from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
-from vistamp_ros.visibility.fov import ball_samples, visible_fraction, visible_fraction_exact
+from vistamp_ros.visibility.fov import ball_samples, sees_many, visible_fraction, visible_fraction_exact
 from vistamp_ros.visibility.kernels import cone_point_counts
 from vistamp_ros.visibility.raycast import Occluder
 
@@ -190,6 +190,25 @@ class PlanningContext:
         if visible_fraction(cone, target, self.occluder, self.alpha_samples) < alpha - 0.15:
             return False
         return visible_fraction_exact(cone, target, self.occluder) >= acceptance_threshold(alpha)
+
+    def seeing(self, Q: np.ndarray, target: Sphere, alpha: float, limit: int) -> np.ndarray:
+        """Indices (ascending) of the first ``limit`` states of Q for which ``sees`` holds: its cheap 100-point
+        test on all of them in one batch (FK batch, early exit per beam), then the exact one in order on the
+        states that pass it."""
+        Q = np.asarray(Q, dtype=np.float64).reshape(-1, self.robot.dof)
+        if len(Q) == 0 or limit <= 0:
+            return np.zeros(0, dtype=np.int64)
+        apexes, axes = self.beams(Q)
+        self.counters.fov_checks += len(Q)
+        cheap = sees_many(apexes, axes, self.fov, target, self.occluder, max(0.0, alpha - 0.15), self.alpha_samples)
+        found = []
+        for i in np.flatnonzero(cheap):
+            cone = Cone(apexes[i], axes[i], self.fov)
+            if visible_fraction_exact(cone, target, self.occluder) >= acceptance_threshold(alpha):
+                found.append(int(i))
+                if len(found) >= limit:
+                    break
+        return np.asarray(found, dtype=np.int64)
 
     def exact_fraction(self, q: np.ndarray, target: Sphere) -> float:
         return visible_fraction_exact(self.beam(q), target, self.occluder)

@@ -42,13 +42,8 @@ def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, 
         if len(sols) == 0:
             continue
         sols = sols[rng.permutation(len(sols))]
-        found = 0
-        for q in sols[ctx.valid_many(sols)]:
-            if ctx.sees(q, target, alpha):
-                goals.append(q)
-                found += 1
-                if found >= options.goals_per_position:
-                    break
+        free = sols[ctx.valid_many(sols)]
+        goals.extend(free[ctx.seeing(free, target, alpha, options.goals_per_position)])
         if options.stop_after_goals and len(goals) >= options.stop_after_goals:
             break
     return np.asarray(goals).reshape(-1, ctx.robot.dof)
