@@ -9,6 +9,7 @@ import pytest
 
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.vi_tree import (
+    BallQuadrature,
     CorruptCacheError,
     SolidTester,
     StaleCacheError,
@@ -181,6 +182,20 @@ def test_box_ball_fractions_exact_cases():
     assert f[3] == 0.0
 
 
+def test_compiled_fractions_equal_the_column_sum():
+    uv, h = BallQuadrature(64).columns()
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        s = Sphere(rng.uniform(-1, 1, 3), float(rng.uniform(0.1, 1.0)))
+        lo = rng.uniform(-1.5, 1.0, (5, 3))
+        boxes = np.stack([lo, lo + rng.uniform(0.05, 1.5, (5, 3))], axis=1)
+        xy, zlo, zhi = s.center[:2] + s.radius * uv, s.center[2] - s.radius * h, s.center[2] + s.radius * h
+        for box, got in zip(boxes, box_ball_fractions(boxes, s, n_grid=64)):
+            rect = np.all((xy >= box[0, :2]) & (xy < box[1, :2]), axis=1)
+            want = np.clip(np.minimum(zhi, box[1, 2]) - np.maximum(zlo, box[0, 2]), 0, None)[rect].sum()
+            assert got == pytest.approx(want / np.sum(2 * s.radius * h), abs=1e-13)
+
+
 def test_box_ball_fractions_against_analytic_cap_and_monte_carlo():
     s = Sphere([0.0, 0.0, 0.0], 1.0)
     for h in (0.1, 0.5, 1.3):  # cap of height h: pi h^2 (3r - h) / 3
@@ -279,6 +294,35 @@ def test_query_equals_literal_algorithm_3(wall_tree, alg1_lists, center, radius)
     res = query(wall_tree, s)
     assert res.keys() == ref.keys() and len(res) > 0
     assert np.allclose([res[k] for k in ref], list(ref.values()), atol=1e-12)
+
+
+def _python_query(tree, sphere):
+    """Algorithm 3 in plain Python over the module's own pieces: traversal, box_ball_fractions, visibility_list."""
+    c, r = sphere.center, sphere.radius
+    stack, base = [0], []
+    while stack:
+        v = stack.pop()
+        lo, hi = tree.boxes[v]
+        far = np.maximum(np.abs(lo - c), np.abs(hi - c))
+        if tree.is_leaf[v] or far @ far <= r * r:
+            base.append(v)
+            continue
+        for ch in tree.children[v]:
+            d = np.maximum(np.maximum(tree.boxes[ch, 0] - c, c - tree.boxes[ch, 1]), 0.0)
+            if d @ d <= r * r:
+                stack.append(int(ch))
+    acc = np.zeros(tree.n_nodes)
+    for v, frac in zip(base, box_ball_fractions(tree.boxes[base], sphere)):
+        if frac > 0.0 and not tree.is_solid[v]:
+            acc[visibility_list(tree, v)] += frac
+    return {int(i): float(acc[i]) for i in np.flatnonzero(acc > 0.0)}
+
+
+def test_compiled_query_equals_the_python_one(wall_tree):
+    rng = np.random.default_rng(12)
+    for _ in range(60):
+        s = Sphere(rng.uniform([0, 0, 0], [4, 4, 2.5]), float(rng.uniform(0.05, 1.2)))
+        assert query(wall_tree, s) == _python_query(wall_tree, s)
 
 
 def test_large_target_uses_internal_nodes_inside_the_ball(wall_tree):

@@ -217,38 +217,15 @@ class BallQuadrature:
         return uv, np.sqrt(1.0 - np.einsum("ij,ij->i", uv, uv))
 
 
-_QUAD_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def _columns(n: int) -> tuple[np.ndarray, np.ndarray]:
-    if n not in _QUAD_CACHE:
-        _QUAD_CACHE[n] = BallQuadrature(n).columns()
-    return _QUAD_CACHE[n]
-
-
 def box_ball_fractions(boxes: np.ndarray, sphere: Sphere, n_grid: int = 128) -> np.ndarray:
-    """vol(box_i & ball) / vol(ball) for boxes (k,2,3), by the column quadrature of ``BallQuadrature``."""
+    """vol(box_i & ball) / vol(ball) for boxes (k,2,3), by the column quadrature of ``BallQuadrature``
+    (compiled: ``vi_tree_kernels.box_ball_fractions_grid``)."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
-    uv, h = _columns(n_grid)
-    c, r = sphere.center, sphere.radius
-    xy = c[:2] + r * uv  # (K,2)
-    zlo, zhi = c[2] - r * h, c[2] + r * h
-    total = np.sum(2.0 * r * h)
     out = np.empty(len(boxes))
-    for i, (lo, hi) in enumerate(boxes):
-        in_rect = (xy[:, 0] >= lo[0]) & (xy[:, 0] < hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] < hi[1])
-        if not np.any(in_rect):
-            out[i] = 0.0
-            continue
-        length = np.minimum(zhi[in_rect], hi[2]) - np.maximum(zlo[in_rect], lo[2])
-        out[i] = np.sum(np.clip(length, 0.0, None)) / total
+    VK.box_ball_fractions_grid(np.ascontiguousarray(boxes[:, 0]), np.ascontiguousarray(boxes[:, 1]),
+                               np.ascontiguousarray(sphere.center, dtype=np.float64), float(sphere.radius),
+                               int(n_grid), out)
     return out
-
-
-def _box_sphere_dist2(lo: np.ndarray, hi: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Squared distance from point(s) c to the box(es) [lo, hi] (broadcasting)."""
-    d = np.maximum(np.maximum(lo - c, c - hi), 0.0)
-    return np.sum(d * d, axis=-1)
 
 
 def _obstacle_aabbs(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
@@ -617,24 +594,11 @@ def visibility_list(tree: VITree, v: int) -> np.ndarray:
 
 
 def query_arrays(tree: VITree, sphere: Sphere, n_grid: int = 128) -> tuple[np.ndarray, np.ndarray]:
-    """Algorithm 3 as arrays: (node ids (k,) ascending, fractions (k,) > 0). See ``query``."""
-    c, r = sphere.center, sphere.radius
-    stack, base = [0], []
-    while stack:
-        v = stack.pop()
-        lo, hi = tree.boxes[v]
-        corners_far = np.maximum(np.abs(lo - c), np.abs(hi - c))
-        if tree.is_leaf[v] or float(corners_far @ corners_far) <= r * r:
-            base.append(v)
-            continue
-        for ch in tree.children[v]:
-            if _box_sphere_dist2(tree.boxes[ch, 0], tree.boxes[ch, 1], c) <= r * r:
-                stack.append(int(ch))
-    acc = np.zeros(tree.n_nodes)
-    if base:
-        for v, frac in zip(base, box_ball_fractions(tree.boxes[base], sphere, n_grid)):
-            if frac > 0.0 and not tree.is_solid[v]:
-                acc[visibility_list(tree, v)] += frac  # a list holds each node once: no np.add.at needed
+    """Algorithm 3 as arrays: (node ids (k,) ascending, fractions (k,) > 0). See ``query``; compiled in
+    ``vi_tree_kernels.query_nodes`` (the traversal below, ``box_ball_fractions`` and ``visibility_list``)."""
+    acc = VK.query_nodes(tree.boxes, tree.children, tree.is_leaf, tree.is_solid, tree.leaf_lo, tree.leaf_hi,
+                         tree.leaf_vis_packed, np.ascontiguousarray(sphere.center, dtype=np.float64),
+                         float(sphere.radius), int(n_grid))
     ids = np.flatnonzero(acc > 0.0)
     return ids, acc[ids]
 

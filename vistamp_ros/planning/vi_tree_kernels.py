@@ -390,3 +390,89 @@ def classify_nodes(lo, hi, depth, seeds, ws_lo, ws_hi, prm, shortcuts, obst, mes
         leaf[i], solid[i], score[i] = _classify(lo[i], hi[i], depth[i], seeds[i], ws_lo, ws_hi, prm, shortcuts, obst,
                                                 mesh, geom, t0, t1, counters[i], rep[i])
     return leaf, solid, score, rep, counters
+
+
+@njit(cache=True)
+def box_ball_fractions_grid(lo, hi, c, r, n, out):
+    """out[b] = vol([lo_b, hi_b] & B(c, r)) / vol(B(c, r)) by the column quadrature of ``vi_tree.BallQuadrature``
+    (an n x n midpoint grid of vertical columns, each clipped exactly along z; half-open in x and y). A box only
+    visits the grid rows its x-range selects."""
+    g = np.empty(n)
+    for i in range(n):
+        g[i] = (i + 0.5) / n * 2.0 - 1.0
+    total = 0.0
+    for i in range(n):
+        for j in range(n):
+            s = g[i] * g[i] + g[j] * g[j]
+            if s < 1.0:
+                total += 2.0 * r * np.sqrt(1.0 - s)
+    for b in range(lo.shape[0]):
+        acc = 0.0
+        for i in range(n):
+            x = c[0] + r * g[i]
+            if not (lo[b, 0] <= x < hi[b, 0]):
+                continue
+            for j in range(n):
+                y = c[1] + r * g[j]
+                s = g[i] * g[i] + g[j] * g[j]
+                if s >= 1.0 or not (lo[b, 1] <= y < hi[b, 1]):
+                    continue
+                h = np.sqrt(1.0 - s)
+                length = min(c[2] + r * h, hi[b, 2]) - max(c[2] - r * h, lo[b, 2])
+                if length > 0.0:
+                    acc += length
+        out[b] = acc / total
+
+
+@njit(cache=True)
+def query_nodes(boxes, children, is_leaf, is_solid, leaf_lo, leaf_hi, packed, c, r, n_grid):
+    """Algorithm 3 compiled (``vi_tree.query_arrays``): (n,) accumulated fraction per node. The same traversal
+    order (a stack, children pushed left then right), the same base boxes and the same visibility lists as the
+    Python functions, so the same sums in the same order."""
+    n, m = boxes.shape[0], packed.shape[0]
+    stack = np.empty(n, dtype=np.int64)
+    base = np.empty(n, dtype=np.int64)
+    stack[0], top, n_base = 0, 1, 0
+    r2 = r * r
+    while top > 0:
+        top -= 1
+        v = stack[top]
+        far = 0.0
+        for a in range(3):
+            d = max(abs(boxes[v, 0, a] - c[a]), abs(boxes[v, 1, a] - c[a]))
+            far += d * d
+        if is_leaf[v] or far <= r2:
+            base[n_base] = v
+            n_base += 1
+            continue
+        for k in range(2):
+            ch = children[v, k]
+            d2 = 0.0
+            for a in range(3):
+                d = max(max(boxes[ch, 0, a] - c[a], c[a] - boxes[ch, 1, a]), 0.0)
+                d2 += d * d
+            if d2 <= r2:
+                stack[top] = ch
+                top += 1
+    base = base[:n_base]
+    frac = np.empty(n_base)
+    box_ball_fractions_grid(np.ascontiguousarray(boxes[base, 0]), np.ascontiguousarray(boxes[base, 1]), c, r,
+                            n_grid, frac)
+    acc = np.zeros(n)
+    row_and = np.empty(packed.shape[1], dtype=np.uint8)
+    csum = np.empty(m + 1, dtype=np.int64)
+    for q in range(n_base):
+        v = base[q]
+        if not frac[q] > 0.0 or is_solid[v]:
+            continue
+        row_and[:] = 0xFF  # leaves seen by every leaf under v, then the nodes all of whose leaves are among them
+        for row in range(leaf_lo[v], leaf_hi[v]):
+            for byte in range(packed.shape[1]):
+                row_and[byte] &= packed[row, byte]
+        csum[0] = 0
+        for leaf in range(m):
+            csum[leaf + 1] = csum[leaf] + ((row_and[leaf >> 3] >> (7 - (leaf & 7))) & 1)
+        for u in range(n):
+            if csum[leaf_hi[u]] - csum[leaf_lo[u]] == leaf_hi[u] - leaf_lo[u]:
+                acc[u] += frac[q]
+    return acc
