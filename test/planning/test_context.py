@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
 from vistamp_ros.planning.tree import SearchTree
 from vistamp_ros.robot.ik import ik_flashlight
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.scene.loader import load_scene
+from vistamp_ros.visibility.fov import visible_fraction, visible_fraction_exact
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +53,14 @@ def test_apex_and_mount_equal_the_beam_and_the_mount(ctx):
         np.testing.assert_allclose(mount, ctx.arm_mount(q), atol=1e-12)
 
 
+def _sees_plainly(ctx, q, target, alpha):
+    """Goal acceptance written out: the full 100-point fraction at alpha - 0.15, then the exact fraction."""
+    cone = ctx.beam(q)
+    if visible_fraction(cone, target, ctx.occluder, ctx.alpha_samples) < alpha - 0.15:
+        return False
+    return visible_fraction_exact(cone, target, ctx.occluder) >= acceptance_threshold(alpha)
+
+
 @pytest.mark.parametrize("alpha", [0.1, 0.75, 1.0])
 def test_seeing_equals_sees_in_order(ctx, alpha):
     rng = np.random.default_rng(10)
@@ -63,8 +72,9 @@ def test_seeing_equals_sees_in_order(ctx, alpha):
         apex = target.center + 1.2 * d / np.linalg.norm(d)
         aimed = ik_flashlight(ctx.robot, apex, target.center - apex, rng, 4, 4, variants="one")[:30]
         Q = np.concatenate([aimed, ctx.sample(rng, 10)])[rng.permutation(len(aimed) + 10)]
-        want = [i for i, q in enumerate(Q) if ctx.sees(q, target, alpha)]
+        want = [i for i, q in enumerate(Q) if _sees_plainly(ctx, q, target, alpha)]
         for limit in (1, 3, 40):
             assert ctx.seeing(Q, target, alpha, limit).tolist() == want[:limit]
+        assert [i for i, q in enumerate(Q) if ctx.sees(q, target, alpha)] == want
         total += len(want)
     assert total >= 10

@@ -151,14 +151,12 @@ class FastChecker:
         return Q[0]
 
     def state_valid(self, q) -> bool:
+        q = self._one_state(q, "q")
         if self._fused:
-            q = self._one_state(q, "q")
             checked = kernels.check_edge(q, q, 0, *self._chain, *self._argv)
             self.n_state_checks += 1
             return checked > 0
-        Q = check_state_array(self.robot, q, "q")
-        if len(Q) != 1:
-            raise ValueError(f"q: expected one state of shape ({self.robot.dof},), got {np.shape(q)}")
+        Q = q[None]
         out = self._out1
         self.n_state_checks += int(kernels.check_segments(Q, self._fk(self.robot, Q), self._seg1, *self._argv, out))
         return bool(out[0])

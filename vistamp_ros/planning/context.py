@@ -6,8 +6,6 @@ The planners only talk to the world through this object, so the algorithms read 
 
 from __future__ import annotations
 
-import math
-
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +15,8 @@ from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
 from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
-from vistamp_ros.visibility.fov import ball_samples, sees_many, visible_fraction, visible_fraction_exact
+from vistamp_ros.visibility.fov import (ball_samples, required_count, sees_many, visible_fraction,
+                                       visible_fraction_exact)
 from vistamp_ros.visibility.kernels import cone_point_counts
 from vistamp_ros.visibility.raycast import Occluder
 
@@ -184,12 +183,9 @@ class PlanningContext:
         return visible_fraction(self.beam(q), target, self.occluder, self.alpha_samples)
 
     def sees(self, q: np.ndarray, target: Sphere, alpha: float) -> bool:
-        """Goal acceptance: the exact predicate on the dense verification sample (never just the 100 points)."""
-        cone = self.beam(q)
-        self.counters.fov_checks += 1
-        if visible_fraction(cone, target, self.occluder, self.alpha_samples) < alpha - 0.15:
-            return False
-        return visible_fraction_exact(cone, target, self.occluder) >= acceptance_threshold(alpha)
+        """Goal acceptance: the exact predicate on the dense verification sample (never just the 100 points),
+        after the 100-point test at alpha - 0.15 has let the beam through (``seeing`` of one state)."""
+        return len(self.seeing(np.asarray(q, dtype=np.float64)[None], target, alpha, 1)) == 1
 
     def seeing(self, Q: np.ndarray, target: Sphere, alpha: float, limit: int) -> np.ndarray:
         """Indices (ascending) of the first ``limit`` states of Q for which ``sees`` holds: its cheap 100-point
@@ -231,11 +227,7 @@ class PlanningContext:
         key = (tuple(target.center.tolist()), float(target.radius), float(share))
         if self._sight_cache[0] != key:  # one target per query: its points and count are built once
             points = np.ascontiguousarray(target.center + target.radius * self.alpha_samples)
-            n = len(points)
-            need = max(0, math.ceil(share * n) - 1)
-            while need / n < share:  # the least count k with k / n >= share, in the float arithmetic of the fraction
-                need += 1
-            self._sight_cache = (key, points, need)
+            self._sight_cache = (key, points, required_count(share, len(points)))
         _, points, need = self._sight_cache
         return self.occluder.first_seeing(apexes, points, self.fov.range, need)
 

@@ -176,14 +176,8 @@ class SolidTester:
 
     def box_in_single_obstacle(self, lo: np.ndarray, hi: np.ndarray) -> bool:
         """True if the closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
-        if len(self.boxes) and np.any(np.all(self.boxes[:, 0] <= lo, axis=1) & np.all(self.boxes[:, 1] >= hi, axis=1)):
-            return True
-        if len(self.spheres):
-            # farthest box corner from each centre, per axis
-            far = np.maximum(np.abs(lo - self.spheres[:, :3]), np.abs(hi - self.spheres[:, :3]))
-            if np.any(np.einsum("ij,ij->i", far, far) <= self.spheres[:, 3] ** 2):
-                return True
-        return False
+        return bool(VK.in_single_obstacle(np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
+                                          self.boxes_lo, self.boxes_hi, self.spheres))
 
 
 # --------------------------------------------------------------------------------------------------------------

@@ -213,7 +213,7 @@ def _rows_meeting(lo, hi, qlo, qhi):
 
 
 @njit(cache=True)
-def _in_single_obstacle(lo, hi, blo, bhi, sph):
+def in_single_obstacle(lo, hi, blo, bhi, sph):
     """The closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
     for b in range(blo.shape[0]):
         if (blo[b, 0] <= lo[0] and blo[b, 1] <= lo[1] and blo[b, 2] <= lo[2]
@@ -329,7 +329,7 @@ def _classify(lo, hi, depth, seed, ws_lo, ws_hi, prm, shortcuts, obst, mesh, geo
     all_blo, all_bhi, all_sph, all_olo, all_ohi = obst
     for a in range(3):
         rep[a] = 0.5 * (lo[a] + hi[a])
-    if _in_single_obstacle(lo, hi, all_blo, all_bhi, all_sph):
+    if in_single_obstacle(lo, hi, all_blo, all_bhi, all_sph):
         return True, True, np.nan
     rlo = np.maximum(lo - R, ws_lo)
     rhi = np.minimum(hi + R, ws_hi)

@@ -87,7 +87,7 @@ def solve(T, out):
     r = np.hypot(px, py)
     if r < d4 - REACH_TOL:
         return 0
-    phi = _acos_branch(d4 / r) if r > 0.0 else np.nan
+    phi = _acos_branch(d4 / r)  # r >= d4 - REACH_TOL > 0 here
     if np.isnan(phi):
         return 0
     psi = np.arctan2(py, px)
