@@ -89,6 +89,26 @@ def test_summary_equals_direct_computation(tiny_run):
         assert float(row["Max. (s)"]) == pytest.approx(t.max(), abs=0.006)
 
 
+def test_speedup_table_equals_direct_computation(tiny_run):
+    """The speed-up over OMPL: medians over the trials both planners solved, and their ratio."""
+    recs = _records(tiny_run)
+    summary = (tiny_run / "summary.md").read_text().splitlines()
+    start = next(i for i, ln in enumerate(summary) if ln.startswith("Speed-up over ompl_rrtconnect"))
+    row = next(ln for ln in summary[start:] if ln.startswith("| fov_rrt | "))
+    n, med, ref_med, ratio = [c.strip() for c in row.strip("|").split("|")][1:]
+    solved = {p: {r["trial"]: r["planning_time"] for r in recs if r["planner"] == p and r["success"]}
+              for p in ("fov_rrt", "ompl_rrtconnect")}
+    both = sorted(set(solved["fov_rrt"]) & set(solved["ompl_rrtconnect"]))
+    assert int(n) == len(both)
+    if not both:
+        assert ratio == "–"
+        return
+    mine = np.median([solved["fov_rrt"][i] for i in both])
+    ref = np.median([solved["ompl_rrtconnect"][i] for i in both])
+    assert float(med) == pytest.approx(mine, abs=6e-4) and float(ref_med) == pytest.approx(ref, abs=6e-4)
+    assert float(ratio.rstrip("×")) == pytest.approx(ref / mine, abs=0.051)
+
+
 def test_refuses_to_overwrite_without_resume(tiny_run):
     with pytest.raises(SystemExit):
         main(TINY + ["--planners", "fov_rrt", "--trials", "2", "--out", str(tiny_run)])

@@ -7,10 +7,12 @@ path simplifier, the exact verification):
    ``d_lo = max(r + 0.05, 0.7 r / tan(theta))`` (closer than ~0.75 r / tan(theta) the beam cannot cover 75 % of the
    ball), beam axis towards the centre. Mobile robot: uniform in direction and distance around the target, skipping
    apexes outside the arm's height band (``ctx.reach()``); fixed robot: the apex of a random configuration (the
-   only reachable places), kept when within that distance range; the beam is tested with the same alpha visibility test as our planners' goal
-   acceptance (``ctx.sees``: the 100-point alpha test, then ``visible_fraction_exact``) - once per apex, as the
-   cone does not depend on the roll or the base; ``ik_flashlight`` then gives all joint solutions (sampled base
-   poses and rolls) and one of those valid for the same ``FastChecker`` (random) becomes a goal. Sampling stops after ``max_goals`` goals or ``goal_share`` of the budget (if it has at least one goal).
+   only reachable places), kept when within that distance range; the beam is tested with the same alpha
+   visibility test as our planners' goal acceptance (``ctx.sees``: the 100-point alpha test, then the dense exact
+   one, both stopping once the answer is known) - once per apex, as the cone does not depend on the roll or the
+   base; ``ik_flashlight`` then gives all joint solutions (sampled base poses and rolls) and one of those valid
+   for the same ``FastChecker`` (random) becomes a goal. Sampling stops after ``max_goals`` goals or
+   ``goal_share`` of the budget (if it has at least one goal).
 2. **RRTConnect** from the start to all those goals (``ob.GoalStates``; RRTConnect grows a tree from each), in
    joint-weighted coordinates ``y = w * q`` so that OMPL's Euclidean metric is our C-space metric; states checked
    by the ``FastChecker``, motions by a Python ``MotionValidator`` calling ``ctx.edge_valid`` (bisection at 0.01,
@@ -33,7 +35,7 @@ from vistamp_ros.planning.shortcut import path_length
 from vistamp_ros.planning.status import Status
 from vistamp_ros.planning.verify import verify_plan
 from vistamp_ros.robot.ik import ik_flashlight
-from vistamp_ros.visibility.fov import visible_fraction, visible_fraction_exact
+from vistamp_ros.visibility.fov import sees, sees_exact
 
 NAME = "ompl_rrtconnect"
 
@@ -100,9 +102,9 @@ class OMPLRRTConnect:
     def _cone_sees(self, cone: Cone, target: Sphere, alpha: float) -> bool:
         """``ctx.sees`` for a placed beam: the 100-point alpha test as a filter, then the dense exact sample."""
         self.ctx.counters.fov_checks += 1
-        if visible_fraction(cone, target, self.ctx.occluder, self.ctx.alpha_samples) < alpha - 0.15:
+        if not sees(cone, target, self.ctx.occluder, max(0.0, alpha - 0.15), self.ctx.alpha_samples):
             return False
-        return visible_fraction_exact(cone, target, self.ctx.occluder) >= alpha
+        return sees_exact(cone, target, self.ctx.occluder, alpha)
 
     # ----- OMPL --------------------------------------------------------------------------------------------------
     def _space(self, ob):

@@ -88,6 +88,22 @@ def phase_table(records: list[dict], experiment: str) -> list[str]:
     return lines
 
 
+def speedup_table(records: list[dict], experiment: str, reference: str = "ompl_rrtconnect") -> list[str]:
+    """Each planner's median against ``reference``'s on the trials both solved (empty without the reference)."""
+    per = S.by_planner(records, experiment, ORDER.get(experiment))
+    if reference not in per:
+        return []
+    lines = [f"Speed-up over {reference} (median time on the trials both solved):", "",
+             f"| planner | trials both solved | median (s) | {reference} median (s) | speed-up |", "|---|---|---|---|---|"]
+    for p, recs in per.items():
+        if p == reference:
+            continue
+        s = S.paired_speedup(recs, per[reference])
+        ratio = "–" if s["speedup"] is None else f"{s['speedup']:.1f}×"
+        lines.append(f"| {p} | {s['n']} | {_f(s['median'], 3)} | {_f(s['reference_median'], 3)} | {ratio} |")
+    return lines + [""]
+
+
 def status_table(records: list[dict], experiment: str) -> list[str]:
     per = S.by_planner(records, experiment, ORDER.get(experiment))
     lines = ["| planner | statuses | over cap | unverified successes |", "|---|---|---|---|"]
@@ -176,7 +192,8 @@ def summary_markdown(out: Path, records: list[dict]) -> str:
         lines += [f"## {exp}: {spec.get('scene', '')} / {spec.get('robot', '')}, cap "
                   f"{spec.get('time_limit', '')} s, alpha {run.get('alpha', '')}", ""]
         lines += (table3(records, exp) if spec.get("kind") == "cell" else []) + [""]
-        lines += table2(records, exp) + ["", "Statuses:", ""] + status_table(records, exp) + ["", "Where the time "
+        lines += table2(records, exp) + [""] + speedup_table(records, exp)
+        lines += ["Statuses:", ""] + status_table(records, exp) + ["", "Where the time "
                   "goes (mean s per trial; build_* = VI-tree / VIR construction, counted in the trial that "
                   "built it):", ""] + phase_table(records, exp) + [""]
     tasks = run.get("tasks", {})

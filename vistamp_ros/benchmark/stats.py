@@ -8,7 +8,9 @@ Conventions (paper Sec. V: "all reported runtimes correspond exclusively to succ
   median, min, max of ``planning_time``;
 * "per-query median after 50 queries" (PRM variants): the median planning time of the successful trials at
   positions >= 50 of the planner's trial sequence (trial order), None when there are not more than 50 trials;
-* amortised runtime: cumulative ``planning_time`` of all trials (failures at their time) in trial order.
+* amortised runtime: cumulative ``planning_time`` of all trials (failures at their time) in trial order;
+* speed-up over a reference planner (issue #5: "median, same trials, same run"): the ratio of the reference's
+  median time to the planner's, both over the trials that BOTH solved.
 """
 
 from __future__ import annotations
@@ -75,6 +77,18 @@ def planner_row(records: list[dict], group_names: list[str]) -> dict:
 def cumulative_runtime(records: list[dict]) -> np.ndarray:
     seq = sorted(records, key=lambda r: r["trial"])
     return np.cumsum([r["planning_time"] for r in seq])
+
+
+def paired_speedup(records: list[dict], reference: list[dict]) -> dict:
+    """Median time of ``reference`` over the median time of ``records``, on the trials both solved (by index)."""
+    mine = {r["trial"]: r["planning_time"] for r in records if r["success"]}
+    ref = {r["trial"]: r["planning_time"] for r in reference if r["success"]}
+    both = sorted(set(mine) & set(ref))
+    if not both:
+        return {"n": 0, "median": None, "reference_median": None, "speedup": None}
+    med, ref_med = float(np.median([mine[i] for i in both])), float(np.median([ref[i] for i in both]))
+    return {"n": len(both), "median": med, "reference_median": ref_med,
+            "speedup": ref_med / med if med > 0 else None}
 
 
 def solved_within(records: list[dict], budgets: np.ndarray) -> np.ndarray:

@@ -15,8 +15,8 @@ from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
 from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
-from vistamp_ros.visibility.fov import (ball_samples, required_count, sees_many, visible_fraction,
-                                       visible_fraction_exact)
+from vistamp_ros.visibility.fov import (ball_samples, required_count, sees, sees_exact, sees_many,
+                                       visible_fraction, visible_fraction_exact)
 from vistamp_ros.visibility.kernels import cone_point_counts
 from vistamp_ros.visibility.raycast import Occluder
 
@@ -199,12 +199,25 @@ class PlanningContext:
         cheap = sees_many(apexes, axes, self.fov, target, self.occluder, max(0.0, alpha - 0.15), self.alpha_samples)
         found = []
         for i in np.flatnonzero(cheap):
-            cone = Cone(apexes[i], axes[i], self.fov)
-            if visible_fraction_exact(cone, target, self.occluder) >= acceptance_threshold(alpha):
+            if self._exact_sees(Cone(apexes[i], axes[i], self.fov), target, alpha):
                 found.append(int(i))
                 if len(found) >= limit:
                     break
         return np.asarray(found, dtype=np.int64)
+
+    def beam_sees(self, apex: np.ndarray, axis: np.ndarray, target: Sphere, alpha: float) -> bool:
+        """``sees`` for a beam placed at ``apex`` along ``axis`` (no state needed): the cone is symmetric about its
+        axis, so every IK solution of that flashlight position and direction (any roll, any base) has this one
+        cone, and goal lifting decides visibility once per position, before the IK."""
+        self.counters.fov_checks += 1
+        cone = Cone(np.asarray(apex, dtype=np.float64), np.asarray(axis, dtype=np.float64), self.fov)
+        if not sees(cone, target, self.occluder, max(0.0, alpha - 0.15), self.alpha_samples):
+            return False
+        return self._exact_sees(cone, target, alpha)
+
+    def _exact_sees(self, cone: Cone, target: Sphere, alpha: float) -> bool:
+        """The exact half of goal acceptance: the dense sample at ``acceptance_threshold(alpha)``, early exit."""
+        return sees_exact(cone, target, self.occluder, acceptance_threshold(alpha))
 
     def exact_fraction(self, q: np.ndarray, target: Sphere) -> float:
         return visible_fraction_exact(self.beam(q), target, self.occluder)

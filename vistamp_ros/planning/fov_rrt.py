@@ -48,7 +48,7 @@ def plan_fov_rrt(ctx: PlanningContext, start: np.ndarray, target: Sphere, alpha:
         c = tree.node(i)
         if i == 0 and ctx.sees(c, target, alpha):
             return 0
-        eye = _first_glance(ctx, c, target, options)
+        eye = first_glance(ctx, c, target, options)
         if eye is None:
             return None
         vis_ik_calls += 1
@@ -88,7 +88,7 @@ def glance_points(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: 
     return np.concatenate([points[:1], points[1:][reachable]])
 
 
-def _first_glance(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions):
+def first_glance(ctx: PlanningContext, q: np.ndarray, target: Sphere, options: FOVRRTOptions):
     """The first glance point whose line of sight to the target passes the "is close" share, or None."""
     points = glance_points(ctx, q, target, options)
     k = ctx.first_with_line_of_sight(points, target, options.n_visibility)

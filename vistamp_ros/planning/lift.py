@@ -2,7 +2,9 @@
 
 Each position p is lifted to flashlight poses looking at the target centre (roll sampled), IK gives all joint
 solutions (with sampled base placements for the mobile robot), and the collision-free ones that verifiably see the
-target become goals. FOV-PRM feeds it VI-tree samples, VIR its cluster samples.
+target become goals. Every solution of p places the same cone (apex p, axis towards the centre; the beam is
+symmetric about its axis), so the visibility test runs on that cone first, once per position, and positions that
+fail it skip the IK; the goals are still tested on their own FK beams. FOV-PRM feeds it VI-tree samples, VIR its cluster samples.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, 
     for p in positions:
         direction = target.center - p
         norm = np.linalg.norm(direction)
-        if norm < 1e-9:
+        if norm < 1e-9 or not ctx.beam_sees(p, direction / norm, target, alpha):
             continue
         ctx.counters.ik_calls += 1
         sols = ik_flashlight(ctx.robot, p, direction / norm, rng, n_base_samples=options.n_base_samples,

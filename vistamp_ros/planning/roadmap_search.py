@@ -9,6 +9,9 @@ All three keep one aggregated roadmap G across queries and answer a query (s, P_
    other node, then add a batch of samples connected to their k nearest and retry connecting s. (The paper lists
    the batch first; goals first lets a mature roadmap answer from the new goals alone, without the batch: the
    loop checks for a path after each half, so every iteration still runs both unless the query is answered.)
+   When the new goals leave s cut off, a bounded arm-only RRT-Connect from s to the nearest goal standing on s's
+   base is tried (a few goals per query): FOV-RRT's direct extension to its VisIK goal, which FOV-PRM's sampler
+   puts first (a fixed arm's goals all qualify);
 4. return the shortest path from s to the goals (Dijkstra).
 
 Additions for mobile manipulators, shared by all three planners (they need the robot yaml's ``arm.stow_pose``):
@@ -70,6 +73,10 @@ class RoadmapOptions:
     stow_fraction: float = 0.5
     footprint_cell: float = 0.25  # m; grid of the start component's base positions that goal bases must lie in
     scan_goals: int = 8  # stored-FOV goals the scan collects (nearest to the start first) before it stops
+    # Direct start-to-goal RRT-Connect (``connect_start_to_goal``), as FOV-RRT's goal-biased tree does from its
+    # VisIK goal: node budget per attempt, and goals tried per query (0 nodes: off, the paper's FOV-PRM).
+    direct_rrt_nodes: int = 300
+    direct_goals: int = 3
 
 
 def connect_nodes(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, options: RoadmapOptions) -> int:
@@ -117,13 +124,43 @@ def connect_retracted(ctx: PlanningContext, roadmap: Roadmap, ids, options: Road
             chain = arm_connect(ctx, q, r, rng, options.retract_rrt_nodes)
         if chain is None:
             continue
-        prev = int(i)
-        for k, v in enumerate(chain):
-            nxt = j if k == len(chain) - 1 else int(add_states(ctx, roadmap, np.asarray(v)[None])[0])
-            roadmap.add_edge(prev, nxt, float(roadmap.distance(roadmap.nodes[prev][None], v)[0]))
-            prev = nxt
+        _add_chain(ctx, roadmap, int(i), chain, j)
         joined += 1
     return joined
+
+
+def _add_chain(ctx: PlanningContext, roadmap: Roadmap, i: int, chain: list[np.ndarray], j: int) -> None:
+    """Add the checked via states of ``chain`` (which ends at node j's state) as nodes, and its edges from i."""
+    prev = i
+    for k, v in enumerate(chain):
+        nxt = j if k == len(chain) - 1 else int(add_states(ctx, roadmap, np.asarray(v)[None])[0])
+        roadmap.add_edge(prev, nxt, float(roadmap.distance(roadmap.nodes[prev][None], v)[0]))
+        prev = nxt
+
+
+def connect_start_to_goal(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int], tried: set[int],
+                          options: RoadmapOptions, rng: np.random.Generator) -> bool:
+    """A direct way from the start to one goal when the roadmap has none yet: a bounded arm-only RRT-Connect
+    (``arm_connect``, ``direct_rrt_nodes`` nodes) from s to the goal nearest to it in C-space among those outside
+    s's component that stand on s's base (every goal, for a fixed arm; a mobile robot's goals rarely do). Each
+    goal is tried once per query (``tried``), at most ``direct_goals`` per query; the via states and edges join
+    the roadmap. Returns True when s got joined to the goal."""
+    if options.direct_rrt_nodes <= 0 or len(tried) >= options.direct_goals:
+        return False
+    nb = ctx.robot.n_base
+    q_s = roadmap.nodes[s]
+    fresh = np.asarray([g for g in goals if g not in tried and not roadmap.connected(s, g)], dtype=np.int64)
+    if nb and len(fresh):
+        fresh = fresh[np.all(roadmap.nodes[fresh, :nb] == q_s[:nb], axis=1)]
+    if len(fresh) == 0:
+        return False
+    g = int(fresh[np.argmin(roadmap.distance(roadmap.nodes[fresh], q_s))])
+    tried.add(g)
+    chain = arm_connect(ctx, q_s.copy(), roadmap.nodes[g].copy(), rng, options.direct_rrt_nodes)
+    if chain is None:
+        return False
+    _add_chain(ctx, roadmap, s, chain, g)
+    return True
 
 
 def join_stow_slice(ctx: PlanningContext, roadmap: Roadmap, s: int, tried: set[int],
@@ -266,6 +303,7 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
 
     iterations = 0
     retract_tried: set[int] = {s}
+    direct_tried: set[int] = set()
     while (found := _path_to_goals(roadmap, s, goals, node_ok)) is None:
         if time.perf_counter() >= deadline:
             start_joined, goals_joined = _stow_joined(ctx, roadmap, s, goals)
@@ -279,6 +317,9 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
         if goal_sampler is not None:
             _add_sampled_goals(ctx, roadmap, s, goals, goal_sampler, target, alpha, rng, options, node_ok)
             if (found := _path_to_goals(roadmap, s, goals, node_ok)) is not None:
+                break
+            if _timed(counters, "direct", connect_start_to_goal, ctx, roadmap, s, goals, direct_tried, options,
+                      rng) and (found := _path_to_goals(roadmap, s, goals, node_ok)) is not None:
                 break
         tg = time.perf_counter()
         batch = ctx.sample(rng, options.n_batch, options.stow_fraction)
@@ -304,18 +345,31 @@ def search_roadmap(ctx: PlanningContext, roadmap: Roadmap, start: np.ndarray, ta
 def _add_sampled_goals(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int], goal_sampler: GoalSampler,
                        target: Sphere, alpha: float, rng: np.random.Generator, options: RoadmapOptions,
                        node_ok: JointBox | None) -> None:
-    """Step 3's goal half: new goal states from the planner's sampler, connected like any node (and retracted)."""
+    """Step 3's goal half: new goal states from the planner's sampler, connected like any node (and retracted,
+    unless one of them is already reachable from s)."""
     ts = time.perf_counter()
     base_ok = reachable_bases(ctx, roadmap, s, options.footprint_cell)
     new_goals = goal_sampler(ctx, target, alpha, rng, base_ok)
     if len(new_goals):
         goal_ids = add_states(ctx, roadmap, new_goals)
         connect_nodes(ctx, roadmap, goal_ids, options)
-        k = options.retract_rrt_goals
-        connect_retracted(ctx, roadmap, goal_ids[:k], options, rng)
-        connect_retracted(ctx, roadmap, goal_ids[k:], options)
-        goals.extend(_accepted(roadmap, goal_ids, node_ok))
+        accepted = _accepted(roadmap, goal_ids, node_ok)
+        # Retraction (chains, a bounded arm RRT) only for goals the k-nearest edges left unreachable: a goal that
+        # already answers the query needs no second way in.
+        if _path_to_goals(roadmap, s, accepted, node_ok) is None:
+            k = options.retract_rrt_goals
+            connect_retracted(ctx, roadmap, goal_ids[:k], options, rng)
+            connect_retracted(ctx, roadmap, goal_ids[k:], options)
+        goals.extend(accepted)
     ctx.counters.add_time("goal_sampling", time.perf_counter() - ts)
+
+
+def _timed(counters, phase: str, fn, *args):
+    t = time.perf_counter()
+    try:
+        return fn(*args)
+    finally:
+        counters.add_time(phase, time.perf_counter() - t)
 
 
 def _stow_joined(ctx: PlanningContext, roadmap: Roadmap, s: int, goals: list[int]) -> tuple[bool, int]:

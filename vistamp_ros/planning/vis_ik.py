@@ -11,7 +11,8 @@ is tangent to the cone; the authors' code used r / tan(theta), which is too clos
 clipped to the reachable volume of the apex. The segment is discretised (20 steps in the authors' code), each
 point is lifted to flashlight poses looking at c (the roll about the beam is free, so several rolls are tried),
 IK gives joint solutions, and these are tried in order of C-space distance to the seed; the first one that is
-collision free and *verifiably* sees the target (exact predicate) is returned.
+collision free and *verifiably* sees the target (exact predicate) is returned. All solutions of one position place
+the same cone, so once one of them fails the visibility test the position's others are skipped.
 """
 
 from __future__ import annotations
@@ -63,22 +64,29 @@ def vis_ik(ctx: PlanningContext, seed_q: np.ndarray, target: Sphere, alpha: floa
     positions = positions[ctx.reach().contains(positions)]
     if len(positions) == 0:
         return None
-    solutions = []
-    for position in positions:
+    solutions, source = [], []
+    for i, position in enumerate(positions):
         ctx.counters.ik_calls += 1
         sols = ik_flashlight(ctx.robot, position, v, rng, n_base_samples=options.n_base_samples,
                              n_roll=options.n_roll, variants="one")
         if len(sols):
             solutions.append(sols)
+            source.append(np.full(len(sols), i))
     if not solutions:
         return None
-    candidates = np.concatenate(solutions)
-    order = np.argsort(ctx.distance(candidates, seed_q[None, :]), kind="stable")
-    candidates = candidates[order[: options.max_candidates]]
+    candidates, source = np.concatenate(solutions), np.concatenate(source)
+    order = np.argsort(ctx.distance(candidates, seed_q[None, :]), kind="stable")[: options.max_candidates]
+    candidates, source = candidates[order], source[order]
+    # Every solution of one position places the same cone (apex there, axis v), so a position whose beam failed
+    # the visibility test is not tested again through its other solutions.
+    blind = np.zeros(len(positions), dtype=bool)
     for start in range(0, len(candidates), options.batch):
-        chunk = candidates[start:start + options.batch]
+        chunk, chunk_source = candidates[start:start + options.batch], source[start:start + options.batch]
         valid = ctx.valid_many(chunk)
-        for q in chunk[valid]:
+        for q, i in zip(chunk[valid], chunk_source[valid]):
+            if blind[i]:
+                continue
             if ctx.sees(q, target, alpha):
                 return q
+            blind[i] = True
     return None
