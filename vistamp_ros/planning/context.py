@@ -15,8 +15,8 @@ from vistamp_ros.geometry.primitives import Cone, FieldOfView, Sphere
 from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
-from vistamp_ros.visibility.fov import (ball_samples, required_count, sees, sees_exact, sees_many,
-                                       visible_fraction, visible_fraction_exact)
+from vistamp_ros.visibility.fov import (ball_samples, required_count, sees_exact, sees_many, visible_fraction,
+                                       visible_fraction_exact)
 from vistamp_ros.visibility.kernels import cone_point_counts
 from vistamp_ros.visibility.raycast import Occluder
 
@@ -188,18 +188,30 @@ class PlanningContext:
         return len(self.seeing(np.asarray(q, dtype=np.float64)[None], target, alpha, 1)) == 1
 
     def seeing(self, Q: np.ndarray, target: Sphere, alpha: float, limit: int) -> np.ndarray:
-        """Indices (ascending) of the first ``limit`` states of Q for which ``sees`` holds: its cheap 100-point
-        test on all of them in one batch (FK batch, early exit per beam), then the exact one in order on the
-        states that pass it."""
+        """Indices (ascending) of the first ``limit`` states of Q for which ``sees`` holds (``seeing_beams`` on
+        their FK beams, computed in one batch)."""
         Q = np.asarray(Q, dtype=np.float64).reshape(-1, self.robot.dof)
         if len(Q) == 0 or limit <= 0:
             return np.zeros(0, dtype=np.int64)
         apexes, axes = self.beams(Q)
-        self.counters.fov_checks += len(Q)
-        cheap = sees_many(apexes, axes, self.fov, target, self.occluder, max(0.0, alpha - 0.15), self.alpha_samples)
+        return self.seeing_beams(apexes, axes, target, alpha, limit)
+
+    def seeing_beams(self, apexes: np.ndarray, axes: np.ndarray, target: Sphere, alpha: float, limit: int,
+                     margin: float = 0.15) -> np.ndarray:
+        """Indices (ascending) of the first ``limit`` placed beams that see the target: the cheap 100-point test
+        at ``alpha - margin`` on all of them in one batch (early exit per beam), then the exact one (the dense
+        sample at ``acceptance_threshold(alpha)``, early exit) in order on the beams that pass it."""
+        apexes = np.asarray(apexes, dtype=np.float64).reshape(-1, 3)
+        axes = np.asarray(axes, dtype=np.float64).reshape(-1, 3)
+        if len(apexes) == 0 or limit <= 0:
+            return np.zeros(0, dtype=np.int64)
+        self.counters.fov_checks += len(apexes)
+        cheap = sees_many(apexes, axes, self.fov, target, self.occluder, max(0.0, alpha - margin),
+                          self.alpha_samples)
+        threshold = acceptance_threshold(alpha)
         found = []
         for i in np.flatnonzero(cheap):
-            if self._exact_sees(Cone(apexes[i], axes[i], self.fov), target, alpha):
+            if sees_exact(Cone(apexes[i], axes[i], self.fov), target, self.occluder, threshold):
                 found.append(int(i))
                 if len(found) >= limit:
                     break
@@ -209,15 +221,7 @@ class PlanningContext:
         """``sees`` for a beam placed at ``apex`` along ``axis`` (no state needed): the cone is symmetric about its
         axis, so every IK solution of that flashlight position and direction (any roll, any base) has this one
         cone, and goal lifting decides visibility once per position, before the IK."""
-        self.counters.fov_checks += 1
-        cone = Cone(np.asarray(apex, dtype=np.float64), np.asarray(axis, dtype=np.float64), self.fov)
-        if not sees(cone, target, self.occluder, max(0.0, alpha - 0.15), self.alpha_samples):
-            return False
-        return self._exact_sees(cone, target, alpha)
-
-    def _exact_sees(self, cone: Cone, target: Sphere, alpha: float) -> bool:
-        """The exact half of goal acceptance: the dense sample at ``acceptance_threshold(alpha)``, early exit."""
-        return sees_exact(cone, target, self.occluder, acceptance_threshold(alpha))
+        return len(self.seeing_beams(apex, axis, target, alpha, 1)) == 1
 
     def exact_fraction(self, q: np.ndarray, target: Sphere) -> float:
         return visible_fraction_exact(self.beam(q), target, self.occluder)

@@ -44,13 +44,11 @@ from typing import Callable
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
+from vistamp_ros.planning.context import PlanningContext
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import JointBox, Roadmap
 from vistamp_ros.planning.status import Status
-from vistamp_ros.visibility.fov import sees_exact, sees_many
-from vistamp_ros.geometry.primitives import Cone
 
 # (ctx, target, alpha, rng, base_ok) -> goal states; base_ok masks (m, 3) base placements (None: any base).
 GoalSampler = Callable[[PlanningContext, Sphere, float, np.random.Generator, Callable | None], np.ndarray]
@@ -233,25 +231,19 @@ def add_states(ctx: PlanningContext, roadmap: Roadmap, states: np.ndarray) -> np
 
 def goals_among(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target: Sphere, alpha: float,
                 limit: int) -> np.ndarray:
-    """The ids (subset of ``ids``, in their order) whose stored FOV sees the target: cheap cone filter, 100-point
-    test, exact test; at most ``limit`` of them (the exact test stops once that many passed)."""
+    """The ids (subset of ``ids``, in their order) whose stored FOV sees the target: cheap cone filter, then
+    ``_seeing_nodes``; at most ``limit`` of them."""
     if len(ids) == 0 or limit <= 0:
         return ids[:0]
-    apex, axis = roadmap.apex[ids], roadmap.axis[ids]
-    ids = ids[ctx.candidates_in_beam(apex, axis, target, alpha)]
-    if len(ids) == 0:
-        return ids
-    ctx.counters.fov_checks += len(ids)
-    coarse = sees_many(roadmap.apex[ids], roadmap.axis[ids], ctx.fov, target, ctx.occluder, alpha - 0.1,
-                       ctx.alpha_samples)
-    threshold = acceptance_threshold(alpha)
-    out = []
-    for i in ids[coarse]:
-        if sees_exact(Cone(roadmap.apex[i], roadmap.axis[i], ctx.fov), target, ctx.occluder, threshold):
-            out.append(i)
-            if len(out) >= limit:
-                break
-    return np.asarray(out, dtype=np.int64)
+    ids = ids[ctx.candidates_in_beam(roadmap.apex[ids], roadmap.axis[ids], target, alpha)]
+    return _seeing_nodes(ctx, roadmap, ids, target, alpha, limit)
+
+
+def _seeing_nodes(ctx: PlanningContext, roadmap: Roadmap, ids: np.ndarray, target: Sphere, alpha: float,
+                  limit: int) -> np.ndarray:
+    """The first ``limit`` of ``ids`` whose stored FOV passes the 100-point test at alpha - 0.1 and the exact
+    test (the exact one stops once that many passed)."""
+    return ids[ctx.seeing_beams(roadmap.apex[ids], roadmap.axis[ids], target, alpha, limit, margin=0.1)]
 
 
 def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sphere, alpha: float,
@@ -274,7 +266,7 @@ def scan_stored_fovs(ctx: PlanningContext, roadmap: Roadmap, s: int, target: Sph
     for group, limit, wanted in ((same, n, options.scan_goals), (~same, options.max_goal_candidates, chunk)):
         ids = in_beam[group][np.argsort(dist[group], kind="stable")][:limit]
         for lo in range(0, len(ids), chunk):
-            found = goals_among(ctx, roadmap, ids[lo:lo + chunk], target, alpha, wanted)
+            found = _seeing_nodes(ctx, roadmap, ids[lo:lo + chunk], target, alpha, wanted)  # in_beam already
             if len(found):
                 return [int(g) for g in found]
     return []
