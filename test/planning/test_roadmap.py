@@ -8,7 +8,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
 from vistamp_ros.planning.roadmap import Roadmap
-from vistamp_ros.planning.vi_tree import CorruptCacheError, StaleCacheError
+from vistamp_ros.planning.cache_io import CorruptCacheError, StaleCacheError
 
 W9 = np.array([9.0, 9.0, 9.0, 9.0, 8.0, 7.0, 6.0, 5.0, 4.0])  # the reference's weights (base 9, arm joint i 9-i)
 
@@ -125,17 +125,12 @@ def test_edges_weights_and_duplicates():
         rm.add_nodes([[np.nan, 0.0]])
 
 
-def test_flashlight_and_target_caches_grow_with_nodes():
+def test_stored_fovs_grow_with_nodes():
     rm = Roadmap(2, capacity=2)
     rm.add_nodes([[0, 0], [1, 1]], apex=[[0, 0, 1], [1, 1, 1]], axis=[[0, 0, 1], [1, 0, 0]])
-    seen = rm.target_cache("t1")
-    seen[0] = 0.9
     rm.add_nodes(np.zeros((5, 2)))  # reallocation
     assert rm.apex.shape == (7, 3) and np.isnan(rm.apex[2:]).all() and rm.apex[1].tolist() == [1, 1, 1]
-    cache = rm.target_cache("t1")
-    assert cache.shape == (7,) and cache[0] == 0.9 and np.isnan(cache[1:]).all()
-    rm.drop_target_caches()
-    assert np.isnan(rm.target_cache("t1")).all()
+    assert rm.axis[0].tolist() == [0, 0, 1] and np.isnan(rm.axis[2:]).all()
 
 
 def test_save_load_round_trip(tmp_path):
@@ -143,14 +138,12 @@ def test_save_load_round_trip(tmp_path):
     rm = _random_roadmap(rng, n=120, key="abc")
     _random_edges(rm, rng, 200)
     rm.set_flashlight([0, 5], rng.normal(size=(2, 3)), rng.normal(size=(2, 3)))
-    rm.target_cache("target-x")[:10] = np.linspace(0, 1, 10)
     path = tmp_path / "rm.npz"
     rm.save(path)
     back = Roadmap.load(path, "abc")
     assert np.array_equal(back.nodes, rm.nodes)
     assert np.array_equal(back.apex, rm.apex, equal_nan=True)
     assert [np.array_equal(a, b) for a, b in zip(back.edges, rm.edges)] == [True] * 3
-    assert np.array_equal(back.target_cache("target-x"), rm.target_cache("target-x"), equal_nan=True)
     assert np.array_equal(back.distances_from(0), rm.distances_from(0))
     assert np.array_equal(back.nearest(rm.nodes[:5] + 0.01, 4)[0], rm.nearest(rm.nodes[:5] + 0.01, 4)[0])
     with pytest.raises(StaleCacheError):
@@ -165,7 +158,7 @@ def test_roadmap_key_depends_on_scene_robot_and_extra(tmp_path):
     from types import SimpleNamespace
 
     from vistamp_ros.planning.roadmap import roadmap_key
-    from vistamp_ros.planning.vi_tree import load_vi_tree
+    from vistamp_ros.planning.algorithms.vi_tree import load_vi_tree
 
     from .conftest import wall_window_scene
 

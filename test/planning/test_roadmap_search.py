@@ -1,115 +1,82 @@
-"""The query's direct start-to-goal connection (roadmap_search.connect_start_to_goal) and FOV-PRM's start goal
-(fov_prm.start_goal first in the sampler), on the real UR5 cell and double room."""
+"""The roadmap search loop (roadmap_search.py): the stored-FOV scan, and the loop with and without extensions."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
-import pytest
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext
-from vistamp_ros.planning.fov_prm import FOVPRMOptions, start_goal, vi_tree_goal_sampler
-from vistamp_ros.planning.fov_rrt import FOVRRTOptions
 from vistamp_ros.planning.roadmap import Roadmap
-from vistamp_ros.planning.roadmap_search import RoadmapOptions, add_states, connect_start_to_goal
-from vistamp_ros.planning.vi_tree import VITreeOptions, build_vi_tree
+from vistamp_ros.planning.roadmap_connect import add_states
+from vistamp_ros.planning.roadmap_search import RoadmapOptions, goals_among, scan_stored_fovs, search_roadmap
+from vistamp_ros.planning.status import Status
+from vistamp_ros.planning.world import World
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.scene.loader import load_scene
 
-ALPHA = 0.75
+from .conftest import make_query
+from .test_retract import random_valid
 
 
-@pytest.fixture(scope="module")
-def cell() -> PlanningContext:
-    return PlanningContext(load_robot("ur5_fixed"), load_scene("ur5_cell"))
+def test_stored_fov_scan_takes_the_nearest_goals_of_the_start_component(mobile_world):
+    """The scan returns at most ``scan_goals`` goals, all seeing the target on the exact test, all in the start's
+    component and accepted by ``node_ok``, nearest to the start first."""
+    rng = np.random.default_rng(31)
+    roadmap = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    states = random_valid(mobile_world, rng, 400)
+    query = make_query(mobile_world)
+    ids = add_states(query, roadmap, states)
+    for i in ids[1:]:  # one component: a star around node 0 (edges are not checked: only the scan is tested)
+        roadmap.add_edge(int(ids[0]), int(i))
+    apex, axis = roadmap.apex[ids[5]], roadmap.axis[ids[5]]
+    target = Sphere(apex + 1.2 * axis, 0.05)  # seen at least by node 5, unless occluded
+    query = make_query(mobile_world, target=target)
+    seeing = [int(i) for i in ids if query.goal.exact_fraction(mobile_world.beam(roadmap.nodes[i])) >= 0.75]
+    assert len(seeing) >= 1
+    options = replace(RoadmapOptions(), scan_goals=3)
+    s = int(ids[0])
+    got = scan_stored_fovs(query, roadmap, s, options)
+    assert 1 <= len(got) <= 3 and set(got) <= set(seeing)
+    d_got = roadmap.distance(roadmap.nodes[got], roadmap.nodes[s])
+    assert np.all(np.diff(d_got) >= 0), "nearest to the start first"
+    for i in seeing:  # no goal that passes the scan's filters is skipped for a farther one
+        nearer = roadmap.distance(roadmap.nodes[[i]], roadmap.nodes[s])[0] < d_got[-1]
+        if nearer and len(goals_among(query, roadmap, np.array([i]), 1)):
+            assert i in got
+    banned = set(got)
+    query.node_ok = lambda Q: ~np.any(np.all(Q[:, None] == roadmap.nodes[list(banned)][None], axis=2), axis=1)
+    kept = scan_stored_fovs(query, roadmap, s, options)
+    assert not set(kept) & banned and set(kept) <= set(seeing)
+    others = [i for i in seeing if i not in banned and len(goals_among(query, roadmap, np.array([i]), 1))]
+    assert (1 <= len(kept) <= 3) if others else not kept
 
 
-def _valid(ctx, rng, n):
-    out = []
-    while len(out) < n:
-        Q = ctx.sample(rng, 64)
-        out.extend(Q[ctx.valid_many(Q)])
-    return np.asarray(out[:n])
+def test_paper_loop_answers_from_a_sampled_goal_and_times_out_without_one():
+    """All extensions off (``RoadmapOptions()``): the fixed arm in the cell reaches a goal state the sampler hands
+    it; a sampler that finds nothing ends in TIMED_OUT at the deadline, saying how many goals it had."""
+    import time
 
-
-def _blocked_pairs(ctx, rng, n):
-    """Valid (start, goal) pairs a joint-space step of ~1 rad apart whose straight edge collides: only a detour
-    joins them (as a start and its VisIK goal, which is near it in C-space)."""
-    pairs = []
-    while len(pairs) < n:
-        a = _valid(ctx, rng, 1)[0]
-        b = np.clip(a + rng.normal(0.0, 0.6, a.shape), ctx.lower, ctx.upper)
-        if ctx.valid(b) and not ctx.edge_valid(a, b):
-            pairs.append((a, b))
-    return pairs
-
-
-def test_direct_connection_joins_start_and_goal_through_checked_states(cell):
-    rng = np.random.default_rng(11)
-    options = RoadmapOptions()
-    joined = 0
-    for a, b in _blocked_pairs(cell, rng, 8):
-        roadmap = Roadmap(cell.robot.dof, cell.robot.joint_weights)
-        s, g = (int(i) for i in add_states(cell, roadmap, np.stack([a, b])))
-        tried: set[int] = set()
-        ok = connect_start_to_goal(cell, roadmap, s, [g], tried, options, np.random.default_rng(1))
-        assert tried == {g}
-        assert ok == roadmap.connected(s, g)
-        if not ok:
-            assert roadmap.n_edges == 0
-            continue
-        joined += 1
-        path, _ = roadmap.shortest_path(s, np.array([g]))
-        states = roadmap.nodes[path]
-        np.testing.assert_array_equal(states[0], a)
-        np.testing.assert_array_equal(states[-1], b)
-        assert len(states) > 2  # the straight edge collides, so the connection detours
-        assert all(cell.valid(q) for q in states)
-        assert all(cell.edge_valid(p, q) for p, q in zip(states[:-1], states[1:]))
-        # a goal already tried (or joined) is not tried again
-        n = roadmap.n_nodes
-        assert not connect_start_to_goal(cell, roadmap, s, [g], tried, options, np.random.default_rng(1))
-        assert roadmap.n_nodes == n
-    assert joined >= 3
-
-
-def test_direct_connection_respects_its_budget_and_the_base(cell):
-    rng = np.random.default_rng(12)
-    a, b = _blocked_pairs(cell, rng, 1)[0]
-    roadmap = Roadmap(cell.robot.dof, cell.robot.joint_weights)
-    s, g = (int(i) for i in add_states(cell, roadmap, np.stack([a, b])))
-    off = RoadmapOptions(direct_rrt_nodes=0)
-    assert not connect_start_to_goal(cell, roadmap, s, [g], set(), off, rng) and roadmap.n_nodes == 2
-    full = RoadmapOptions(direct_goals=1)
-    assert not connect_start_to_goal(cell, roadmap, s, [g], {99}, full, rng) and roadmap.n_nodes == 2
-    # a mobile robot's goal on another base is no candidate (the RRT moves only the arm)
-    mobile = PlanningContext(load_robot("ur5_mobile"), load_scene("double_room"))
-    q_s = np.array([3.6, 0.0, 0.0, *mobile.robot.stow_arm])
-    q_g = q_s.copy()
-    q_g[0] += 0.5
-    roadmap = Roadmap(mobile.robot.dof, mobile.robot.joint_weights)
-    s, g = (int(i) for i in add_states(mobile, roadmap, np.stack([q_s, q_g])))
-    tried: set[int] = set()
-    assert not connect_start_to_goal(mobile, roadmap, s, [g], tried, RoadmapOptions(), rng) and not tried
-
-
-def test_fov_prm_sampler_puts_the_start_goal_first(cell):
-    tree = build_vi_tree(cell.scene, cell.occluder, VITreeOptions())
-    rng = np.random.default_rng(13)
-    checked = 0
-    for start in _valid(cell, rng, 40):
-        apex, axis = cell.beams(start[None])
-        target = Sphere(apex[0] + 0.8 * axis[0], 0.06)  # in front of the beam: the start has a line of sight
-        want = start_goal(cell, start, target, ALPHA, np.random.default_rng(5), FOVRRTOptions())
-        if want is None:
-            continue
-        got = vi_tree_goal_sampler(tree, FOVPRMOptions(), start)(cell, target, ALPHA, np.random.default_rng(5))
-        np.testing.assert_array_equal(got[0], want)
-        assert cell.valid(got[0]) and cell.sees(got[0], target, ALPHA)
-        again = vi_tree_goal_sampler(tree, FOVPRMOptions(start_goal=None), start)(
-            cell, target, ALPHA, np.random.default_rng(5))
-        assert len(got) >= 1 and not any(np.array_equal(q, want) for q in again)
-        checked += 1
-        if checked >= 4:
-            break
-    assert checked >= 2
+    mobile_world = World(load_robot("ur5_fixed"), load_scene("ur5_cell"))
+    rng = np.random.default_rng(2)
+    start = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+    while True:  # a goal state: any valid state, and the target in front of its beam
+        goal = mobile_world.sample(rng, 1)[0]
+        if mobile_world.fast.state_valid(goal):
+            apex, axis = mobile_world.beams(goal[None])
+            target = Sphere(apex[0] + 0.9 * axis[0], 0.05)
+            if make_query(mobile_world, target=target).sees(goal):
+                break
+    roadmap = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    query = make_query(mobile_world, start=start, target=target, seed=3, deadline=time.perf_counter() + 30)
+    outcome = search_roadmap(query, roadmap, RoadmapOptions(), lambda q, base_ok: goal[None])
+    assert outcome.status == Status.SUCCESS
+    np.testing.assert_array_equal(outcome.path[0], start)
+    np.testing.assert_array_equal(outcome.path[-1], goal)
+    assert all(query.edge_valid(a, b) for a, b in zip(outcome.path[:-1], outcome.path[1:]))
+    empty = make_query(mobile_world, start=start, target=Sphere(np.array([5.0, 5.0, 5.0]), 0.05),
+                       deadline=time.perf_counter() + 0.3)
+    failed = search_roadmap(empty, Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights), RoadmapOptions(),
+                            lambda q, base_ok: np.zeros((0, 6)))
+    assert failed.status == Status.TIMED_OUT and "0 goal states found" in failed.message
+    assert failed.stats["iterations"] >= 1

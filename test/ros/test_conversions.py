@@ -138,12 +138,13 @@ def test_cloud_drops_non_finite_points(points):
 
 def test_empty_cloud():
     empty = PointCloud2()
-    assert conv.cloud_is_empty(empty)
+    assert not conv.cloud_given(empty)  # the request's default: no cloud
     with pytest.raises(conv.CloudError, match="no 'x', 'y', 'z' field"):
         conv.points_from_cloud(empty)  # a default message has no fields at all
     c = conv.cloud_from_points(np.empty((0, 3)))
-    assert conv.cloud_is_empty(c)
+    assert conv.cloud_given(c)  # fields but no points: given, and an error for the parser
     assert conv.points_from_cloud(c).shape == (0, 3)
+    assert conv.cloud_given(conv.cloud_from_points(np.zeros((1, 3))))
 
 
 def test_cloud_missing_field(points):

@@ -70,7 +70,12 @@ def err(result, status: Status, *fragments: str) -> RequestError:
 
 def test_good_request_with_explicit_start_and_defaults():
     r = ok(parse_request(request(start=fixed_start(), seed=7), FIXED))
-    assert r.planner == "fov_prm" and r.alpha is None and r.time_limit is None and r.seed == 7 and not r.execute
+    # the defaults are resolved here, at the edge: the planning core gets plain values
+    assert r.planner == "fov_prm" and r.alpha == FIXED.default_alpha == 0.75 and r.seed == 7 and not r.execute
+    assert r.time_limit == FIXED.default_time_limit == 12.0
+    custom = RequestConfig(joint_names=UR, default_alpha=0.6, default_time_limit=3.0, default_planner="rrt")
+    r = ok(parse_request(request(start=fixed_start()), custom))
+    assert (r.planner, r.alpha, r.time_limit) == ("rrt", 0.6, 3.0)
     np.testing.assert_array_equal(r.start_q, Q_ARM)
     np.testing.assert_array_equal(r.target.center, [1.0, 0.5, 0.6])
     assert r.target.radius == 0.1 and r.start_source == "request" and r.target_source == "target"
@@ -392,8 +397,8 @@ def test_random_requests_always_get_an_answer_with_a_code(case):
         return
     assert planner_ok and alpha_ok and time_ok
     assert result.planner in cfg.planners
-    assert result.alpha is None or 0.0 < result.alpha <= 1.0
-    assert result.time_limit is None or 0.0 < result.time_limit <= cfg.max_time_limit
+    assert 0.0 < result.alpha <= 1.0 and (result.alpha == req.min_visible_fraction or req.min_visible_fraction == 0)
+    assert 0.0 < result.time_limit <= cfg.max_time_limit
     assert result.start_q.shape == (len(cfg.joint_names),) and np.isfinite(result.start_q).all()
     c, r = result.target.center, result.target.radius
     assert np.isfinite(c).all() and 0.0 < r <= cfg.max_radius

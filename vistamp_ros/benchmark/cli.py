@@ -24,7 +24,10 @@ import sys
 import time
 from pathlib import Path
 
-PLANNERS = "fov_prm,fov_rrt,prm,rrt,vir,ompl_rrtconnect"
+from vistamp_ros.benchmark.worker import OMPL
+from vistamp_ros.planning.registry import planner_names
+
+PLANNERS = ",".join((*planner_names(), OMPL))  # every registered planner and the OMPL peer
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:

@@ -38,6 +38,7 @@ import numpy as np
 from vistamp_ros.benchmark.clearance import scene_clearance
 from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
 from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.registry import is_roadmap_planner
 
 FORMAT_VERSION = 1
 # Base positions excluded from PRM starts, per scene: the door-less room (paper: "excluding configurations inside
@@ -98,11 +99,6 @@ class ProblemSet:
         return ProblemSet(dict(self.meta), [t for t in self.trials if t.index in keep])
 
 
-def is_roadmap_planner(planner: str) -> bool:
-    """PRM variants keep a roadmap across trials (and get random starts in the simulated experiment)."""
-    return planner.split("@")[0] in ("fov_prm", "prm", "vir")
-
-
 def trial_rng(seed: int, index: int, stream: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index), int(stream))))
 
@@ -160,7 +156,7 @@ def generate_sim_problems(robot, scene, n: int, seed: int, radius_cap: float = 0
     """``n`` simulated-room trials (see the module docstring); checkers are built when not given."""
     from vistamp_ros.collision.exact import ExactChecker
     from vistamp_ros.collision.fast import FastChecker
-    from vistamp_ros.planning.vi_tree import SolidTester
+    from vistamp_ros.scene.solids import SolidTester
 
     fast = fast or FastChecker(robot, scene)
     exact = exact or ExactChecker(robot, scene)
@@ -223,7 +219,7 @@ def _draw_pair(scene, regions, rng, max_gap: float, solid):
 def generate_cell_problems(robot, scene, n: int, seed: int, start: str | None = "home",
                            max_gap: float = 0.15) -> ProblemSet:
     """``n`` cell trials: mug + pen holder on one surface, target = their minimum enclosing sphere."""
-    from vistamp_ros.planning.vi_tree import SolidTester
+    from vistamp_ros.scene.solids import SolidTester
 
     solid = SolidTester(scene)
     regions = list(scene.target_regions.values())

@@ -12,11 +12,22 @@ from pathlib import Path
 import numpy as np
 
 from vistamp_ros.benchmark import stats as S
-from vistamp_ros.benchmark.problems import is_roadmap_planner
-from vistamp_ros.benchmark.runner import read_records
-
+from vistamp_ros.planning.registry import is_roadmap_planner
 
 ORDER: dict[str, list[str]] = {}  # experiment -> planners in the order they were asked for (set from run.json)
+
+
+def read_records(path: Path) -> list[dict]:
+    """Every complete line of a trials.jsonl (a torn last line is ignored)."""
+    out = []
+    if not path.exists():
+        return out
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
 
 
 def _f(x, digits: int = 2) -> str:

@@ -27,8 +27,9 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from vistamp_ros.benchmark import machine
+from vistamp_ros.benchmark import machine, report
 from vistamp_ros.benchmark.problems import ProblemSet, balanced_indices
+from vistamp_ros.benchmark.report import read_records
 from vistamp_ros.benchmark.worker import Task, run_task, split_planner
 
 
@@ -107,19 +108,6 @@ def prepare_problems(spec: ExperimentSpec, cfg: RunConfig) -> tuple[Path, list[i
 
 
 # ----- bookkeeping ---------------------------------------------------------------------------------------------
-def read_records(path: Path) -> list[dict]:
-    """Every complete line of a trials.jsonl (a torn last line is ignored)."""
-    out = []
-    if not path.exists():
-        return out
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return out
-
-
 def build_tasks(cfg: RunConfig, prepared: dict, done: set) -> list[Task]:
     tasks = []
     for spec in cfg.experiments:
@@ -257,8 +245,6 @@ def _drive(pending, running, finished, crashes, dead_polls, cfg, sink, logs, ctx
 
 # ----- the whole run -------------------------------------------------------------------------------------------
 def run(cfg: RunConfig) -> dict:
-    from vistamp_ros.benchmark import report
-
     t_start = time.time()
     cfg.out.mkdir(parents=True, exist_ok=True)
     trials_path = cfg.out / "trials.jsonl"

@@ -35,8 +35,8 @@ def warm_up(plans=PLANS, time_limit: float = 60.0, log=print) -> dict:
         if scene_name == "ur5_cell":
             trial = generate_cell_problems(robot, scene, 1, seed=0).trials[0]
         else:
-            trial = generate_sim_problems(robot, scene, 1, seed=0, fast=session.ctx.fast,
-                                          exact=session.exact).trials[0]
+            trial = generate_sim_problems(robot, scene, 1, seed=0, fast=session.world.fast,
+                                          exact=session.world.exact).trials[0]
         done = []
         for planner in planners:
             result = session.plan(trial.start_for(planner), trial.target, planner, 0.75, time_limit, seed=0)

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vistamp_ros.benchmark.problems import ProblemSet, is_roadmap_planner
+from vistamp_ros.benchmark.problems import ProblemSet
+from vistamp_ros.planning.registry import is_roadmap_planner
 
 OMPL = "ompl_rrtconnect"
 
@@ -135,7 +136,7 @@ def run_task(task: Task, emit) -> None:
         new_builds = {k: v for k, v in session.build_times.items() if builds_before.get(k) != v}
         verdict = None
         if result.success:
-            verdict = verify_plan(session.robot, session.scene, session.exact, result.path, trial.target,
+            verdict = verify_plan(session.robot, session.scene, session.world.exact, result.path, trial.target,
                                   task.alpha, session.fov, session.options.verify_resolution)
         roadmap = session.stats().get(base)
         if task.state_dir and is_roadmap_planner(task.planner):

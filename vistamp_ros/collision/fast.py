@@ -36,6 +36,8 @@ from vistamp_ros.collision.common import (bisection_order, check_state_array, ed
 from vistamp_ros.collision.robot_pack import pack_robot
 
 _EPS_RADIUS = 1e-9
+# Which self pairs get a pair table is decided on random states from this seed: a property of the robot model.
+TABLE_PAIR_SEED = 12345
 
 
 def _default_fk():
@@ -119,7 +121,7 @@ class FastChecker:
 
     def _pairs_needing_tables(self, max_joints: int, min_overlap: float, n: int = 1000) -> list[int]:
         """Pair indices that qualify for a table and whose primitives overlap in > min_overlap of random states."""
-        rng = np.random.default_rng(12345)
+        rng = np.random.default_rng(TABLE_PAIR_SEED)
         Q = rng.uniform(self.robot.lower, self.robot.upper, (n, self.robot.dof))
         empty = kernels.SceneGrid(np.zeros((0, 2, 3)), np.zeros((0, 4)), np.zeros((0, 3, 3)), -np.ones(3), np.ones(3), 1.0)
         big = (np.full(3, -1e9), np.full(3, 1e9))

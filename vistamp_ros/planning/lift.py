@@ -13,8 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.query import Query
 from vistamp_ros.robot.ik import ik_flashlight
 
 
@@ -28,24 +27,28 @@ class LiftOptions:
     stop_after_goals: int = 2
 
 
-def lift_positions(ctx: PlanningContext, positions: np.ndarray, target: Sphere, alpha: float,
-                   rng: np.random.Generator, options: LiftOptions = LiftOptions(), base_ok=None) -> np.ndarray:
-    """Goal states lifted from ``positions``; ``base_ok`` (mobile robot) masks the base placements IK may use."""
+def lift_positions(query: Query, positions: np.ndarray, options: LiftOptions = LiftOptions(),
+                   base_ok=None) -> np.ndarray:
+    """Goal states lifted from ``positions`` (stops at the query's deadline); ``base_ok`` (mobile robot) masks the
+    base placements IK may use."""
+    world, target = query.world, query.target
     goals = []
     for p in positions:
+        if query.expired():
+            break
         direction = target.center - p
         norm = np.linalg.norm(direction)
-        if norm < 1e-9 or not ctx.beam_sees(p, direction / norm, target, alpha):
+        if norm < 1e-9 or not query.beam_sees(p, direction / norm):
             continue
-        ctx.counters.ik_calls += 1
-        sols = ik_flashlight(ctx.robot, p, direction / norm, rng, n_base_samples=options.n_base_samples,
+        query.counters.ik_calls += 1
+        sols = ik_flashlight(world.robot, p, direction / norm, query.rng, n_base_samples=options.n_base_samples,
                              n_roll=options.n_roll, variants="one", base_filter=base_ok,
-                             arm_limits=ctx.arm_window)
+                             arm_limits=query.arm_window)
         if len(sols) == 0:
             continue
-        sols = sols[rng.permutation(len(sols))]
-        free = sols[ctx.valid_many(sols)]
-        goals.extend(free[ctx.seeing(free, target, alpha, options.goals_per_position)])
+        sols = sols[query.rng.permutation(len(sols))]
+        free = sols[query.valid_many(sols)]
+        goals.extend(free[query.seeing(free, options.goals_per_position)])
         if options.stop_after_goals and len(goals) >= options.stop_after_goals:
             break
-    return np.asarray(goals).reshape(-1, ctx.robot.dof)
+    return np.asarray(goals).reshape(-1, world.robot.dof)

@@ -14,6 +14,7 @@ import numpy as np
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
 from vistamp_ros.planning.status import Status
 from vistamp_ros.robot.model import OutOfBounds
+from vistamp_ros.scene.solids import SolidTester
 
 DEFAULT_ALPHA = 0.75  # the authors' experiments: success when >= 75 % of the target's sample points are lit
 MAX_TARGET_RADIUS = 2.0  # metres; anything larger is not an object to illuminate (the beam range is 3 m)
@@ -61,6 +62,22 @@ class PlanResult:
         return PlanResult(status=Status(status), message=message, path=np.zeros((0, dof)), stats=dict(stats))
 
 
+def alpha_problem(alpha) -> str | None:
+    """What is wrong with ``alpha`` as a visible fraction (None: nothing); the one range check of alpha."""
+    if not (np.isfinite(alpha) and 0.0 < alpha <= 1.0):
+        return f"alpha {alpha} not in (0, 1]"
+    return None
+
+
+def time_limit_problem(time_limit, max_time_limit: float) -> str | None:
+    """What is wrong with ``time_limit`` (s) (None: nothing); the one range check of a time limit."""
+    try:
+        ok = bool(np.isfinite(time_limit) and 0 < time_limit <= max_time_limit)
+    except TypeError:
+        ok = False
+    return None if ok else f"time limit {time_limit} s not in (0, {max_time_limit:g}] s"
+
+
 def _dof(problem: Problem) -> int:
     return int(getattr(problem.robot, "dof", 0) or 0)
 
@@ -74,7 +91,8 @@ def validate_problem(problem: Problem, max_radius: float = MAX_TARGET_RADIUS, so
     * alpha not in (0, 1] -> INVALID_ALPHA;
     * start not a finite (dof,) vector -> INVALID_JOINT_STATE.
 
-    ``solid_tester``: an object with ``contains(points) -> bool (N,)``; defaults to ``vi_tree.SolidTester(scene)``.
+    ``solid_tester``: an object with ``contains(points) -> bool (N,)``; defaults to ``scene.solids.SolidTester(scene)``
+    (the session passes its world's).
     """
     dof = _dof(problem)
     c, r = np.asarray(problem.target.center, dtype=np.float64), float(problem.target.radius)
@@ -82,8 +100,9 @@ def validate_problem(problem: Problem, max_radius: float = MAX_TARGET_RADIUS, so
         return PlanResult.failure(Status.INVALID_TARGET, f"target centre/radius not finite: {c}, {r}", dof)
     if not (0.0 < r <= max_radius):
         return PlanResult.failure(Status.INVALID_TARGET, f"target radius {r} m not in (0, {max_radius}] m", dof)
-    if not (np.isfinite(problem.alpha) and 0.0 < problem.alpha <= 1.0):
-        return PlanResult.failure(Status.INVALID_ALPHA, f"alpha {problem.alpha} not in (0, 1]", dof)
+    alpha_text = alpha_problem(problem.alpha)
+    if alpha_text:
+        return PlanResult.failure(Status.INVALID_ALPHA, alpha_text, dof)
     start = problem.start
     if start.shape != (dof,) or not np.all(np.isfinite(start)):
         return PlanResult.failure(Status.INVALID_JOINT_STATE,
@@ -94,8 +113,6 @@ def validate_problem(problem: Problem, max_radius: float = MAX_TARGET_RADIUS, so
         return PlanResult.failure(Status.TARGET_OUTSIDE_WORKSPACE,
                                   f"target centre {c.tolist()} outside workspace {lo.tolist()}..{hi.tolist()}", dof)
     if solid_tester is None:
-        from vistamp_ros.planning.vi_tree import SolidTester
-
         solid_tester = SolidTester(scene)
     if bool(np.asarray(solid_tester.contains(c[None]))[0]):
         return PlanResult.failure(Status.TARGET_IN_COLLISION, f"target centre {c.tolist()} lies inside an obstacle",

@@ -16,23 +16,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.tree import SearchTree, steer
+from vistamp_ros.planning.world import World
 
 # Arm-joint groups moved first by the staged chains (indices into the arm's joints).
 STAGES = ((3, 4, 5), (1, 2), (1, 2, 3, 4, 5))
 
 
-def retraction_chains(ctx: PlanningContext, q: np.ndarray) -> list[list[np.ndarray]]:
-    """Via-state chains from ``q`` to ``ctx.retracted(q)``: straight, then staged. Empty without a stow pose."""
-    r = ctx.retracted(q)
+def retraction_chains(world: World, q: np.ndarray) -> list[list[np.ndarray]]:
+    """Via-state chains from ``q`` to ``world.retracted(q)``: straight, then staged. Empty without a stow pose."""
+    r = world.retracted(q)
     if r is None:
         return []
     chains = [[r]]
-    idx0 = ctx.robot.n_base
+    idx0 = world.robot.n_base
     # the stow pose's 2 pi copy nearest q (within the limits): fold there, then turn the wound joints in place
     tau = 2.0 * np.pi
-    lo, hi = ctx.lower[idx0:], ctx.upper[idx0:]
+    lo, hi = world.lower[idx0:], world.upper[idx0:]
     m = np.round((q[idx0:] - r[idx0:]) / tau)
     wound_arm = r[idx0:] + tau * m
     wound_arm = np.where((wound_arm >= lo) & (wound_arm <= hi), wound_arm, r[idx0:])
@@ -49,34 +50,36 @@ def retraction_chains(ctx: PlanningContext, q: np.ndarray) -> list[list[np.ndarr
     return chains
 
 
-def first_free_chain(ctx: PlanningContext, q: np.ndarray) -> list[np.ndarray] | None:
+def first_free_chain(query: Query, q: np.ndarray) -> list[np.ndarray] | None:
     """The first chain of ``retraction_chains`` whose via states and edges are all collision-free."""
-    for chain in retraction_chains(ctx, q):
+    for chain in retraction_chains(query.world, q):
         states = [q, *chain]
-        if all(ctx.valid(v) for v in chain) and all(ctx.edge_valid(a, b) for a, b in zip(states[:-1], states[1:])):
+        if all(query.valid(v) for v in chain) and all(query.edge_valid(a, b)
+                                                       for a, b in zip(states[:-1], states[1:])):
             return chain
     return None
 
 
-def arm_connect(ctx: PlanningContext, a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
-                max_nodes: int = 300, max_extension: float = 0.5) -> list[np.ndarray] | None:
+def arm_connect(query: Query, a: np.ndarray, b: np.ndarray, max_nodes: int = 300,
+                max_extension: float = 0.5) -> list[np.ndarray] | None:
     """RRT-Connect (Kuffner & LaValle 2000) from ``a`` to ``b`` moving only the arm (both share the base).
 
     Returns the via states after ``a`` up to and including ``b``, or None when the two trees (``max_nodes`` in
-    all) do not meet. ``max_extension`` is in the robot's weighted metric. Arm samples stay in ``ctx.arm_window``
-    when the session has narrowed it (the start's winding).
+    all) do not meet, or at the query's deadline. ``max_extension`` is in the robot's weighted metric. Arm samples
+    stay in ``query.arm_window`` when the session has narrowed it (the start's winding). Draws from ``query.rng``.
     """
-    nb = ctx.robot.n_base
-    lo, hi = (ctx.sample_lower[nb:], ctx.sample_upper[nb:]) if ctx.arm_window is None else ctx.arm_window
-    tree_a = SearchTree(a, ctx.robot.joint_weights)
-    trees = [tree_a, SearchTree(b, ctx.robot.joint_weights)]
-    while trees[0].size + trees[1].size < max_nodes:
+    world = query.world
+    nb = world.robot.n_base
+    lo, hi = (world.sample_lower[nb:], world.sample_upper[nb:]) if query.arm_window is None else query.arm_window
+    tree_a = SearchTree(a, world.robot.joint_weights)
+    trees = [tree_a, SearchTree(b, world.robot.joint_weights)]
+    while trees[0].size + trees[1].size < max_nodes and not query.expired():
         q_rand = np.array(a, dtype=np.float64)
-        q_rand[nb:] = rng.uniform(lo, hi)
+        q_rand[nb:] = query.rng.uniform(lo, hi)
         grown, other = trees
-        new = _extend(ctx, grown, q_rand, max_extension, greedy=False)
+        new = _extend(query, grown, q_rand, max_extension, greedy=False)
         if new is not None:
-            reached = _extend(ctx, other, grown.node(new), max_extension, greedy=True)
+            reached = _extend(query, other, grown.node(new), max_extension, greedy=True)
             if reached is not None and np.array_equal(other.node(reached), grown.node(new)):
                 from_a = grown is tree_a
                 pa = grown.path_to(new) if from_a else other.path_to(reached)
@@ -86,16 +89,16 @@ def arm_connect(ctx: PlanningContext, a: np.ndarray, b: np.ndarray, rng: np.rand
     return None
 
 
-def _extend(ctx: PlanningContext, tree: SearchTree, q: np.ndarray, step: float, greedy: bool) -> int | None:
+def _extend(query: Query, tree: SearchTree, q: np.ndarray, step: float, greedy: bool) -> int | None:
     """One RRT step (or, ``greedy``, steps until ``q`` is reached or blocked) from the nearest node; the last
     node added, or None if the first step collides."""
     near = tree.nearest(q)
     last = None
     while True:
         q_near = tree.node(near)
-        dist = float(ctx.distance(q_near, q))
+        dist = float(query.world.distance(q_near, q))
         q_new = steer(q_near, q, dist, step)
-        if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
+        if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
             return last
         near = last = tree.add(q_new, near)
         if not greedy or dist <= step:

@@ -15,24 +15,22 @@ up to ~1k nodes and the tree for the bulk, queried in batches where the planner 
 Edges: adjacency dicts (neighbour -> weight) for O(1) membership plus flat arrays from which a CSR is built lazily
 for a bidirectional Dijkstra (numba, binary heaps, the start side against all goals at once); edges added since
 the last build go to a small tail CSR, so a query that adds a start node and a few edges does not re-sort all of
-them. Components: union-find with path halving and union by size. Per node: cached flashlight apex/axis (NaN until
-set) so FOV scans need no FK, and named per-target float caches (NaN = not evaluated yet; e.g. the visible fraction
-for one target).
+them. Components: union-find with path halving and union by size. Per node: the stored FOV (flashlight apex/axis, NaN
+until set), so FOV scans need no FK.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 from scipy.spatial import cKDTree
 
-from vistamp_ros.planning.vi_tree import cache_key, load_npz_checked, save_npz_atomic, CorruptCacheError
+from vistamp_ros.planning.cache_io import CorruptCacheError, cache_key, load_npz_checked, save_npz_atomic
 
 FORMAT_KIND = "roadmap"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: no per-target caches
 
 
 def roadmap_key(scene, robot, extra: str = "") -> str:
@@ -236,7 +234,6 @@ class Roadmap:
         self._csr = None
         self._kd: cKDTree | None = None
         self._kd_n = 0
-        self._caches: dict[str, np.ndarray] = {}
         self.n_kd_rebuilds = 0
 
     # ---- nodes ---------------------------------------------------------------------------------------------------
@@ -276,8 +273,6 @@ class Roadmap:
         self._apex, self._axis = grow(self._apex, np.nan), grow(self._axis, np.nan)
         self._uf = np.concatenate([self._uf, np.arange(cap, new, dtype=np.int64)])
         self._uf_size = grow(self._uf_size, 1)
-        for name, arr in self._caches.items():
-            self._caches[name] = grow(arr, np.nan)
 
     def add_nodes(self, Q, apex=None, axis=None) -> np.ndarray:
         """Append configurations (k, dof) (optionally their beam apex/axis (k,3)); returns their ids (k,)."""
@@ -295,10 +290,6 @@ class Roadmap:
         if apex is not None or axis is not None:
             self.set_flashlight(ids, apex, axis)
         return ids
-
-    def add_node(self, q, apex=None, axis=None) -> int:
-        return int(self.add_nodes(np.asarray(q)[None], None if apex is None else np.asarray(apex)[None],
-                                  None if axis is None else np.asarray(axis)[None])[0])
 
     def set_flashlight(self, ids, apex, axis) -> None:
         ids = np.asarray(ids, dtype=np.int64)
@@ -490,27 +481,14 @@ class Roadmap:
         """(n,) shortest-path costs from ``start`` (inf where unreachable)."""
         return self._run_dijkstra(int(start), np.zeros(0, np.int64), None, None)[4]
 
-    # ---- per-target caches -------------------------------------------------------------------------------------
-    def target_cache(self, name: str) -> np.ndarray:
-        """(n,) writable float view for a named per-node cache (NaN = not evaluated); created on first use."""
-        if name not in self._caches:
-            self._caches[name] = np.full(len(self._q), np.nan)
-        return self._caches[name][: self._n]
-
-    def drop_target_caches(self) -> None:
-        self._caches.clear()
-
     # ---- persistence -------------------------------------------------------------------------------------------
     def save(self, path) -> None:
-        """Atomic npz: nodes, flashlight caches, edges, named caches, weights, key."""
-        names = sorted(self._caches)
+        """Atomic npz: nodes, flashlight caches, edges, weights, key."""
         keep = ~self._blocked_mask(self._eu[: self._m], self._ev[: self._m])
         save_npz_atomic(path, dict(
             kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
             eu=self._eu[: self._m][keep], ev=self._ev[: self._m][keep], ew=self._ew[: self._m][keep],
-            cache_names=np.str_(json.dumps(names)),
-            cache_values=np.stack([self._caches[k][: self._n] for k in names]) if names else np.zeros((0, self._n)),
         ))
 
     @classmethod
@@ -521,11 +499,9 @@ class Roadmap:
             dof = int(a["dof"])
             q, apex, axis = a["q"], a["apex"], a["axis"]
             eu, ev, ew = a["eu"], a["ev"], a["ew"]
-            names = json.loads(str(a["cache_names"]))
-            values = a["cache_values"]
             n = len(q)
             ok = (q.shape == (n, dof) and apex.shape == (n, 3) and axis.shape == (n, 3) and eu.shape == ev.shape
-                  == ew.shape and values.shape == (len(names), n) and (len(eu) == 0 or (eu.min() >= 0 and ev.min() >= 0
+                  == ew.shape and (len(eu) == 0 or (eu.min() >= 0 and ev.min() >= 0
                   and max(eu.max(), ev.max()) < n)))
             if not ok:
                 raise ValueError("inconsistent array shapes")
@@ -536,6 +512,4 @@ class Roadmap:
         rm._apex[:n], rm._axis[:n] = apex, axis
         for i, j, w in zip(eu.tolist(), ev.tolist(), ew.tolist()):
             rm.add_edge(i, j, w)
-        for name, row in zip(names, values):
-            rm.target_cache(name)[:] = row
         return rm

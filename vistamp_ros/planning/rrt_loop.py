@@ -10,34 +10,35 @@ Voronoi bias of the sampling and explores long free stretches (corridors, doorwa
 
 from __future__ import annotations
 
-import time
 from typing import Callable
 
 import numpy as np
 
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.tree import SearchTree, steer
 
 SAMPLE_BATCH = 64
 
 
-def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Generator, deadline: float,
-                    max_extension: float, on_new_node: Callable[[SearchTree, int], int | None],
-                    greedy: bool = True, max_nodes: int = 200_000) -> tuple[SearchTree, int | None, bool]:
-    """Grow a tree from ``start`` until ``on_new_node`` reports a goal, time runs out or the tree is full.
+def grow_until_goal(query: Query, sample: Callable[[int], np.ndarray], max_extension: float,
+                    on_new_node: Callable[[SearchTree, int], int | None], greedy: bool = True,
+                    max_nodes: int = 200_000) -> tuple[SearchTree, int | None, bool]:
+    """Grow a tree from ``query.start`` until ``on_new_node`` reports a goal, the query's deadline passes or the
+    tree is full. ``sample(n)`` draws n states (the planner's sampling distribution).
 
     Returns (tree, goal index or None, timed_out).
     """
-    tree = SearchTree(start, ctx.robot.joint_weights)
+    start = query.start
+    tree = SearchTree(start, query.robot.joint_weights)
     goal = on_new_node(tree, 0)
     samples, used = np.zeros((0, len(start))), 0
     while goal is None:
-        if time.perf_counter() >= deadline:
+        if query.expired():
             return tree, None, True
         if tree.size >= max_nodes:
             return tree, None, False
         if used == len(samples):  # drawn in batches: one generator call per SAMPLE_BATCH iterations
-            samples, used = ctx.sample(rng, SAMPLE_BATCH), 0
+            samples, used = sample(SAMPLE_BATCH), 0
         q_rand = samples[used]
         used += 1
         near = tree.nearest(q_rand)
@@ -45,10 +46,10 @@ def grow_until_goal(ctx: PlanningContext, start: np.ndarray, rng: np.random.Gene
             q_near = tree.node(near)
             dist = tree.distance_to(near, q_rand)
             q_new = steer(q_near, q_rand, dist, max_extension)
-            if not ctx.valid(q_new) or not ctx.edge_valid(q_near, q_new):
+            if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
                 break
             near = tree.add(q_new, near)
             goal = on_new_node(tree, near)
-            if not greedy or dist <= max_extension or time.perf_counter() >= deadline:
+            if not greedy or dist <= max_extension or query.expired():
                 break
     return tree, goal, False

@@ -32,11 +32,15 @@ class Verdict:
     failed_segment: int = -1  # index k of the first segment k -> k+1 that collides (-1: none / another failure)
 
 
+# The verifier's fixed point set is its own (not the planners' dense sample): one seed, the same points always.
+VERIFY_SEED = 0x5EED
+
+
 @lru_cache(maxsize=4)
 def verification_samples(n: int = VERIFY_POINTS) -> np.ndarray:
     """A fixed set of n points uniform in the unit ball (seeded, so every verification uses the same points; drawn
     once per n and returned read-only: drawing them took ~0.5 ms of every verification)."""
-    rng = np.random.default_rng(0x5EED)
+    rng = np.random.default_rng(VERIFY_SEED)
     out = np.empty((0, 3))
     while len(out) < n:
         cand = rng.uniform(-1.0, 1.0, size=(2 * n, 3))

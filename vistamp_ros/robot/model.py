@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from vistamp_ros.geometry.primitives import FieldOfView
+from vistamp_ros.robot.collision_model import attach as attach_collision_model
 from vistamp_ros.robot.spec import BASE_BOX, FLASHLIGHT, RobotError, RobotSpec, read_spec
 from vistamp_ros.robot.urdf import UrdfError, load_urdf, pose_matrix, resolve_uri
 
@@ -191,9 +192,7 @@ class RobotModel:
         self.link_frame = _readonly(np.array(frames, dtype=np.int64))
         self.frame_of_link = dict(frame_of)
 
-        from vistamp_ros.robot import collision_model
-
-        collision_model.attach(self)
+        attach_collision_model(self)
 
     # ------------------------------------------------------------------ limits and metric
     @property

@@ -35,7 +35,9 @@ __all__ = [
     "sphere_from_msg",
     "points_from_cloud",
     "cloud_from_points",
-    "cloud_is_empty",
+    "cloud_given",
+    "frame_matches",
+    "joint_state_to_dict",
     "joint_state_to_config",
     "config_to_joint_state",
     "trajectory_to_msg",
@@ -96,6 +98,12 @@ def _strip_frame(frame_id: str) -> str:
     return frame_id[1:] if frame_id.startswith("/") else frame_id
 
 
+def frame_matches(frame_id: str, planning_frame: str) -> bool:
+    """An empty frame id means the planning frame; a leading '/' is ignored."""
+    f = _strip_frame(str(frame_id))
+    return f == "" or f == _strip_frame(planning_frame)
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # TargetSphere
 
@@ -141,9 +149,10 @@ _DATATYPE_NAMES = {
 _FLOAT_FORMATS = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
 
 
-def cloud_is_empty(cloud: PointCloud2) -> bool:
-    """True when the cloud has no points at all (width * height == 0), the service's "not given" value."""
-    return int(cloud.width) * int(cloud.height) == 0
+def cloud_given(cloud: PointCloud2) -> bool:
+    """True when a request carries this cloud: points, or at least fields / data (the service's "not given" value is
+    the default message; an *empty* cloud that declares fields is given, and an error)."""
+    return int(cloud.width) * int(cloud.height) > 0 or len(cloud.fields) > 0 or len(cloud.data) > 0
 
 
 def points_from_cloud(cloud: PointCloud2) -> np.ndarray:
@@ -243,34 +252,47 @@ def cloud_from_points(points, frame_id: str = "world", stamp=None, dtype=np.floa
 # JointState
 
 
+def joint_state_to_dict(msg: JointState, what: str = "JointState") -> dict[str, float]:
+    """name -> position of every entry of a JointState (non-finite values included). Raises JointStateError for
+    names and positions (or non-empty velocities / efforts) of different lengths and for a name given twice;
+    ``what`` names the message in the error text."""
+    names = list(msg.name)
+    n_pos = len(msg.position)
+    if len(names) != n_pos:
+        raise JointStateError(f"{what} has {len(names)} names but {n_pos} positions")
+    for arr in ("velocity", "effort"):
+        n = len(getattr(msg, arr))
+        if n not in (0, len(names)):
+            raise JointStateError(f"{what} has {len(names)} names but {n} {arr} values")
+    out: dict[str, float] = {}
+    for name, value in zip(names, msg.position):
+        name = str(name)
+        if name in out:
+            raise JointStateError(f"{what} names joint '{name}' twice")
+        out[name] = float(value)
+    return out
+
+
 def joint_state_to_config(msg: JointState, joint_names: Sequence[str], prefix: str = "") -> np.ndarray:
     """The configuration (len(joint_names),) float64 in the order of `joint_names`, read BY NAME from `msg`.
 
     The message may list the joints in any order and carry extra joints (ignored). ROS names are
-    `prefix + joint_name`. Raises JointStateError for mismatched name/position lengths, duplicated names, missing
+    `prefix + joint_name`. Raises JointStateError for a malformed message (``joint_state_to_dict``), missing
     joints (all named) and non-finite positions of the needed joints (all named).
     """
-    names = list(msg.name)
-    positions = np.asarray(msg.position, dtype=np.float64)
-    if len(names) != positions.shape[0]:
-        raise JointStateError(f"JointState has {len(names)} names but {positions.shape[0]} positions")
-    index = {}
-    for i, name in enumerate(names):
-        if name in index:
-            raise JointStateError(f"JointState names joint '{name}' twice")
-        index[name] = i
+    values = joint_state_to_dict(msg)
     wanted = [prefix + j for j in joint_names]
-    missing = [w for w in wanted if w not in index]
+    missing = [w for w in wanted if w not in values]
     if missing:
         raise JointStateError(
             f"JointState lacks joint{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
-            f"(it has: {', '.join(names) or 'none'})"
+            f"(it has: {', '.join(values) or 'none'})"
         )
-    q = positions[[index[w] for w in wanted]] if wanted else np.empty(0, dtype=np.float64)
+    q = np.array([values[w] for w in wanted], dtype=np.float64)
     bad = [f"{w}={q[k]}" for k, w in enumerate(wanted) if not np.isfinite(q[k])]
     if bad:
         raise JointStateError(f"JointState has non-finite positions: {', '.join(bad)}")
-    return q.astype(np.float64, copy=True)
+    return q
 
 
 def config_to_joint_state(q, joint_names: Sequence[str], stamp=None, prefix: str = "") -> JointState:

@@ -250,7 +250,7 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
     from vistamp_ros.ros import conversions as conv
     from vistamp_ros.ros.bringup import resolve_params_file
     from vistamp_ros.ros.selftest import DomainLease, ros_env
-    from vistamp_ros.planning.session import PLANNERS
+    from vistamp_ros.planning.registry import PLANNERS
     from vistamp_ros.robot.spec import RobotError
     from vistamp_ros.scene.loader import SceneError, load_scene
 

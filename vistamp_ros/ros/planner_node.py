@@ -84,7 +84,8 @@ class PlannerNode:
 
         from vistamp_ros.geometry.primitives import FieldOfView
         from vistamp_ros.planning.problem import DEFAULT_ALPHA
-        from vistamp_ros.planning.session import PLANNERS, ROADMAP_PLANNERS, PlanningSession, SessionOptions
+        from vistamp_ros.planning.registry import DEFAULT_PLANNER, PLANNERS, roadmap_planners
+        from vistamp_ros.planning.session import PlanningSession, SessionOptions
         from vistamp_ros.robot.model import load_robot
         from vistamp_ros.robot.spec import RobotError
         from vistamp_ros.ros.requests import BASE_FALLBACKS, JointStateCache, config_for
@@ -102,7 +103,7 @@ class PlannerNode:
         self.planning_frame = str(p("planning_frame", "world"))
         aperture = _float_param(p("fov_aperture_deg", 0.0, num), "fov_aperture_deg")
         fov_range = _float_param(p("fov_range", 0.0, num), "fov_range")
-        default_planner = str(p("default_planner", "fov_prm"))
+        default_planner = str(p("default_planner", DEFAULT_PLANNER))
         default_alpha = _float_param(p("default_alpha", DEFAULT_ALPHA, num), "default_alpha")
         default_time_limit = _float_param(p("default_time_limit", 12.0, num), "default_time_limit")
         max_time_limit = _float_param(p("max_time_limit", 600.0, num), "max_time_limit")
@@ -171,17 +172,17 @@ class PlannerNode:
             self.cache_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise PlannerConfigError(f"cannot create cache_dir {self.cache_dir}: {exc}") from None
-        options = SessionOptions(default_planner=default_planner, default_alpha=default_alpha,
-                                 default_time_limit=default_time_limit, max_time_limit=max_time_limit)
+        options = SessionOptions(max_time_limit=max_time_limit)
         try:
             self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
         except Exception as exc:  # noqa: BLE001 - e.g. a scene mesh the collision library rejects
             raise PlannerConfigError(f"cannot set up planning for robot {robot.name!r} in scene "
                                      f"{self.scene.name!r}: {type(exc).__name__}: {exc}") from None
         self.fov = self.session.fov
-        self.req_config = config_for(robot, self.scene, self.planning_frame, default_planner, PLANNERS,
+        self.req_config = config_for(robot, self.scene, self.planning_frame, default_planner, tuple(PLANNERS),
                                      arm_prefix=self.driver_prefix, base_fallback=base_fallback,
-                                     max_time_limit=max_time_limit)
+                                     max_time_limit=max_time_limit, default_alpha=default_alpha,
+                                     default_time_limit=default_time_limit)
         self.joint_cache = JointStateCache()
         self._lock = threading.Lock()  # the session: plans, saves and the prebuild never overlap
         self._events_logged = 0
@@ -192,10 +193,10 @@ class PlannerNode:
                  f"{', '.join(robot.joint_names)}), beam aperture {np.rad2deg(2 * self.fov.half_angle):.1f} deg, "
                  f"range {self.fov.range:g} m, planning frame '{self.planning_frame}'")
         log.info(f"cache dir {self.cache_dir}")
-        for planner in ROADMAP_PLANNERS:  # cheap: load the roadmaps whose files exist (stale/corrupt -> events)
+        for planner in roadmap_planners():  # cheap: load the roadmaps whose files exist (stale/corrupt -> events)
             if (self.cache_dir / f"roadmap_{planner}.npz").exists():
                 self.session.roadmap(planner)
-        if not any((self.cache_dir / f"roadmap_{p}.npz").exists() for p in ROADMAP_PLANNERS):
+        if not any((self.cache_dir / f"roadmap_{p}.npz").exists() for p in roadmap_planners()):
             log.info("no roadmap cache yet: roadmaps grow from empty")
         self._log_events()
         self._saved_signature = self._signature()
@@ -342,8 +343,7 @@ class PlannerNode:
         c = parsed.target.center
         log.info(f"request {self.n_requests}: {parsed.planner} for target [{c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}] r "
                  f"{parsed.target.radius:.3f} m ({parsed.target_source}), start from {parsed.start_source}, alpha "
-                 f"{parsed.alpha if parsed.alpha is not None else 'default'}, time limit "
-                 f"{parsed.time_limit if parsed.time_limit is not None else 'default'}, seed {parsed.seed}"
+                 f"{parsed.alpha:g}, time limit {parsed.time_limit:g} s, seed {parsed.seed}"
                  + (", execute" if parsed.execute else ""))
         with self._lock:
             result = self.session.plan(parsed.start_q, parsed.target, planner=parsed.planner, alpha=parsed.alpha,

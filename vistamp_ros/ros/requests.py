@@ -1,13 +1,16 @@
 """Validation and conversion of a `vistamp_msgs/srv/PlanToIlluminate` request into planning-core values.
 
 No node here: `parse_request(request, config, joint_states)` returns either a `ParsedRequest` (start_q, target
-Sphere, planner, alpha, time_limit, execute, seed) or a `RequestError(status, message)`. It never raises: any
+Sphere, planner, alpha, time_limit, execute, seed; every default resolved here, at the ROS edge: the planning core
+takes plain values) or a `RequestError(status, message)`. It never raises: any
 unexpected exception while reading the request becomes INVALID_* or INTERNAL_ERROR with the exception's text.
 The checks, in this order (the first failure is the answer):
 
 * planner: "" = node default; anything not in `config.planners` -> UNKNOWN_PLANNER;
-* min_visible_fraction (alpha): 0 = node default; NaN or outside [0, 1] -> INVALID_ALPHA;
-* time_limit: 0 = node default; NaN, inf, negative or above `config.max_time_limit` -> INVALID_TIME_LIMIT;
+* min_visible_fraction (alpha): 0 = node default (`config.default_alpha`); then NaN or outside (0, 1] ->
+  INVALID_ALPHA (the core's check, `problem.alpha_problem`);
+* time_limit: 0 = node default (`config.default_time_limit`); then NaN, inf, negative or above
+  `config.max_time_limit` -> INVALID_TIME_LIMIT (the core's check, `problem.time_limit_problem`);
 * target: a "given" `target_cloud` wins over `target`. A cloud is given when it has points (width * height > 0)
   *or* declares fields / carries data: a cloud with fields but no points is an error (INVALID_POINT_CLOUD), never
   silently replaced by the (usually zero) `target` sphere. The cloud's frame must be the planning frame
@@ -44,9 +47,12 @@ from typing import Sequence
 
 import numpy as np
 
+from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.problem import MAX_TARGET_RADIUS
+from vistamp_ros.planning.problem import DEFAULT_ALPHA, MAX_TARGET_RADIUS, alpha_problem, time_limit_problem
+from vistamp_ros.planning.registry import DEFAULT_PLANNER, planner_names
 from vistamp_ros.planning.status import Status
+from vistamp_ros.ros import conversions as conv
 
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 BASE_FALLBACKS = ("last_or_scene_start", "last", "none")
@@ -60,8 +66,10 @@ class RequestConfig:
     joint_names: tuple[str, ...]  # the robot's joints in planning order (base joints first when mobile)
     n_base: int = 0
     planning_frame: str = "world"
-    planners: tuple[str, ...] = ("fov_prm", "fov_rrt", "prm", "rrt", "vir")
-    default_planner: str = "fov_prm"
+    planners: tuple[str, ...] = field(default_factory=planner_names)
+    default_planner: str = DEFAULT_PLANNER
+    default_alpha: float = DEFAULT_ALPHA
+    default_time_limit: float = 12.0  # s; the paper capped trials at 120 s, we aim at a tenth
     arm_prefix: str = ""  # accepted in front of arm joint names (the UR driver's tf_prefix)
     base_fallback: str = "last_or_scene_start"
     scene_start_base: tuple[float, ...] | None = None  # (3,) base pose of the scene's start state
@@ -89,8 +97,8 @@ class ParsedRequest:
     start_q: np.ndarray  # (dof,) in config.joint_names order, not yet clamped
     target: Sphere
     planner: str
-    alpha: float | None  # None = the session's default
-    time_limit: float | None  # None = the session's default
+    alpha: float  # resolved: 0 in the request = config.default_alpha
+    time_limit: float  # s, resolved: 0 in the request = config.default_time_limit
     execute: bool
     seed: int
     target_source: str = "target"  # "target" or "cloud of N points"
@@ -111,37 +119,16 @@ class _Invalid(Exception):
         self.message = message
 
 
-def _strip(frame: str) -> str:
-    return frame[1:] if frame.startswith("/") else frame
-
-
-def frame_matches(frame_id: str, planning_frame: str) -> bool:
-    """An empty frame id means the planning frame; a leading '/' is ignored."""
-    f = _strip(str(frame_id))
-    return f == "" or f == _strip(planning_frame)
-
-
 # ---------------------------------------------------------------------------------------------------------------
 # Joint states
 
 
 def _read_joint_state(msg, what: str) -> dict[str, float]:
-    """name -> position of a JointState (all entries, non-finite included); _Invalid for malformed arrays."""
-    names = list(msg.name)
-    n_pos = len(msg.position)
-    if len(names) != n_pos:
-        raise _Invalid(Status.INVALID_JOINT_STATE, f"{what} has {len(names)} names but {n_pos} positions")
-    for arr in ("velocity", "effort"):
-        n = len(getattr(msg, arr))
-        if n not in (0, len(names)):
-            raise _Invalid(Status.INVALID_JOINT_STATE, f"{what} has {len(names)} names but {n} {arr} values")
-    out: dict[str, float] = {}
-    for name, value in zip(names, msg.position):
-        name = str(name)
-        if name in out:
-            raise _Invalid(Status.INVALID_JOINT_STATE, f"{what} names joint '{name}' twice")
-        out[name] = float(value)
-    return out
+    """name -> position of a JointState (``conversions.joint_state_to_dict``); _Invalid for malformed arrays."""
+    try:
+        return conv.joint_state_to_dict(msg, what)
+    except conv.JointStateError as exc:
+        raise _Invalid(Status.INVALID_JOINT_STATE, str(exc)) from None
 
 
 def _lookup(values: dict[str, float], joint: str, prefix: str) -> float | None:
@@ -241,16 +228,8 @@ def _fallback_base(config: RequestConfig, what: str, cache: JointStateCache | No
 # Target
 
 
-def cloud_given(cloud) -> bool:
-    """True when the request carries a cloud: points, or at least fields / data (an *empty* cloud is an error)."""
-    return int(cloud.width) * int(cloud.height) > 0 or len(cloud.fields) > 0 or len(cloud.data) > 0
-
-
 def _target_from_cloud(cloud, config: RequestConfig) -> tuple[Sphere, str]:
-    from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
-    from vistamp_ros.ros import conversions as conv
-
-    if not frame_matches(cloud.header.frame_id, config.planning_frame):
+    if not conv.frame_matches(cloud.header.frame_id, config.planning_frame):
         raise _Invalid(Status.FRAME_MISMATCH,
                        f"target_cloud is in frame '{cloud.header.frame_id}' but the planner works in frame "
                        f"'{config.planning_frame}'")
@@ -278,12 +257,11 @@ def _target_from_cloud(cloud, config: RequestConfig) -> tuple[Sphere, str]:
 
 
 def _target_from_sphere(msg, config: RequestConfig) -> Sphere:
-    if not frame_matches(msg.header.frame_id, config.planning_frame):
-        raise _Invalid(Status.FRAME_MISMATCH,
-                       f"target is in frame '{msg.header.frame_id}' but the planner works in frame "
-                       f"'{config.planning_frame}'")
-    c = np.array([msg.center.x, msg.center.y, msg.center.z], dtype=np.float64)
-    r = float(msg.radius)
+    try:
+        sphere = conv.sphere_from_msg(msg, expected_frame=config.planning_frame)
+    except conv.FrameMismatchError as exc:
+        raise _Invalid(Status.FRAME_MISMATCH, str(exc)) from None
+    c, r = sphere.center, float(sphere.radius)
     if not np.all(np.isfinite(c)):
         raise _Invalid(Status.INVALID_TARGET, f"target centre is not finite: {c.tolist()}")
     if not math.isfinite(r) or r <= 0.0:
@@ -323,15 +301,16 @@ def _parse(request, config: RequestConfig, joint_states: JointStateCache | None)
                        f"unknown planner '{request.planner}'; choose one of {', '.join(config.planners)}")
 
     alpha = _number(request.min_visible_fraction, "min_visible_fraction", Status.INVALID_ALPHA)
-    if not (math.isfinite(alpha) and 0.0 <= alpha <= 1.0):
-        raise _Invalid(Status.INVALID_ALPHA, f"min_visible_fraction must be in (0, 1] (0 = node default), got {alpha}")
+    alpha = config.default_alpha if alpha == 0 else alpha
+    if (text := alpha_problem(alpha)) is not None:
+        raise _Invalid(Status.INVALID_ALPHA, f"min_visible_fraction: {text} (0 = node default)")
 
     time_limit = _number(request.time_limit, "time_limit", Status.INVALID_TIME_LIMIT)
-    if not (math.isfinite(time_limit) and 0.0 <= time_limit <= config.max_time_limit):
-        raise _Invalid(Status.INVALID_TIME_LIMIT,
-                       f"time_limit must be in (0, {config.max_time_limit:g}] s (0 = node default), got {time_limit}")
+    time_limit = config.default_time_limit if time_limit == 0 else time_limit
+    if (text := time_limit_problem(time_limit, config.max_time_limit)) is not None:
+        raise _Invalid(Status.INVALID_TIME_LIMIT, f"time_limit: {text} (0 = node default)")
 
-    if cloud_given(request.target_cloud):
+    if conv.cloud_given(request.target_cloud):
         target, source = _target_from_cloud(request.target_cloud, config)
     else:
         target, source = _target_from_sphere(request.target, config), "target"
@@ -359,8 +338,8 @@ def _parse(request, config: RequestConfig, joint_states: JointStateCache | None)
         seed = int(request.seed)
     except (TypeError, ValueError, OverflowError):
         seed = 0
-    return ParsedRequest(start_q=start_q, target=target, planner=planner, alpha=alpha if alpha > 0 else None,
-                         time_limit=time_limit if time_limit > 0 else None, execute=bool(request.execute), seed=seed,
+    return ParsedRequest(start_q=start_q, target=target, planner=planner, alpha=alpha, time_limit=time_limit,
+                         execute=bool(request.execute), seed=seed,
                          target_source=source, start_source=start_source)
 
 
@@ -378,11 +357,12 @@ def scene_start_base(scene, robot_name: str, n_base: int) -> tuple[float, ...] |
 
 
 def config_for(robot, scene, planning_frame: str, default_planner: str, planners: Sequence[str],
-               arm_prefix: str = "", base_fallback: str = "last_or_scene_start",
-               max_time_limit: float = 600.0) -> RequestConfig:
+               arm_prefix: str = "", base_fallback: str = "last_or_scene_start", max_time_limit: float = 600.0,
+               default_alpha: float = DEFAULT_ALPHA, default_time_limit: float = 12.0) -> RequestConfig:
     """RequestConfig of a loaded robot and scene."""
     return RequestConfig(joint_names=tuple(robot.joint_names), n_base=int(robot.n_base), planning_frame=planning_frame,
                          planners=tuple(planners), default_planner=default_planner, arm_prefix=arm_prefix,
                          base_fallback=base_fallback,
                          scene_start_base=scene_start_base(scene, robot.name, int(robot.n_base)),
-                         max_time_limit=max_time_limit)
+                         max_time_limit=max_time_limit, default_alpha=default_alpha,
+                         default_time_limit=default_time_limit)

@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
+from vistamp_ros.planning.registry import DEFAULT_PLANNER, PLANNERS
+
 SERVICE_NAME = "plan_to_illuminate"
 SERVICE_TYPE = "vistamp_msgs/srv/PlanToIlluminate"
-PLANNERS = ("fov_prm", "fov_rrt", "prm", "rrt", "vir")
-DEFAULT_PLANNER = "fov_prm"
 DISCOVERY_TIMEOUT = 15.0  # s; Fast DDS sometimes needs ~3 s to announce a service across processes
 
 
@@ -137,7 +137,7 @@ def answer(request, response, planning_frame: str = "world"):
     if not (np.isfinite(request.time_limit) and request.time_limit >= 0.0):
         return done(Status.INVALID_TIME_LIMIT, f"time_limit must be >= 0 s (0 = default), got {request.time_limit}")
 
-    if not conv.cloud_is_empty(request.target_cloud):
+    if conv.cloud_given(request.target_cloud):
         frame = request.target_cloud.header.frame_id
         try:
             points = conv.points_from_cloud(request.target_cloud)

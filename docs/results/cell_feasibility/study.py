@@ -1,6 +1,8 @@
 """Feasibility study of the ur5_cell benchmark trials (10 deg beam, alpha 0.75) for several arm mounts.
 
 Run from /work/main:  .venv/bin/python /tmp/cellstudy/study.py  -> /tmp/cellstudy/results.json
+The results beside it came from this script's version in git history before the World/Query split; it was ported
+to that API afterwards (same computation).
 """
 import json, sys, time
 import numpy as np
@@ -9,7 +11,8 @@ T0 = time.time(); C0 = time.process_time()
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.scene.loader import load_scene
 from vistamp_ros.benchmark.problems import generate_cell_problems
-from vistamp_ros.planning.context import PlanningContext, acceptance_threshold
+from vistamp_ros.planning.query import Query
+from vistamp_ros.planning.world import World
 from vistamp_ros.planning.lift import lift_positions
 from vistamp_ros.robot.ik import ik_flashlight
 from vistamp_ros.geometry.primitives import Cone
@@ -27,7 +30,7 @@ if len(sys.argv) > 2:
 OUT = sys.argv[3] if len(sys.argv) > 3 else "/tmp/cellstudy/results.json"
 scene = load_scene("ur5_cell")
 problems = generate_cell_problems(load_robot("ur5_fixed"), scene, 20, SEED)
-print(f"setup {time.time()-T0:.1f}s; threshold {acceptance_threshold(ALPHA)}", flush=True)
+print(f"setup {time.time()-T0:.1f}s; threshold {min(1.0, ALPHA + 0.02)}", flush=True)
 
 def positions_for(target, reach, rng):
     d = rng.normal(size=(N_POS, 3)); d /= np.linalg.norm(d, axis=1, keepdims=True)
@@ -39,9 +42,9 @@ results = {}
 for label, rpath in MOUNTS:
     tm = time.time(); cm = time.process_time()
     robot = load_robot(rpath)
-    ctx = PlanningContext(robot, scene)
+    world = World(robot, scene)
     exact = ExactChecker(robot, scene)
-    reach = ctx.reach()
+    reach = world.reach
     print(f"\n== mount {label}: mount xyz {robot.mount[:3,3]}, apex reach z [{reach.z_min:.2f},{reach.z_max:.2f}] "
           f"radial {reach.radial_max:.2f}", flush=True)
     rows = []
@@ -50,7 +53,8 @@ for label, rpath in MOUNTS:
         rng = np.random.default_rng(np.random.SeedSequence(1234, spawn_key=(t.index,)))
         P = positions_for(tg, reach, rng)
         # 1) goals, exactly as the planners get them
-        goals = lift_positions(ctx, P, tg, ALPHA, np.random.default_rng(t.index + 99))
+        query = Query.make(world, np.zeros(robot.dof), tg, ALPHA, np.random.default_rng(t.index + 99), np.inf)
+        goals = lift_positions(query, P)
         n_goals_exact_ok = sum(bool(exact.state_valid(q)) for q in goals[:10])
         # 2) diagnostics: best exact fraction of (a) ideal beam at the apex (arm ignored), (b) any IK solution,
         #    (c) any collision-free (fast checker) IK solution
@@ -58,19 +62,19 @@ for label, rpath in MOUNTS:
         n_ik = n_free = 0; best_free_q = None
         for p in P:
             d = tg.center - p; d /= np.linalg.norm(d)
-            best_geo = max(best_geo, visible_fraction_exact(Cone(p, d, ctx.fov), tg, ctx.occluder))
+            best_geo = max(best_geo, visible_fraction_exact(Cone(p, d, world.fov), tg, world.occluder))
             sols = ik_flashlight(robot, p, d, rng, n_base_samples=12, n_roll=4, variants="one")
             if len(sols) == 0:
                 continue
             n_ik += 1
-            ok = ctx.valid_many(sols)
+            ok = world.fast.states_valid(sols)
             # one ik solution's fraction is representative of the beam (same apex and axis; roll only)
-            f_any = ctx.exact_fraction(sols[0], tg)
+            f_any = query.goal.exact_fraction(world.beam(sols[0]))
             best_ik = max(best_ik, f_any)
             if np.any(ok):
                 n_free += 1
                 for q in sols[ok][:2]:
-                    f = ctx.exact_fraction(q, tg)
+                    f = query.goal.exact_fraction(world.beam(q))
                     if f > best_free:
                         best_free, best_free_q = f, q
         row = dict(index=t.index, region=t.region, radius=round(t.radius, 4), center=[round(c, 3) for c in t.center],

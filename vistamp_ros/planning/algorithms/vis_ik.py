@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.context import PlanningContext
+from vistamp_ros.planning.query import Query
 from vistamp_ros.robot.ik import ik_flashlight
 
 
@@ -42,32 +42,35 @@ def look_at_segment(apex: np.ndarray, target: Sphere, half_angle: float, beam_ra
     return t_near, t_far
 
 
-def vis_ik(ctx: PlanningContext, seed_q: np.ndarray, target: Sphere, alpha: float,
-           rng: np.random.Generator, options: VisIKOptions = VisIKOptions(),
+def vis_ik(query: Query, seed_q: np.ndarray, options: VisIKOptions = VisIKOptions(),
            eye: np.ndarray | None = None) -> np.ndarray | None:
-    """A collision-free state near ``seed_q`` whose beam sees at least ``alpha`` of ``target``, or None.
+    """A collision-free state near ``seed_q`` whose beam sees at least alpha of the query's target, or None
+    (also when the query's deadline passes).
 
     ``eye`` is the point with a line of sight to the target that defines the look-at line; by default the seed's
     beam apex FK(g), as in the paper.
     """
-    apex = ctx.beam(seed_q).apex if eye is None else np.asarray(eye, dtype=np.float64)
+    world, target = query.world, query.target
+    apex = world.beam(seed_q).apex if eye is None else np.asarray(eye, dtype=np.float64)
     to_target = target.center - apex
     dist = float(np.linalg.norm(to_target))
     if dist < 1e-9:
         return None
     v = to_target / dist
-    t_near, t_far = look_at_segment(apex, target, ctx.fov.half_angle, ctx.fov.range)
+    t_near, t_far = look_at_segment(apex, target, world.fov.half_angle, world.fov.range)
     if t_near > t_far:
         return None
     ts = np.linspace(t_near, t_far, options.n_steps)
     positions = target.center - ts[:, None] * v
-    positions = positions[ctx.reach().contains(positions)]
+    positions = positions[world.reach.contains(positions)]
     if len(positions) == 0:
         return None
     solutions, source = [], []
     for i, position in enumerate(positions):
-        ctx.counters.ik_calls += 1
-        sols = ik_flashlight(ctx.robot, position, v, rng, n_base_samples=options.n_base_samples,
+        if query.expired():
+            return None
+        query.counters.ik_calls += 1
+        sols = ik_flashlight(world.robot, position, v, query.rng, n_base_samples=options.n_base_samples,
                              n_roll=options.n_roll, variants="one")
         if len(sols):
             solutions.append(sols)
@@ -75,18 +78,20 @@ def vis_ik(ctx: PlanningContext, seed_q: np.ndarray, target: Sphere, alpha: floa
     if not solutions:
         return None
     candidates, source = np.concatenate(solutions), np.concatenate(source)
-    order = np.argsort(ctx.distance(candidates, seed_q[None, :]), kind="stable")[: options.max_candidates]
+    order = np.argsort(world.distance(candidates, seed_q[None, :]), kind="stable")[: options.max_candidates]
     candidates, source = candidates[order], source[order]
     # Every solution of one position places the same cone (apex there, axis v), so a position whose beam failed
     # the visibility test is not tested again through its other solutions.
     blind = np.zeros(len(positions), dtype=bool)
     for start in range(0, len(candidates), options.batch):
+        if start and query.expired():
+            return None
         chunk, chunk_source = candidates[start:start + options.batch], source[start:start + options.batch]
-        valid = ctx.valid_many(chunk)
+        valid = query.valid_many(chunk)
         for q, i in zip(chunk[valid], chunk_source[valid]):
             if blind[i]:
                 continue
-            if ctx.sees(q, target, alpha):
+            if query.sees(q):
                 return q
             blind[i] = True
     return None

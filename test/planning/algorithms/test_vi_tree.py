@@ -8,25 +8,25 @@ import numpy as np
 import pytest
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.vi_tree import (
+from vistamp_ros.planning.algorithms.vi_tree import (
     BallQuadrature,
-    CorruptCacheError,
-    SolidTester,
-    StaleCacheError,
     VITreeOptions,
-    box_ball_fractions,
     build_vi_tree,
     load_vi_tree,
     query,
     sample_goal_positions,
     save_vi_tree,
     vi_tree_key,
-    visibility_list,
 )
-from vistamp_ros.scene.model import MeshObstacle, Scene
+from vistamp_ros.planning.algorithms.vi_tree_reference import (box_ball_fractions, leaf_visibility, locate,
+                                                               query_alg3, query_python, visibility_list,
+                                                               visibility_lists_alg1)
+from vistamp_ros.planning.cache_io import CorruptCacheError, StaleCacheError
+from vistamp_ros.scene.solids import SolidTester
+from vistamp_ros.scene.model import Scene
 from vistamp_ros.visibility.raycast import Occluder
 
-from .conftest import wall_window_scene
+from ..conftest import wall_window_scene
 
 
 def _vol(boxes):
@@ -50,7 +50,7 @@ def test_leaves_partition_the_workspace(wall_tree, wall_scene):
     pts = np.random.default_rng(0).uniform(ws[0], ws[1], size=(3000, 3))
     inside = np.all((pts[:, None] >= leaves[None, :, 0]) & (pts[:, None] < leaves[None, :, 1]), axis=2)
     assert np.all(inside.sum(axis=1) == 1)
-    assert np.array_equal(wall_tree.leaf_nodes[np.argmax(inside, axis=1)], wall_tree.locate(pts))
+    assert np.array_equal(wall_tree.leaf_nodes[np.argmax(inside, axis=1)], locate(wall_tree, pts))
 
 
 def test_tree_structure_is_consistent(wall_tree):
@@ -83,12 +83,12 @@ def test_solid_leaves_lie_in_obstacles_and_see_nothing(wall_tree, wall_scene):
         lo, hi = wall_tree.boxes[v]
         assert tester.contains(rng.uniform(lo, hi, size=(50, 3))).mean() > 0.95
         assert len(visibility_list(wall_tree, v)) == 0
-    vis = wall_tree.leaf_visibility()
+    vis = leaf_visibility(wall_tree)
     assert not vis[wall_tree.node_leaf[solid]].any()
 
 
-def test_leaf_visibility_is_symmetric_and_matches_rays(wall_tree, wall_occluder):
-    vis = wall_tree.leaf_visibility()
+def test_leaf_visibility_is_symmetric_and_matches_rays(wall_tree, wall_occluder, wall_scene):
+    vis = leaf_visibility(wall_tree)
     assert np.array_equal(vis, vis.T)
     assert not np.any(np.diag(vis))
     assert vis.sum() > 0
@@ -104,51 +104,22 @@ def test_leaf_visibility_is_symmetric_and_matches_rays(wall_tree, wall_occluder)
     assert near.sum() > 0
     assert not np.any(wall_occluder.segments_clear(pts[a[near]], pts[b[near]]))
     # representative points are free and inside their leaves
-    tester = SolidTester(wall_tree.scene)
+    tester = SolidTester(wall_scene)
     assert not tester.contains(pts[live]).any()
     assert np.all((pts >= boxes[:, 0]) & (pts <= boxes[:, 1]))
 
 
 def test_a_window_is_seen_through_and_the_wall_is_not(wall_tree):
-    vis = wall_tree.leaf_visibility()
-    leaf = wall_tree.node_leaf[wall_tree.locate(np.array([[1.0, 2.0, 1.2], [3.0, 2.0, 1.2],
+    vis = leaf_visibility(wall_tree)
+    leaf = wall_tree.node_leaf[locate(wall_tree, np.array([[1.0, 2.0, 1.2], [3.0, 2.0, 1.2],
                                                            [1.0, 0.2, 0.3], [3.0, 0.2, 0.3]]))]
     assert vis[leaf[0], leaf[1]]  # straight through the window
     assert not vis[leaf[2], leaf[3]]  # through the wall
 
 
-def _alg1_reference(tree):
-    """Literal transcription of Algorithm 1's list propagation with python sets."""
-    lists = [set() for _ in range(tree.n_nodes)]
-    vis = tree.leaf_visibility()
-    leaves = tree.leaf_nodes
-    for a in range(tree.n_leaves):
-        for b in range(a + 1, tree.n_leaves):
-            if vis[a, b]:
-                lists[leaves[a]].add(int(leaves[b]))
-                lists[leaves[b]].add(int(leaves[a]))
-    order = []
-
-    def post(v):
-        if not tree.is_leaf[v]:
-            post(tree.children[v, 0])
-            post(tree.children[v, 1])
-        order.append(int(v))
-
-    post(0)
-    for v in order:
-        if tree.is_leaf[v]:
-            continue
-        seen = lists[tree.children[v, 0]] & lists[tree.children[v, 1]]
-        lists[v] = set(seen)
-        for u in seen:
-            lists[u].add(v)
-    return lists
-
-
 @pytest.fixture(scope="module")
 def alg1_lists(wall_tree):
-    return _alg1_reference(wall_tree)
+    return visibility_lists_alg1(wall_tree)
 
 
 def test_visibility_lists_equal_algorithm_1(wall_tree, alg1_lists):
@@ -254,75 +225,27 @@ def test_query_target_spanning_leaves(wall_tree):
     assert np.allclose([res[k] for k in expected], list(expected.values()), atol=1e-9)
     assert max(res.values()) <= 1.0 + 1e-9
     # a leaf that sees every touched leaf sees the whole ball
-    vis = t.leaf_visibility()
+    vis = leaf_visibility(t)
     full = np.flatnonzero(np.all(vis[:, touched], axis=1))
     for li in full:
         assert res[int(t.leaf_nodes[li])] == pytest.approx(1.0, abs=1e-9)
-
-
-def _alg3_reference(tree, lists, s):
-    """Literal recursive transcription of Algorithm 3 over the reference lists."""
-    res = {}
-
-    def inside_ball(box):
-        far = np.maximum(np.abs(box[0] - s.center), np.abs(box[1] - s.center))
-        return far @ far <= s.radius**2
-
-    def meets_ball(box):
-        d = np.maximum(np.maximum(box[0] - s.center, s.center - box[1]), 0.0)
-        return d @ d <= s.radius**2
-
-    def rec(v):
-        if inside_ball(tree.boxes[v]) or tree.is_leaf[v]:
-            frac = box_ball_fractions(tree.boxes[v][None], s)[0]
-            for u in lists[v]:
-                res[u] = res.get(u, 0.0) + frac
-            return
-        for c in tree.children[v]:
-            if meets_ball(tree.boxes[c]):
-                rec(c)
-
-    rec(0)
-    return {k: v for k, v in res.items() if v > 0}
 
 
 @pytest.mark.parametrize("center, radius", [([1.0, 2.0, 1.2], 0.45), ([3.0, 1.0, 1.0], 1.1), ([2.0, 2.0, 1.2], 0.3),
                                             ([0.2, 3.8, 2.3], 0.6)])
 def test_query_equals_literal_algorithm_3(wall_tree, alg1_lists, center, radius):
     s = Sphere(center, radius)
-    ref = _alg3_reference(wall_tree, alg1_lists, s)
+    ref = query_alg3(wall_tree, alg1_lists, s)
     res = query(wall_tree, s)
     assert res.keys() == ref.keys() and len(res) > 0
     assert np.allclose([res[k] for k in ref], list(ref.values()), atol=1e-12)
-
-
-def _python_query(tree, sphere):
-    """Algorithm 3 in plain Python over the module's own pieces: traversal, box_ball_fractions, visibility_list."""
-    c, r = sphere.center, sphere.radius
-    stack, base = [0], []
-    while stack:
-        v = stack.pop()
-        lo, hi = tree.boxes[v]
-        far = np.maximum(np.abs(lo - c), np.abs(hi - c))
-        if tree.is_leaf[v] or far @ far <= r * r:
-            base.append(v)
-            continue
-        for ch in tree.children[v]:
-            d = np.maximum(np.maximum(tree.boxes[ch, 0] - c, c - tree.boxes[ch, 1]), 0.0)
-            if d @ d <= r * r:
-                stack.append(int(ch))
-    acc = np.zeros(tree.n_nodes)
-    for v, frac in zip(base, box_ball_fractions(tree.boxes[base], sphere)):
-        if frac > 0.0 and not tree.is_solid[v]:
-            acc[visibility_list(tree, v)] += frac
-    return {int(i): float(acc[i]) for i in np.flatnonzero(acc > 0.0)}
 
 
 def test_compiled_query_equals_the_python_one(wall_tree):
     rng = np.random.default_rng(12)
     for _ in range(60):
         s = Sphere(rng.uniform([0, 0, 0], [4, 4, 2.5]), float(rng.uniform(0.05, 1.2)))
-        assert query(wall_tree, s) == _python_query(wall_tree, s)
+        assert query(wall_tree, s) == query_python(wall_tree, s)
 
 
 def test_large_target_uses_internal_nodes_inside_the_ball(wall_tree):
@@ -343,18 +266,20 @@ def test_query_outside_everything_is_empty(wall_tree):
 # ---------------------------------------------------------------------------------------------------- goals
 
 
-def test_sample_goal_positions(wall_tree, wall_occluder):
+def test_sample_goal_positions(wall_tree, wall_occluder, wall_scene):
     s = Sphere([1.0, 2.0, 1.2], 0.15)
     res = query(wall_tree, s)
     rng = np.random.default_rng(7)
-    pts = sample_goal_positions(wall_tree, s, 400, rng, fov_range=3.0, z_range=(0.3, 2.0), min_distance=0.6)
+    solids = SolidTester(wall_scene)
+    pts = sample_goal_positions(wall_tree, s, 400, rng, fov_range=3.0, solids=solids, z_range=(0.3, 2.0),
+                                min_distance=0.6)
     assert pts.shape == (400, 3)
     d = np.linalg.norm(pts - s.center, axis=1)
     assert np.all((d >= 0.6) & (d <= 3.0 - s.radius))
     assert np.all((pts[:, 2] >= 0.3) & (pts[:, 2] <= 2.0))
-    assert not SolidTester(wall_tree.scene).contains(pts).any()
+    assert not solids.contains(pts).any()
     # every point lies in a leaf that sees the target's leaves (query contains all leaves of any listed node)
-    assert all(int(v) in res for v in wall_tree.locate(pts))
+    assert all(int(v) in res for v in locate(wall_tree, pts))
     # and most of them actually see the target centre
     assert wall_occluder.segments_clear(pts, np.broadcast_to(s.center, pts.shape)).mean() > 0.8
     # the other side of the wall only through the window
@@ -363,13 +288,15 @@ def test_sample_goal_positions(wall_tree, wall_occluder):
     assert np.all(wall_occluder.segments_clear(behind, np.broadcast_to(s.center, behind.shape)).mean() > 0.6)
 
 
-def test_sample_goal_positions_edge_cases(wall_tree):
+def test_sample_goal_positions_edge_cases(wall_tree, wall_scene):
     rng = np.random.default_rng(0)
+    solids = SolidTester(wall_scene)
     s = Sphere([1.0, 2.0, 1.2], 0.15)
-    assert sample_goal_positions(wall_tree, s, 10, rng, fov_range=0.2).shape == (0, 3)  # range < radius
-    assert sample_goal_positions(wall_tree, Sphere([9, 9, 9], 0.1), 10, rng, fov_range=3.0).shape == (0, 3)
-    a = sample_goal_positions(wall_tree, s, 20, np.random.default_rng(3), 3.0)
-    b = sample_goal_positions(wall_tree, s, 20, np.random.default_rng(3), 3.0)
+    assert sample_goal_positions(wall_tree, s, 10, rng, fov_range=0.2, solids=solids).shape == (0, 3)  # range < radius
+    far = Sphere([9, 9, 9], 0.1)
+    assert sample_goal_positions(wall_tree, far, 10, rng, fov_range=3.0, solids=solids).shape == (0, 3)
+    a = sample_goal_positions(wall_tree, s, 20, np.random.default_rng(3), 3.0, solids=solids)
+    b = sample_goal_positions(wall_tree, s, 20, np.random.default_rng(3), 3.0, solids=solids)
     assert np.array_equal(a, b)
 
 
@@ -392,7 +319,7 @@ def test_empty_scene_is_one_split_then_leaves():
     tree = build_vi_tree(scene, Occluder(scene), VITreeOptions(n_samples=100))
     # the root has no outside region and must split; with nothing occluding, both halves are leaves (VI = 1)
     assert tree.n_nodes == 3 and tree.n_leaves == 2
-    assert tree.leaf_visibility().tolist() == [[False, True], [True, False]]
+    assert leaf_visibility(tree).tolist() == [[False, True], [True, False]]
 
 
 def test_options_validation():
@@ -404,24 +331,6 @@ def test_options_validation():
         VITreeOptions(min_side=0.0)
 
 
-def test_solid_tester_boxes_spheres_closed_and_open_meshes():
-    cube_v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float) + [5, 5, 0]
-    cube_f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-                       [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
-    closed = MeshObstacle("cube", cube_v, cube_f)
-    open_ = MeshObstacle("open", cube_v + [2, 0, 0], cube_f[:-2])
-    scene = Scene(name="s", workspace_lo=np.zeros(3), workspace_hi=np.full(3, 10.0),
-                  boxes=np.array([[[0, 0, 0], [1, 1, 1]]], float), spheres=np.array([[3, 3, 3, 0.5]]),
-                  meshes=(closed, open_))
-    tester = SolidTester(scene)
-    pts = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [3, 3, 3.4], [3, 3, 3.6], [5.5, 5.5, 0.5], [5.5, 5.5, 1.5],
-                    [5.2, 5.7, 0.9], [7.5, 5.5, 0.5]])
-    assert tester.contains(pts).tolist() == [True, False, True, False, True, False, True, False]
-    assert tester.box_in_single_obstacle(np.array([0.2, 0.2, 0.2]), np.array([0.8, 0.8, 0.8]))
-    assert tester.box_in_single_obstacle(np.array([2.9, 2.9, 2.9]), np.array([3.1, 3.1, 3.1]))
-    assert not tester.box_in_single_obstacle(np.array([0.2, 0.2, 0.2]), np.array([1.2, 0.8, 0.8]))
-
-
 # ---------------------------------------------------------------------------------------------------- cache
 
 
@@ -429,7 +338,7 @@ def test_save_load_round_trip(wall_tree, wall_scene, tmp_path):
     path = tmp_path / "sub" / "tree.npz"
     save_vi_tree(wall_tree, path)
     assert sorted(os.listdir(path.parent)) == ["tree.npz"]  # no temp files left behind
-    loaded = load_vi_tree(path, vi_tree_key(wall_scene, wall_tree.options), scene=wall_scene)
+    loaded = load_vi_tree(path, vi_tree_key(wall_scene, wall_tree.options))
     for name in ("boxes", "children", "is_leaf", "is_solid", "leaf_nodes", "leaf_points", "leaf_vis_packed"):
         assert np.array_equal(getattr(loaded, name), getattr(wall_tree, name), equal_nan=True)
     assert loaded.options == wall_tree.options and loaded.key == wall_tree.key
@@ -466,7 +375,7 @@ def test_stale_and_corrupt_caches_raise(wall_tree, tmp_path):
 def test_several_rays_per_leaf_pair_stay_symmetric(wall_scene, wall_occluder):
     opt = VITreeOptions(n_samples=120, min_side=0.6, pair_rays=3, seed=4)
     tree = build_vi_tree(wall_scene, wall_occluder, opt)
-    vis = tree.leaf_visibility()
+    vis = leaf_visibility(tree)
     assert np.array_equal(vis, vis.T) and vis.any() and not vis.all()
     single = build_vi_tree(wall_scene, wall_occluder, VITreeOptions(n_samples=120, min_side=0.6, seed=4))
     assert np.array_equal(single.boxes, tree.boxes)  # the extra rays do not change the partition

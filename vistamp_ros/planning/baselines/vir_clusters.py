@@ -30,6 +30,7 @@ class VIROptions:
     vote_k: int = 7  # k nearest samples of the target vote for its clusters
     max_cluster_size: int = 400
     link_range: float = 3.5  # cluster pairs farther apart than the 3 m beam (+ margin) are not linked
+    seed: int = 0  # the clustering's generator: one scene, one seed, one set of clusters
 
 
 @dataclass

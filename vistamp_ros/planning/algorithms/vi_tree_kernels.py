@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from vistamp_ros.scene.solids import in_boxes_or_balls, in_single_obstacle, parity_inside
 from vistamp_ros.visibility.kernels import clear_matrix_serial
 
-PARITY_DIR = np.array([3.0, 2.0, 1.0]) / np.sqrt(14.0)  # a direction not parallel to axis-aligned faces/edges
 SHADOW_S_MARGIN = 1e-6  # crossing parameter kept away from the segment ends (the occluder's end margins)
 SHADOW_XY_MARGIN = 1e-9  # crossing region kept strictly inside the blocking box (rounding of the occluder)
 SAMPLE_ROUNDS = 8  # rejection rounds for the out-samples (2 x needed candidates per round)
@@ -47,61 +47,6 @@ def meets_span(x, alo, ahi, lo, hi):
         if hi[a] < min(x[a], alo[a]) or lo[a] > max(x[a], ahi[a]):
             return False
     return True
-
-
-@njit(cache=True)
-def in_boxes_or_balls(pts, blo, bhi, sph):
-    """(N,) bool: the point lies in (or on) one of the closed boxes [blo, bhi] or balls (x, y, z, r)."""
-    out = np.zeros(pts.shape[0], dtype=np.bool_)
-    for i in range(pts.shape[0]):
-        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
-        for b in range(blo.shape[0]):
-            if blo[b, 0] <= x <= bhi[b, 0] and blo[b, 1] <= y <= bhi[b, 1] and blo[b, 2] <= z <= bhi[b, 2]:
-                out[i] = True
-                break
-        if out[i]:
-            continue
-        for b in range(sph.shape[0]):
-            dx, dy, dz = x - sph[b, 0], y - sph[b, 1], z - sph[b, 2]
-            if dx * dx + dy * dy + dz * dz <= sph[b, 3] * sph[b, 3]:
-                out[i] = True
-                break
-    return out
-
-
-@njit(cache=True)
-def parity_inside(pts, v0, e1, e2, mesh_lo, mesh_hi, mesh_start, out):
-    """Set out[i] for points inside a closed mesh: an odd number of crossings of the ray p + t d, t > 0, with the
-    mesh's triangles (Moller-Trumbore). Mesh k owns triangles [mesh_start[k], mesh_start[k + 1]); points outside
-    its bounds are skipped. Triangles with |det| <= 1e-14 (parallel to d) never count."""
-    dx, dy, dz = PARITY_DIR[0], PARITY_DIR[1], PARITY_DIR[2]
-    for i in range(pts.shape[0]):
-        if out[i]:
-            continue
-        px, py, pz = pts[i, 0], pts[i, 1], pts[i, 2]
-        for k in range(mesh_lo.shape[0]):
-            if not (mesh_lo[k, 0] <= px <= mesh_hi[k, 0] and mesh_lo[k, 1] <= py <= mesh_hi[k, 1]
-                    and mesh_lo[k, 2] <= pz <= mesh_hi[k, 2]):
-                continue
-            hits = 0
-            for f in range(mesh_start[k], mesh_start[k + 1]):
-                ax, ay, az = e1[f, 0], e1[f, 1], e1[f, 2]
-                bx, by, bz = e2[f, 0], e2[f, 1], e2[f, 2]
-                qx, qy, qz = dy * bz - dz * by, dz * bx - dx * bz, dx * by - dy * bx  # pvec = d x e2
-                det = ax * qx + ay * qy + az * qz
-                if abs(det) <= 1e-14:
-                    continue
-                inv = 1.0 / det
-                tx, ty, tz = px - v0[f, 0], py - v0[f, 1], pz - v0[f, 2]
-                u = (tx * qx + ty * qy + tz * qz) * inv
-                cx, cy, cz = ty * az - tz * ay, tz * ax - tx * az, tx * ay - ty * ax  # qvec = tvec x e1
-                v = (dx * cx + dy * cy + dz * cz) * inv
-                t = (cx * bx + cy * by + cz * bz) * inv
-                if u >= 0.0 and v >= 0.0 and u + v <= 1.0 and t > 0.0:
-                    hits += 1
-            if hits % 2 == 1:
-                out[i] = True
-                break
 
 
 @njit(cache=True)
@@ -210,23 +155,6 @@ def _rows_meeting(lo, hi, qlo, qhi):
             keep[n] = b
             n += 1
     return keep[:n]
-
-
-@njit(cache=True)
-def in_single_obstacle(lo, hi, blo, bhi, sph):
-    """The closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
-    for b in range(blo.shape[0]):
-        if (blo[b, 0] <= lo[0] and blo[b, 1] <= lo[1] and blo[b, 2] <= lo[2]
-                and bhi[b, 0] >= hi[0] and bhi[b, 1] >= hi[1] and bhi[b, 2] >= hi[2]):
-            return True
-    for b in range(sph.shape[0]):
-        far = 0.0
-        for a in range(3):
-            d = max(abs(lo[a] - sph[b, a]), abs(hi[a] - sph[b, a]))
-            far += d * d
-        if far <= sph[b, 3] * sph[b, 3]:
-            return True
-    return False
 
 
 @njit(cache=True)

@@ -6,8 +6,9 @@ import numba
 import numpy as np
 import pytest
 
-from vistamp_ros.planning import vi_tree as V
-from vistamp_ros.planning.vi_tree import VITreeOptions, build_vi_tree
+from vistamp_ros.planning.algorithms import vi_tree as V
+from vistamp_ros.scene.solids import SolidTester
+from vistamp_ros.planning.algorithms.vi_tree import VITreeOptions, build_vi_tree
 
 MASK = (1 << 64) - 1
 
@@ -26,7 +27,7 @@ def _stream(seed: int):
 
 def _reference(lo, hi, seed, scene, occluder, opt: VITreeOptions):
     """Alg. 2's decision for one (non-small) box, written out: draw, drop points in obstacles, cast every ray."""
-    solid = V.SolidTester(scene)
+    solid = SolidTester(scene)
     u = _stream(seed)
     if solid.box_in_single_obstacle(lo, hi):
         return True, True, np.nan, 0.5 * (lo + hi)

@@ -46,138 +46,24 @@ property "list(v) == list(left) & list(right)" holds for every internal ``v`` an
 set-based transcription of Alg. 1.
 
 Query (Alg. 3). Fractions are ``vol(box & ball) / vol(ball)`` - normalised, never raw m^3 - computed by quadrature
-over a fixed grid of vertical columns of the ball, exact along z: see ``box_ball_fractions``.
+over a fixed grid of vertical columns of the ball, exact along z: see ``BallQuadrature``.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning import vi_tree_kernels as VK
+from vistamp_ros.planning.algorithms import vi_tree_kernels as VK
+from vistamp_ros.planning.cache_io import CorruptCacheError, cache_key, load_npz_checked, save_npz_atomic
 from vistamp_ros.scene.model import Scene
+from vistamp_ros.scene.solids import SolidTester
 
-FORMAT_VERSION = 1
 VI_TREE_FORMAT = 2  # 2: per-node splitmix64 sample streams (the same options give another tree than format 1)
-
-
-# --------------------------------------------------------------------------------------------------------------
-# Cache errors and atomic npz I/O (shared with roadmap.py)
-# --------------------------------------------------------------------------------------------------------------
-
-
-class CacheError(Exception):
-    """Base class: a cached VI-tree / roadmap could not be used."""
-
-
-class StaleCacheError(CacheError):
-    """The file is intact but was built for another scene or other options (key mismatch)."""
-
-
-class CorruptCacheError(CacheError):
-    """The file is missing, truncated, not an npz of ours, or internally inconsistent."""
-
-
-def cache_key(*parts) -> str:
-    """A stable hex key from strings / JSON-able parts (sha256, first 24 hex digits)."""
-    text = json.dumps([p if isinstance(p, str) else json.dumps(p, sort_keys=True, default=str) for p in parts])
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
-
-
-def save_npz_atomic(path, arrays: dict) -> None:
-    """Write ``arrays`` to ``path`` (npz, compressed) through a temp file in the same directory + ``os.replace``."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def load_npz_checked(path, expected_key: str, kind: str, version: int = FORMAT_VERSION) -> dict:
-    """Load every array of an npz written by ``save_npz_atomic``; check ``kind``, format ``version`` and key.
-
-    Raises ``CorruptCacheError`` for unreadable / truncated / foreign files and ``StaleCacheError`` for a key
-    mismatch. Reading every member forces zipfile's CRC check, so flipped bytes are detected too.
-    """
-    path = os.fspath(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {name: data[name] for name in data.files}
-    except Exception as exc:  # zipfile.BadZipFile, EOFError, OSError, ValueError, zlib.error, ...
-        raise CorruptCacheError(f"{path}: unreadable {kind} cache ({type(exc).__name__}: {exc})") from exc
-    for name in ("kind", "format_version", "key"):
-        if name not in arrays:
-            raise CorruptCacheError(f"{path}: not a {kind} cache (missing '{name}')")
-    if str(arrays["kind"]) != kind:
-        raise CorruptCacheError(f"{path}: holds a '{arrays['kind']}', expected a '{kind}'")
-    if int(arrays["format_version"]) != version:
-        raise StaleCacheError(f"{path}: format version {int(arrays['format_version'])}, expected {version}")
-    if str(arrays["key"]) != expected_key:
-        raise StaleCacheError(f"{path}: key {arrays['key']} does not match {expected_key} (scene/options changed)")
-    return arrays
-
-
-# --------------------------------------------------------------------------------------------------------------
-# Points inside obstacles
-# --------------------------------------------------------------------------------------------------------------
-
-class SolidTester:
-    """Point-in-obstacle tests for a scene: closed boxes and balls exactly; triangle meshes by ray parity.
-
-    Parity is only meaningful for watertight meshes (every edge shared by exactly two faces); open meshes (e.g. a
-    container modelled as a surface) have no interior and are ignored here - they still occlude rays.
-    """
-
-    def __init__(self, scene: Scene):
-        self.boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
-        self.boxes_lo = np.ascontiguousarray(self.boxes[:, 0])
-        self.boxes_hi = np.ascontiguousarray(self.boxes[:, 1])
-        self.spheres = np.ascontiguousarray(np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4))
-        bounds, tris = [], []  # of the closed meshes
-        for mesh in scene.meshes:
-            faces = np.asarray(mesh.faces, dtype=np.int64)
-            if len(faces) == 0:
-                continue
-            edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-            _, counts = np.unique(edges, axis=0, return_counts=True)
-            if np.all(counts == 2):
-                bounds.append(np.asarray(mesh.bounds, dtype=np.float64))
-                tris.append(np.asarray(mesh.triangles, dtype=np.float64).reshape(-1, 3, 3))
-        tri = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
-        bnd = np.asarray(bounds, dtype=np.float64).reshape(-1, 2, 3)
-        c = np.ascontiguousarray
-        #: the closed meshes as the kernels take them: (v0, e1, e2, bounds lo, bounds hi, triangle offsets)
-        self.mesh_arrays = (c(tri[:, 0]), c(tri[:, 1] - tri[:, 0]), c(tri[:, 2] - tri[:, 0]), c(bnd[:, 0]),
-                            c(bnd[:, 1]), np.cumsum([0] + [len(t) for t in tris]).astype(np.int64))
-
-    def contains(self, points: np.ndarray) -> np.ndarray:
-        """(N,) bool: the point lies in (or on the boundary of) some box / ball, or inside a closed mesh."""
-        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        inside = VK.in_boxes_or_balls(pts, self.boxes_lo, self.boxes_hi, self.spheres)
-        VK.parity_inside(pts, *self.mesh_arrays, inside)
-        return inside
-
-    def box_in_single_obstacle(self, lo: np.ndarray, hi: np.ndarray) -> bool:
-        """True if the closed box [lo, hi] lies inside one obstacle box or ball (exact; meshes not considered)."""
-        return bool(VK.in_single_obstacle(np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
-                                          self.boxes_lo, self.boxes_hi, self.spheres))
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -211,17 +97,6 @@ class BallQuadrature:
         return uv, np.sqrt(1.0 - np.einsum("ij,ij->i", uv, uv))
 
 
-def box_ball_fractions(boxes: np.ndarray, sphere: Sphere, n_grid: int = 128) -> np.ndarray:
-    """vol(box_i & ball) / vol(ball) for boxes (k,2,3), by the column quadrature of ``BallQuadrature``
-    (compiled: ``vi_tree_kernels.box_ball_fractions_grid``)."""
-    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
-    out = np.empty(len(boxes))
-    VK.box_ball_fractions_grid(np.ascontiguousarray(boxes[:, 0]), np.ascontiguousarray(boxes[:, 1]),
-                               np.ascontiguousarray(sphere.center, dtype=np.float64), float(sphere.radius),
-                               int(n_grid), out)
-    return out
-
-
 def _obstacle_aabbs(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """(lo (B,3), hi (B,3)): boxes, ball AABBs and whole-mesh AABBs (each contains its obstacle)."""
     boxes = np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)
@@ -241,10 +116,13 @@ def _obstacle_aabbs(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 class VITreeOptions:
     """Parameters of the VI-tree. Defaults follow the paper / the authors' implementation.
 
-    * ``n_samples = 1200`` per node (reference), split into ``inside_fraction * n_samples`` in-samples and the rest
-      outside-within-beam-range samples. (The paper's Alg. 2 draws n_samples of each; the in-set only gates "seen
-      by all" and the out-set sets the resolution of the ratio, so 300 x 900 rays per node instead of 1200 x 1200.)
-    * ``tau = 0.7``, ``min_side = 0.1`` m: the paper's leaf criteria (score > tau, or longest side < min_side).
+    * ``n_samples = 600`` per node (the reference drew ~1200 on a GPU; 600 gives the same leaf count within ~4 %,
+      measured), split into ``inside_fraction * n_samples`` in-samples and the rest outside-within-beam-range
+      samples. (The paper's Alg. 2 draws n_samples of each; the in-set only gates "seen by all" and the out-set
+      sets the resolution of the ratio, so 150 x 450 rays per node instead of 600 x 600.)
+    * ``tau = 0.7``: the paper's leaf criterion (score > tau). ``min_side = 0.2`` m, where the paper and the
+      authors' code use 0.1 m (double room: ~28k leaves and 19x the leaf pairs, ~530 s to build; 0.2 m gives
+      ~6.4k leaves in ~5 s). A declared deviation.
     * ``beam_range = 3.0`` m: the flashlight range h (Sec. V); out-samples lie within it of the node's box.
     * ``pair_rays = 1``: rays per leaf pair (1 = the paper's centre-to-centre ray; k > 1 adds k - 1 rays between
       random points of the two boxes and takes the majority). ``prune_pairs_beyond_range``: see the module docstring.
@@ -261,10 +139,10 @@ class VITreeOptions:
     ~530 s.)
     """
 
-    n_samples: int = 600  # reference: ~1200 on a GPU; 600 gives the same leaf count within ~4 % (measured)
+    n_samples: int = 600
     inside_fraction: float = 0.25
     tau: float = 0.7
-    min_side: float = 0.2  # paper: 0.1 m (~28k leaves, 19x the pairs); 0.2 m: double_room ~6.4k leaves, ~5 s
+    min_side: float = 0.2
     beam_range: float = 3.0
     pair_rays: int = 1
     prune_pairs_beyond_range: bool = True
@@ -330,17 +208,6 @@ class VITree:
     key: str
     options: VITreeOptions
     stats: dict = field(default_factory=dict)
-    scene: Scene | None = None  # attached after build (not saved); used to reject goal samples inside obstacles
-    _solid: tuple | None = field(default=None, init=False, repr=False, compare=False)
-
-    def solid_tester(self, scene: Scene | None = None) -> SolidTester:
-        """A (cached) ``SolidTester`` for ``scene`` (default: the attached scene)."""
-        scene = scene if scene is not None else self.scene
-        if scene is None:
-            raise ValueError("no scene: pass scene= or attach tree.scene to reject points inside obstacles")
-        if self._solid is None or self._solid[0] is not scene:
-            self._solid = (scene, SolidTester(scene))
-        return self._solid[1]
 
     @property
     def n_nodes(self) -> int:
@@ -350,24 +217,6 @@ class VITree:
     def n_leaves(self) -> int:
         return len(self.leaf_nodes)
 
-    def leaf_visibility(self) -> np.ndarray:
-        """The (m, m) bool leaf-to-leaf visibility matrix (symmetric, False on the diagonal)."""
-        return np.unpackbits(self.leaf_vis_packed, axis=1, count=self.n_leaves).astype(bool)
-
-    def locate(self, points: np.ndarray) -> np.ndarray:
-        """Leaf node id containing each point (half-open cells; points outside the root are clamped into it)."""
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        node = np.zeros(len(pts), dtype=np.int64)
-        active = ~self.is_leaf[node]
-        while np.any(active):
-            idx = np.flatnonzero(active)
-            v = node[idx]
-            ax = self.split_axis[v]
-            mid = self.boxes[self.children[v, 1], 0, ax]
-            go_right = pts[idx, ax] >= mid
-            node[idx] = self.children[v, go_right.astype(np.int64)]
-            active[idx] = ~self.is_leaf[node[idx]]
-        return node
 
 
 def build_vi_tree(scene: Scene, occluder, options: VITreeOptions | None = None,
@@ -387,7 +236,6 @@ def build_vi_tree(scene: Scene, occluder, options: VITreeOptions | None = None,
     t2 = time.perf_counter()
     tree = builder.finish(leaf_vis_packed, vi_tree_key(scene, options))
     tree.stats.update(time_structure=t1 - t0, time_leaf_visibility=t2 - t1, time_total=t2 - t0)
-    tree.scene = scene
     return tree
 
 
@@ -575,21 +423,9 @@ def _leaf_ranges(children: np.ndarray, node_leaf: np.ndarray) -> tuple[np.ndarra
 # --------------------------------------------------------------------------------------------------------------
 
 
-def visibility_list(tree: VITree, v: int) -> np.ndarray:
-    """Sorted node ids of node v's visibility list, exactly as Algorithm 1 leaves it (see the module docstring).
-
-    A = leaves seen by every leaf under v (AND of their rows); node b is listed iff all of b's leaves are in A.
-    """
-    rows = tree.leaf_vis_packed[tree.leaf_lo[v] : tree.leaf_hi[v]]
-    seen = np.unpackbits(np.bitwise_and.reduce(rows, axis=0), count=tree.n_leaves).astype(np.int64)
-    csum = np.concatenate([[0], np.cumsum(seen)])
-    covered = (csum[tree.leaf_hi] - csum[tree.leaf_lo]) == (tree.leaf_hi - tree.leaf_lo)
-    return np.flatnonzero(covered)
-
-
 def query_arrays(tree: VITree, sphere: Sphere, n_grid: int = 128) -> tuple[np.ndarray, np.ndarray]:
     """Algorithm 3 as arrays: (node ids (k,) ascending, fractions (k,) > 0). See ``query``; compiled in
-    ``vi_tree_kernels.query_nodes`` (the traversal below, ``box_ball_fractions`` and ``visibility_list``)."""
+    ``vi_tree_kernels.query_nodes``; ``vi_tree_reference`` holds the plain transcriptions it is tested against)."""
     acc = VK.query_nodes(tree.boxes, tree.children, tree.is_leaf, tree.is_solid, tree.leaf_lo, tree.leaf_hi,
                          tree.leaf_vis_packed, np.ascontiguousarray(sphere.center, dtype=np.float64),
                          float(sphere.radius), int(n_grid))
@@ -609,7 +445,7 @@ def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
 
 
 def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.Generator, fov_range: float,
-                          *, scene: Scene | None = None, z_range: tuple[float, float] | None = None,
+                          *, solids: SolidTester, z_range: tuple[float, float] | None = None,
                           min_distance: float | None = None, result: dict[int, float] | None = None,
                           max_rounds: int = 20) -> np.ndarray:
     """Up to ``n`` candidate beam apex positions (k,3), k <= n, from the regions that see the target.
@@ -617,11 +453,10 @@ def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.G
     A node is drawn with probability proportional to its query fraction, then a point uniformly in its box; the point
     is kept if ``min_distance <= |p - c| <= fov_range - r`` (so the whole ball is within range; ``min_distance``
     defaults to r - pass r / sin(theta) to require that the cone can contain the ball), if its z lies in ``z_range``
-    (e.g. the robot's reachable band) and if it is not inside an obstacle (``scene`` or ``tree.scene``).
+    (e.g. the robot's reachable band) and if it is not inside an obstacle (``solids``, the scene's tester).
     Returns fewer than n points when rejection keeps failing for ``max_rounds`` rounds, (0,3) if nothing sees the
     target.
     """
-    solid = tree.solid_tester(scene)
     res = result if result is not None else query(tree, sphere)
     if not res or n <= 0:
         return np.zeros((0, 3))
@@ -644,7 +479,7 @@ def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.G
         if z_range is not None:
             keep &= (pts[:, 2] >= z_range[0]) & (pts[:, 2] <= z_range[1])
         pts = pts[keep]
-        pts = pts[~solid.contains(pts)]
+        pts = pts[~solids.contains(pts)]
         out.append(pts[: n - total])
         total += len(out[-1])
         if total >= n:
@@ -669,16 +504,16 @@ def save_vi_tree(tree: VITree, path) -> None:
     save_npz_atomic(path, arrays)
 
 
-def load_vi_tree(path, expected_key: str, scene: Scene | None = None) -> VITree:
+def load_vi_tree(path, expected_key: str) -> VITree:
     """Load a tree saved by ``save_vi_tree``; ``StaleCacheError`` on key mismatch, ``CorruptCacheError`` otherwise.
 
-    ``expected_key`` is ``vi_tree_key(scene, options)``; ``scene`` (optional) is attached for goal sampling.
+    ``expected_key`` is ``vi_tree_key(scene, options)``.
     """
     a = load_npz_checked(path, expected_key, "vi_tree", VI_TREE_FORMAT)
     try:
         options = VITreeOptions(**json.loads(str(a["options"])))
         tree = VITree(**{name: a[name] for name in _ARRAYS}, key=str(a["key"]), options=options,
-                      stats=json.loads(str(a["stats"])), scene=scene)
+                      stats=json.loads(str(a["stats"])))
     except (KeyError, TypeError, ValueError) as exc:
         raise CorruptCacheError(f"{path}: malformed vi_tree cache ({exc})") from exc
     _check_consistent(tree, path)

@@ -1,0 +1,121 @@
+"""The roadmap search's extensions (roadmap_steps.py): retraction to the stow slice, the reachable-base mask, the
+direct start-to-goal connection; on the real UR5 cell_world and double room."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vistamp_ros.planning.retract import first_free_chain
+from vistamp_ros.planning.roadmap import Roadmap
+from vistamp_ros.planning.roadmap_connect import ConnectOptions, add_states
+from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, connect_retracted,
+                                                connect_start_to_goal, join_stow_slice, reachable_bases)
+
+from .conftest import make_query, valid_states
+from .test_retract import random_valid
+
+
+def test_connect_retracted_links_a_node_to_the_stow_slice(mobile_world):
+    rng = np.random.default_rng(5)
+    rm = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    query = make_query(mobile_world)
+    q = next(x for x in random_valid(mobile_world, rng, 20) if first_free_chain(query, x) is not None)
+    i = int(rm.add_nodes(q[None])[0])
+    connect_retracted(query, rm, [i], Retraction(), ConnectOptions())  # adds the twin (straight edge or chain)
+    twin_id = int(np.flatnonzero(np.all(rm.nodes == mobile_world.retracted(q), axis=1))[0])
+    assert rm.connected(i, twin_id)
+    n = rm.n_nodes
+    assert connect_retracted(query, rm, [i], Retraction(), ConnectOptions()) == 0 and rm.n_nodes == n  # joined
+
+
+def test_join_stow_slice_retracts_the_start_component_until_it_holds_a_slice_node(mobile_world):
+    rng = np.random.default_rng(6)
+    query = make_query(mobile_world)
+    states = [x for x in random_valid(mobile_world, rng, 30) if first_free_chain(query, x) is not None][:4]
+    rm = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    ids = rm.add_nodes(np.asarray(states))
+    for i in ids[1:]:
+        rm.add_edge(int(ids[0]), int(i))
+    tried = {int(ids[0])}
+    join_stow_slice(query, rm, int(ids[0]), tried, Retraction(per_iteration=2), ConnectOptions())
+    d = rm.distance(rm.nodes[ids[1:]], rm.nodes[ids[0]])
+    assert tried == {int(ids[0]), *(int(i) for i in ids[1:][np.argsort(d)[:2]])}  # the two nearest others
+    in_slice = np.all(rm.nodes[:, 3:] == mobile_world.robot.stow_arm, axis=1)
+    labels = rm.component_labels()
+    assert np.any(in_slice & (labels == labels[ids[0]]))
+    n = rm.n_nodes
+    join_stow_slice(query, rm, int(ids[0]), tried, Retraction(per_iteration=2), ConnectOptions())
+    assert rm.n_nodes == n  # the component holds a slice node now: nothing more to do
+
+
+def test_reachable_bases_mask_follows_the_start_component(mobile_world, cell_world):
+    rm = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    arm = mobile_world.robot.stow_arm
+    a = rm.add_nodes(np.array([[3.6, 0.0, 0.0, *arm], [3.6, 1.0, 0.0, *arm], [-3.6, 0.0, 0.0, *arm]]))
+    rm.add_edge(int(a[0]), int(a[1]))
+    ok = reachable_bases(make_query(mobile_world), rm, int(a[0]), ReachableBases(0.25))
+    bases = np.array([[3.62, 0.05, 1.0], [3.9, 1.2, 0.0], [-3.6, 0.0, 0.0], [0.0, 0.0, 0.0], [3.6, 2.0, 0.0]])
+    np.testing.assert_array_equal(ok(bases), [True, True, False, False, False])
+    assert reachable_bases(make_query(cell_world), Roadmap(6), 0, ReachableBases()) is None
+
+
+def _blocked_pairs(world, rng, n):
+    """Valid (start, goal) pairs a joint-space step of ~1 rad apart whose straight edge collides: only a detour
+    joins them (as a start and its VisIK goal, which is near it in C-space)."""
+    query = make_query(world)
+    pairs = []
+    while len(pairs) < n:
+        a = valid_states(world, rng, 1)[0]
+        b = np.clip(a + rng.normal(0.0, 0.6, a.shape), world.lower, world.upper)
+        if query.valid(b) and not query.edge_valid(a, b):
+            pairs.append((a, b))
+    return pairs
+
+
+def test_direct_connection_joins_start_and_goal_through_checked_states(cell_world):
+    rng = np.random.default_rng(11)
+    joined = 0
+    for a, b in _blocked_pairs(cell_world, rng, 8):
+        query = make_query(cell_world, start=a, seed=1)
+        roadmap = Roadmap(cell_world.robot.dof, cell_world.robot.joint_weights)
+        s, g = (int(i) for i in add_states(query, roadmap, np.stack([a, b])))
+        tried: set[int] = set()
+        ok = connect_start_to_goal(query, roadmap, s, [g], tried, DirectConnect())
+        assert tried == {g}
+        assert ok == roadmap.connected(s, g)
+        if not ok:
+            assert roadmap.n_edges == 0
+            continue
+        joined += 1
+        path, _ = roadmap.shortest_path(s, np.array([g]))
+        states = roadmap.nodes[path]
+        np.testing.assert_array_equal(states[0], a)
+        np.testing.assert_array_equal(states[-1], b)
+        assert len(states) > 2  # the straight edge collides, so the connection detours
+        assert all(query.valid(q) for q in states)
+        assert all(query.edge_valid(p, q) for p, q in zip(states[:-1], states[1:]))
+        # a goal already tried (or joined) is not tried again
+        n = roadmap.n_nodes
+        assert not connect_start_to_goal(query, roadmap, s, [g], tried, DirectConnect())
+        assert roadmap.n_nodes == n
+    assert joined >= 3
+
+
+def test_direct_connection_respects_its_budget_and_the_base(cell_world, mobile_world):
+    rng = np.random.default_rng(12)
+    a, b = _blocked_pairs(cell_world, rng, 1)[0]
+    query = make_query(cell_world, start=a)
+    roadmap = Roadmap(cell_world.robot.dof, cell_world.robot.joint_weights)
+    s, g = (int(i) for i in add_states(query, roadmap, np.stack([a, b])))
+    off = DirectConnect(rrt_nodes=0)
+    assert not connect_start_to_goal(query, roadmap, s, [g], set(), off) and roadmap.n_nodes == 2
+    assert not connect_start_to_goal(query, roadmap, s, [g], {99}, DirectConnect(goals=1)) and roadmap.n_nodes == 2
+    # a mobile_world robot's goal on another base is no candidate (the RRT moves only the arm)
+    q_s = np.array([3.6, 0.0, 0.0, *mobile_world.robot.stow_arm])
+    q_g = q_s.copy()
+    q_g[0] += 0.5
+    mq = make_query(mobile_world, start=q_s)
+    roadmap = Roadmap(mobile_world.robot.dof, mobile_world.robot.joint_weights)
+    s, g = (int(i) for i in add_states(mq, roadmap, np.stack([q_s, q_g])))
+    tried: set[int] = set()
+    assert not connect_start_to_goal(mq, roadmap, s, [g], tried, DirectConnect()) and not tried

@@ -1,0 +1,1 @@
+"""The paper's baselines (Sec. V-A): PRM, RRT and VIR."""

@@ -1,0 +1,58 @@
+"""The planners, in one place: name -> search function, options, whether it keeps a roadmap, what it prebuilds.
+
+The session, the request parser (through the node), the benchmark and the docs read this table; nothing else
+lists planner names. ``search(query, structures, options)`` runs one search: ``structures`` is the session (its
+``roadmap(name)``, ``vi_tree()`` and ``vir_clusters()``), ``options`` the planner's field of ``SessionOptions``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from vistamp_ros.planning.algorithms.fov_prm import plan_fov_prm
+from vistamp_ros.planning.algorithms.fov_rrt import plan_fov_rrt
+from vistamp_ros.planning.baselines.prm import plan_prm
+from vistamp_ros.planning.baselines.rrt import plan_rrt
+from vistamp_ros.planning.baselines.vir import plan_vir
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    name: str
+    search: Callable  # (query, structures, options) -> SearchOutcome
+    options_field: str  # the SessionOptions attribute holding this planner's options
+    roadmap: bool  # keeps an aggregated roadmap across queries (saved with the caches)
+    prebuild: tuple[str, ...]  # structures built before the first query: "vi_tree", "vir_clusters"
+    family: str  # "paper" (the paper's algorithms) or "baseline"
+    summary: str
+
+
+PLANNERS: dict[str, PlannerSpec] = {spec.name: spec for spec in (
+    PlannerSpec("fov_prm", lambda q, s, o: plan_fov_prm(q, s.roadmap("fov_prm"), s.vi_tree(), o), "fov_prm",
+                True, ("vi_tree",), "paper", "FOV-PRM (Alg. 4): aggregated roadmap, goals from the VI-tree"),
+    PlannerSpec("fov_rrt", lambda q, s, o: plan_fov_rrt(q, o), "fov_rrt", False, (), "paper",
+                "FOV-RRT (Alg. 5): RRT with the line-of-sight oracle and VisIK"),
+    PlannerSpec("prm", lambda q, s, o: plan_prm(q, s.roadmap("prm"), o), "prm", True, (), "baseline",
+                "PRM: aggregated roadmap, the FOV of every new node checked"),
+    PlannerSpec("rrt", lambda q, s, o: plan_rrt(q, o), "rrt", False, (), "baseline",
+                "RRT: the FOV of every new node checked"),
+    PlannerSpec("vir", lambda q, s, o: plan_vir(q, s.roadmap("vir"), s.vir_clusters(), o), "vir", True,
+                ("vir_clusters",), "baseline", "VIR: aggregated roadmap, goals from visibility clusters"),
+)}
+
+DEFAULT_PLANNER = "fov_prm"
+
+
+def planner_names() -> tuple[str, ...]:
+    return tuple(PLANNERS)
+
+
+def roadmap_planners() -> tuple[str, ...]:
+    return tuple(name for name, spec in PLANNERS.items() if spec.roadmap)
+
+
+def is_roadmap_planner(name: str) -> bool:
+    """True for a registered planner that keeps a roadmap (``name@...`` variants of the benchmark included)."""
+    spec = PLANNERS.get(name.split("@")[0])
+    return bool(spec and spec.roadmap)
