@@ -250,3 +250,71 @@ def test_a_build_that_eats_the_limit_says_so_and_is_kept():
     assert first.stats["time_build"] > 0.001
     second = session.plan(start, target, "fov_prm", 0.75, 30.0, seed=0)
     assert second.status == Status.SUCCESS and second.stats["time_build"] < 0.01  # the tree was kept
+
+
+def _box_across(session: PlanningSession, path: np.ndarray, size: float = 0.08):
+    """A cube around a wrist link where the path passes, touching neither its start nor its end (None if none)."""
+    from vistamp_ros.robot.kinematics import link_poses
+    from vistamp_ros.scene.objects import CollisionObject, Shape
+
+    for seg in np.argsort(-np.linalg.norm(np.diff(path, axis=0), axis=1)):
+        for t in (0.5, 0.35, 0.65):
+            q = path[seg] + t * (path[seg + 1] - path[seg])
+            for link in (-2, -3, 4):  # wrist 3, wrist 2, wrist 1
+                pose = np.eye(4)
+                pose[:3, 3] = link_poses(session.robot, q)[link, :3, 3]
+                obj = {"crate": CollisionObject("crate", (Shape("box", (size,) * 3, pose),))}
+                probe = PlanningSession(session.robot, session.scene, session.fov, options=session.options)
+                probe.set_objects(obj)
+                exact = probe.world.exact
+                if exact.state_valid(path[0]) and exact.state_valid(path[-1]) and not exact.state_valid(q):
+                    return obj
+    return None
+
+
+def test_a_runtime_obstacle_is_avoided_and_the_roadmap_repaired_not_rebuilt(tmp_path):
+    scene = load_scene("ur5_cell")
+    session = PlanningSession(load_robot("ur5_fixed"), scene, cache_dir=tmp_path,
+                              options=SessionOptions(vi_tree=FAST_TREE))
+    start = scene.start_states["home"].q
+    for region in scene.target_regions.values():  # a target whose path a box can cut without touching its ends
+        centre = 0.5 * (region.lo + region.hi)
+        centre[2] = region.lo[2] + 0.05
+        target = Sphere(centre, 0.05)
+        first = session.plan(start, target, "fov_prm", 0.75, 30.0, seed=1)
+        assert first.status == Status.SUCCESS, first.message
+        if (objects := _box_across(session, first.path)) is not None:
+            break
+    assert objects is not None, "no target of the cell has a path a box can cut"
+    from vistamp_ros.planning.roadmap_search import grow
+
+    from .conftest import make_query
+
+    grower = make_query(session.world, start=start, seed=9)
+    for _ in range(20):  # a roadmap of some hundreds of nodes, as a cell's is after a few queries
+        grow(grower, session.roadmap("fov_prm"), session.options.fov_prm.roadmap)
+    n_before = session.roadmap("fov_prm").n_nodes
+    assert n_before > 300
+    report = session.set_objects(objects)
+    repaired = report["roadmaps"]["fov_prm"]
+    assert repaired["nodes"] == n_before and repaired["invalid_nodes"] < 0.2 * n_before  # most nodes kept
+    assert not verify_plan(session.robot, session.scene, session.world.exact, first.path, target, 0.75,
+                           session.fov).ok  # the old path now collides
+    second = session.plan(start, target, "fov_prm", 0.75, 30.0, seed=1)
+    assert second.status == Status.SUCCESS, second.message
+    _assert_verified(session, second, target, start)  # verified with the box in the scene
+    assert session.roadmap("fov_prm").n_nodes >= n_before
+    # the box removed: the old roadmap answers again, without growing
+    session.set_objects({})
+    assert session.roadmap("fov_prm").node_ok.all()
+    third = session.plan(start, target, "fov_prm", 0.75, 30.0, seed=1)
+    assert third.status == Status.SUCCESS and third.stats["iterations"] == 0, third.message
+    # the cache carries the scene version: saved with the box, loaded without it, the nodes are revalidated
+    session.set_objects(objects)
+    session.save()
+    reloaded = PlanningSession(load_robot("ur5_fixed"), scene, cache_dir=tmp_path,
+                               options=SessionOptions(vi_tree=FAST_TREE))
+    roadmap = reloaded.roadmap("fov_prm")
+    assert roadmap.n_nodes == session.roadmap("fov_prm").n_nodes and roadmap.node_ok.all()
+    assert any("another version of the scene" in e for e in reloaded.events), reloaded.events
+    assert reloaded.plan(start, target, "fov_prm", 0.75, 30.0, seed=1).status == Status.SUCCESS

@@ -20,12 +20,16 @@ import time
 
 import numpy as np
 
+from vistamp_ros.geometry.primitives import FieldOfView
 from vistamp_ros.benchmark.problems import generate_cell_problems, generate_sim_problems
 from vistamp_ros.planning.session import PlanningSession
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.scene.loader import load_scene
 
-SETUPS = {"cell": ("ur5_fixed", "ur5_cell", 20.0), "sim": ("ur5_mobile", "double_room", 15.0)}
+# name -> (robot, scene, time limit s, beam aperture deg or None for the robot's); cell30: the cell's trials with
+# the 30 deg beam, where the uniform baselines (PRM, RRT) solve queries too
+SETUPS = {"cell": ("ur5_fixed", "ur5_cell", 20.0, None), "sim": ("ur5_mobile", "double_room", 15.0, None),
+          "cell30": ("ur5_fixed", "ur5_cell", 20.0, 30.0)}
 PLANNERS = ("fov_prm", "fov_rrt", "prm", "rrt", "vir")
 
 
@@ -38,12 +42,13 @@ def _exact(session):
 
 
 def fingerprint(setup: str, planners, n_trials: int) -> list[dict]:
-    robot_name, scene_name, time_limit = SETUPS[setup]
+    robot_name, scene_name, time_limit, aperture = SETUPS[setup]
     robot, scene = load_robot(robot_name), load_scene(scene_name)
     rows = []
     for planner in planners:
-        session = PlanningSession(robot, scene)
-        if setup == "cell":
+        fov = None if aperture is None else FieldOfView.from_aperture_deg(aperture, robot.fov.range)
+        session = PlanningSession(robot, scene, fov)
+        if scene_name == "ur5_cell":
             trials = generate_cell_problems(robot, scene, n_trials, seed=0).trials
         else:
             trials = generate_sim_problems(robot, scene, n_trials, seed=0, fast=_fast(session),

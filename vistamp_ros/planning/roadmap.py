@@ -25,12 +25,14 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from vistamp_ros.planning.cache_io import CorruptCacheError, cache_key, load_npz_checked, save_npz_atomic
 
 FORMAT_KIND = "roadmap"
-FORMAT_VERSION = 2  # 2: no per-target caches
+FORMAT_VERSION = 2  # 2: no per-target caches; node validity and the scene version it holds for
 
 
 def roadmap_key(scene, robot, extra: str = "") -> str:
@@ -229,7 +231,14 @@ class Roadmap:
         self._adj: list[dict[int, float]] = []
         self._eu, self._ev, self._ew = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap)
         self._m = 0
-        self._blocked: set[tuple[int, int]] = set()  # edges the exact verifier rejected (see block_edge)
+        self._blocked: set[tuple[int, int]] = set()  # edges found colliding (see block_edge)
+        # Scene changes (``revalidate``): the nodes valid in the current world, and per edge the world version it
+        # was last checked in; an edge checked in an older world is verified lazily when a path uses it.
+        self._node_ok = np.ones(cap, dtype=bool)
+        self._edge_version = np.zeros(cap, dtype=np.int64)
+        self._edge_id: dict[tuple[int, int], int] = {}
+        self.world_version = 0
+        self.scene_version = ""  # content hash of the scene whose validity the nodes carry (saved with them)
         self._labels: np.ndarray | None = None  # component_labels() until the next node or merge
         self._csr = None
         self._kd: cKDTree | None = None
@@ -271,6 +280,7 @@ class Roadmap:
 
         self._q, self._x = grow(self._q, 0.0), grow(self._x, 0.0)
         self._apex, self._axis = grow(self._apex, np.nan), grow(self._axis, np.nan)
+        self._node_ok = grow(self._node_ok, True)
         self._uf = np.concatenate([self._uf, np.arange(cap, new, dtype=np.int64)])
         self._uf_size = grow(self._uf_size, 1)
 
@@ -353,9 +363,11 @@ class Roadmap:
         self._adj[i][j] = w
         self._adj[j][i] = w
         if self._m == len(self._eu):
-            grown = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew))
-            self._eu, self._ev, self._ew = grown
+            grown = (np.concatenate([a, np.empty_like(a)]) for a in (self._eu, self._ev, self._ew, self._edge_version))
+            self._eu, self._ev, self._ew, self._edge_version = grown
         self._eu[self._m], self._ev[self._m], self._ew[self._m] = i, j, w
+        self._edge_version[self._m] = self.world_version  # added edges were checked in the current world
+        self._edge_id[(min(i, j), max(i, j))] = self._m
         self._m += 1  # the CSR keeps its indexed edges; this one joins the tail (see _get_csr)
         self.union(i, j)
         return True
@@ -378,6 +390,47 @@ class Roadmap:
     @property
     def n_blocked(self) -> int:
         return len(self._blocked)
+
+    # ---- scene changes -----------------------------------------------------------------------------------------
+    @property
+    def node_ok(self) -> np.ndarray:
+        """(n,) bool: the node's state is valid in the current world (read-only view)."""
+        view = self._node_ok[: self._n]
+        view.flags.writeable = False
+        return view
+
+    def revalidate(self, node_ok: np.ndarray, scene_version: str = "") -> None:
+        """Adopt a new world: ``node_ok`` (n,) marks the nodes valid in it. Every edge becomes unverified (checked
+        again, lazily, when a path uses it: ``unverified_edges`` / ``mark_verified`` / ``block_edge``), the blocks
+        of the old world are lifted, and the components are rebuilt from the edges between valid nodes (so an
+        obstacle that cuts the roadmap splits its components)."""
+        node_ok = np.asarray(node_ok, dtype=bool).reshape(self._n)
+        self._node_ok[: self._n] = node_ok
+        self.world_version += 1
+        self.scene_version = scene_version
+        self._blocked.clear()
+        u, v = self._eu[: self._m], self._ev[: self._m]
+        live = node_ok[u] & node_ok[v]
+        graph = coo_matrix((np.ones(int(live.sum())), (u[live], v[live])), shape=(self._n, self._n))
+        _, labels = connected_components(graph, directed=False)
+        first = np.full(labels.max() + 1 if self._n else 0, self._n, dtype=np.int64)
+        np.minimum.at(first, labels, np.arange(self._n))  # the smallest node id of each component is its root
+        self._uf[: self._n] = first[labels]
+        self._uf_size[: self._n] = np.bincount(labels, minlength=len(first))[labels]
+        self._labels = None
+        self._csr = None
+
+    def unverified_edges(self, path: list[int]) -> list[tuple[int, int]]:
+        """The edges of ``path`` (consecutive node ids) not yet checked in the current world."""
+        out = []
+        for a, b in zip(path[:-1], path[1:]):
+            e = self._edge_id[(min(a, b), max(a, b))]
+            if self._edge_version[e] < self.world_version:
+                out.append((int(a), int(b)))
+        return out
+
+    def mark_verified(self, i: int, j: int) -> None:
+        self._edge_version[self._edge_id[(min(int(i), int(j)), max(int(i), int(j)))]] = self.world_version
 
     def neighbors(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         adj = self._adj[int(i)]
@@ -444,7 +497,9 @@ class Roadmap:
 
     def _run_dijkstra(self, start: int, goals: np.ndarray, allowed: np.ndarray | None, box: "JointBox | None"):
         main, tail = self._get_csr()
-        ok = np.ones(self._n, dtype=np.bool_) if allowed is None else np.asarray(allowed, dtype=np.bool_)
+        ok = self._node_ok[: self._n].copy()
+        if allowed is not None:
+            ok &= np.asarray(allowed, dtype=np.bool_)
         lo, hi = (np.full(self.dof, -np.inf), np.full(self.dof, np.inf)) if box is None else (box.lo, box.hi)
         return _bidirectional_dijkstra(*main, *tail, self._n, int(start), np.ascontiguousarray(goals, dtype=np.int64),
                                        ok, self._q[: self._n], np.asarray(lo, dtype=np.float64),
@@ -453,12 +508,13 @@ class Roadmap:
     def shortest_path(self, start: int, goals, allowed: np.ndarray | None = None,
                       box: "JointBox | None" = None) -> tuple[list[int], float] | None:
         """The cheapest path from ``start`` to any of ``goals`` (bidirectional Dijkstra): (node ids start..goal,
-        cost) or None. The path may only pass through nodes that ``allowed`` (n,) bool marks and whose
-        configurations lie in ``box``; the start is always allowed."""
+        cost) or None. The path may only pass through nodes valid in the current world (``node_ok``) that
+        ``allowed`` (n,) bool marks and whose configurations lie in ``box``; the start is always allowed."""
         goals = np.atleast_1d(np.asarray(goals, dtype=np.int64))
         start = int(start)
         goals = goals[(goals >= 0) & (goals < self._n)]
         goals = goals[[self.connected(start, g) for g in goals]] if len(goals) else goals
+        goals = goals[self._node_ok[goals]]
         if len(goals) and (allowed is not None or box is not None):
             keep = np.ones(len(goals), dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)[goals]
             if box is not None:
@@ -483,11 +539,13 @@ class Roadmap:
 
     # ---- persistence -------------------------------------------------------------------------------------------
     def save(self, path) -> None:
-        """Atomic npz: nodes, flashlight caches, edges, weights, key."""
+        """Atomic npz: nodes, stored FOVs, node validity and the scene version it is for, edges (blocked ones
+        left out), weights, key."""
         keep = ~self._blocked_mask(self._eu[: self._m], self._ev[: self._m])
         save_npz_atomic(path, dict(
             kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
+            node_ok=self.node_ok, scene_version=np.str_(self.scene_version),
             eu=self._eu[: self._m][keep], ev=self._ev[: self._m][keep], ew=self._ew[: self._m][keep],
         ))
 
@@ -497,10 +555,11 @@ class Roadmap:
         a = load_npz_checked(path, expected_key, FORMAT_KIND, FORMAT_VERSION)
         try:
             dof = int(a["dof"])
-            q, apex, axis = a["q"], a["apex"], a["axis"]
+            q, apex, axis, node_ok = a["q"], a["apex"], a["axis"], a["node_ok"]
             eu, ev, ew = a["eu"], a["ev"], a["ew"]
             n = len(q)
-            ok = (q.shape == (n, dof) and apex.shape == (n, 3) and axis.shape == (n, 3) and eu.shape == ev.shape
+            ok = (q.shape == (n, dof) and apex.shape == (n, 3) and axis.shape == (n, 3) and node_ok.shape == (n,)
+                  and eu.shape == ev.shape
                   == ew.shape and (len(eu) == 0 or (eu.min() >= 0 and ev.min() >= 0
                   and max(eu.max(), ev.max()) < n)))
             if not ok:
@@ -512,4 +571,9 @@ class Roadmap:
         rm._apex[:n], rm._axis[:n] = apex, axis
         for i, j, w in zip(eu.tolist(), ev.tolist(), ew.tolist()):
             rm.add_edge(i, j, w)
+        rm.scene_version = str(a["scene_version"])
+        if not np.all(node_ok):
+            rm.revalidate(node_ok, rm.scene_version)
+            rm.world_version = 0  # the edges were saved checked in that scene
+            rm._edge_version[: rm._m] = 0
         return rm

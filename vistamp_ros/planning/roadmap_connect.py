@@ -34,12 +34,13 @@ def connect_nodes(query: Query, roadmap: Roadmap, ids: np.ndarray, options: Conn
     k = min(options.k_nearest + 1, roadmap.n_nodes)
     nbrs, dists = roadmap.nearest(roadmap.nodes[ids], k)
     nbrs, dists = np.atleast_2d(nbrs), np.atleast_2d(dists)
+    node_ok = roadmap.node_ok
     for row, i in enumerate(ids):
         if row and query.expired():
             break
         node_edges = 0
         for j, d in zip(nbrs[row], dists[row]):
-            if j < 0 or j == i or d > options.max_edge_length or roadmap.has_edge(i, j):
+            if j < 0 or j == i or d > options.max_edge_length or not node_ok[j] or roadmap.has_edge(i, j):
                 continue
             # An edge inside one component adds no connectivity, only path quality (which shortcutting restores):
             # once a node has one edge, skip candidates already in its component.
@@ -80,11 +81,23 @@ def accepted(roadmap: Roadmap, ids, node_ok) -> list[int]:
     return [int(i) for i in ids]
 
 
-def path_to_goals(roadmap: Roadmap, s: int, goals: list[int], node_ok):
-    """The shortest path from s to a goal through accepted nodes, or None (cheap union-find test first)."""
-    if not connected_to_any(roadmap, s, goals):
-        return None
-    return roadmap.shortest_path(s, np.asarray(goals, dtype=np.int64), box=node_ok)
+def path_to_goals(query: Query, roadmap: Roadmap, s: int, goals: list[int]):
+    """The shortest path from s to a goal through the nodes ``query.node_ok`` accepts, or None (cheap union-find
+    test first). Edges not yet checked in the current world (the roadmap outlived a scene change) are checked on
+    the path found, in order: a colliding one is blocked and the search runs again (Lazy PRM's repair)."""
+    goals = np.asarray(goals, dtype=np.int64)
+    while connected_to_any(roadmap, s, goals):
+        found = roadmap.shortest_path(s, goals, box=query.node_ok)
+        if found is None:
+            return None
+        for a, b in roadmap.unverified_edges(found[0]):
+            if not query.edge_valid(roadmap.nodes[a], roadmap.nodes[b]):
+                roadmap.block_edge(a, b)
+                break
+            roadmap.mark_verified(a, b)
+        else:
+            return found
+    return None
 
 
 def connected_to_any(roadmap: Roadmap, s: int, goals: list[int]) -> bool:

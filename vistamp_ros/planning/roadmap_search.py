@@ -75,17 +75,17 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
     iterations = 0
     retract_tried: set[int] = {s}
     direct_tried: set[int] = set()
-    while (found := path_to_goals(roadmap, s, goals, node_ok)) is None:
+    while (found := path_to_goals(query, roadmap, s, goals)) is None:
         if query.expired():
             return _timed_out(query, roadmap, s, goals, n_before, m_before, iterations)
         iterations += 1
         if goal_sampler is not None:  # N_t <- T.sample_goal_positions(P_S); X.insert(IK(points_to_poses(N_t)))
             add_sampled_goals(query, roadmap, s, goals, goal_sampler, o)
-            if (found := path_to_goals(roadmap, s, goals, node_ok)) is not None:
+            if (found := path_to_goals(query, roadmap, s, goals)) is not None:
                 break
             if o.direct_connect and _timed(counters, "direct", connect_start_to_goal, query, roadmap, s, goals,
                                            direct_tried, o.direct_connect) and \
-                    (found := path_to_goals(roadmap, s, goals, node_ok)) is not None:
+                    (found := path_to_goals(query, roadmap, s, goals)) is not None:
                 break
         tg = time.perf_counter()
         new_ids = grow(query, roadmap, o)  # H <- sample_c_space(n_batch); connect(H, G)
@@ -133,7 +133,7 @@ def add_sampled_goals(query: Query, roadmap: Roadmap, s: int, goals: list[int], 
         # Retraction (chains, a bounded arm RRT) only for goals the k-nearest edges left unreachable: a goal that
         # already answers the query needs no second way in.
         r = options.retraction
-        if r and path_to_goals(roadmap, s, fresh, query.node_ok) is None:
+        if r and path_to_goals(query, roadmap, s, fresh) is None:
             connect_retracted(query, roadmap, goal_ids[:r.rrt_goals], r, options.connect, use_rrt=True)
             connect_retracted(query, roadmap, goal_ids[r.rrt_goals:], r, options.connect)
         goals.extend(fresh)
@@ -145,7 +145,7 @@ def goals_among(query: Query, roadmap: Roadmap, ids: np.ndarray, limit: int) -> 
     the two-stage test; at most ``limit`` of them."""
     if len(ids) == 0 or limit <= 0:
         return ids[:0]
-    ids = ids[query.goal.in_beam(roadmap.apex[ids], roadmap.axis[ids])]
+    ids = ids[query.goal.in_beam(roadmap.apex[ids], roadmap.axis[ids]) & roadmap.node_ok[ids]]
     return _seeing_nodes(query, roadmap, ids, limit)
 
 
@@ -161,14 +161,14 @@ def scan_stored_fovs(query: Query, roadmap: Roadmap, s: int, options: RoadmapOpt
     """Goals among the FOVs stored at the nodes (step 2). The nodes of the start's component are tested first,
     nearest to the start first, in chunks, until up to ``scan_goals`` of them see the target (one connected goal
     answers the query; a few give the shortest path a choice); if none does, up to ``max_goal_candidates`` nodes
-    of other components are tested (goals to connect later, a chunk's worth at most). Only nodes ``query.node_ok``
-    accepts are candidates. The cheap cone filter (numba, all nodes at once) runs first; occlusion and the exact
-    test only on survivors."""
+    of other components are tested (goals to connect later, a chunk's worth at most). Only nodes valid in the
+    current world that ``query.node_ok`` accepts are candidates. The cheap cone filter (numba, all nodes at once)
+    runs first; occlusion and the exact test only on survivors."""
     n = roadmap.n_nodes
     if n == 0:
         return []
     labels = roadmap.component_labels()
-    in_beam = np.flatnonzero(query.goal.in_beam(roadmap.apex[:n], roadmap.axis[:n]))
+    in_beam = np.flatnonzero(query.goal.in_beam(roadmap.apex[:n], roadmap.axis[:n]) & roadmap.node_ok)
     if query.node_ok is not None and len(in_beam):
         in_beam = in_beam[query.node_ok(roadmap.nodes[in_beam])]
     dist = roadmap.distance(roadmap.nodes[in_beam], roadmap.nodes[s])

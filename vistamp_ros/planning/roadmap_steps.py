@@ -99,7 +99,7 @@ def join_stow_slice(query: Query, roadmap: Roadmap, s: int, tried: set[int], opt
     if query.robot.stow_arm is None:
         return
     labels = roadmap.component_labels()
-    members = np.flatnonzero(labels == labels[s])
+    members = np.flatnonzero((labels == labels[s]) & roadmap.node_ok)
     if np.any(in_stow_slice(query, roadmap.nodes[members])):
         return
     members = members[~np.isin(members, np.fromiter(tried, np.int64, len(tried)))]
@@ -131,7 +131,7 @@ def reachable_bases(query: Query, roadmap: Roadmap, s: int, options: ReachableBa
         return None
     cell = options.cell
     labels = roadmap.component_labels()
-    xy = roadmap.nodes[labels == labels[s], :2]
+    xy = roadmap.nodes[(labels == labels[s]) & roadmap.node_ok, :2]
     lo, hi = world.sample_lower[:2], world.sample_upper[:2]
     shape = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64) + 1)
     idx = np.clip(np.floor((xy - lo) / cell).astype(np.int64), 0, shape - 1)

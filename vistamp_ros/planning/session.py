@@ -39,6 +39,7 @@ from vistamp_ros.planning.verify import verify_plan
 from vistamp_ros.planning.world import World, WorldOptions
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
+from vistamp_ros.scene.objects import CollisionObject, with_objects
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +70,8 @@ class PlanningSession:
     def __init__(self, robot: RobotModel, scene: Scene, fov: FieldOfView | None = None,
                  cache_dir: str | Path | None = None, options: SessionOptions | None = None) -> None:
         self.options = options or SessionOptions()
+        self.base_scene = scene  # the scene as loaded; runtime objects (``set_objects``) are added to it
+        self.objects: dict[str, CollisionObject] = {}
         self.world = World(robot, scene, fov, self.options.world)
         self.cache_dir = Path(cache_dir) if cache_dir else None
         self._vi_tree: VITree | None = None
@@ -88,6 +91,37 @@ class PlanningSession:
     @property
     def fov(self) -> FieldOfView:
         return self.world.fov
+
+    # ----- the scene changes ---------------------------------------------------------------------------------------
+    def set_objects(self, objects: dict[str, CollisionObject]) -> dict:
+        """Make the world the loaded scene plus ``objects`` (by id). The roadmaps are repaired, not discarded:
+        their nodes are checked in the new world at once (one batch; invalid ones are left out of every search
+        until a later change frees them) and their edges lazily, when a path uses them; the VI-tree and the VIR
+        clusters are dropped and rebuilt for the new scene on their next use (their cache keys carry the scene's
+        content hash, so no query is answered from a stale one). Returns what the repair did."""
+        t0 = time.perf_counter()
+        scene = with_objects(self.base_scene, objects)
+        world = World(self.robot, scene, self.fov, self.options.world)
+        t_world = time.perf_counter() - t0
+        self.objects = dict(objects)
+        self.world = world
+        self._vi_tree, self._vir = None, None
+        report = {"objects": len(objects), "time_world": t_world, "roadmaps": {}}
+        for name, roadmap in self.roadmaps.items():
+            report["roadmaps"][name] = self._revalidate(roadmap)
+        report["time_total"] = time.perf_counter() - t0
+        self.events.append(f"scene now {len(objects)} runtime object(s): world in {t_world:.2f} s, " + ", ".join(
+            f"{k} roadmap {v['invalid_nodes']} of {v['nodes']} nodes invalid ({v['time']:.2f} s)"
+            for k, v in report["roadmaps"].items()))
+        return report
+
+    def _revalidate(self, roadmap: Roadmap) -> dict:
+        """Check every node of ``roadmap`` in the current world (fast tier, one batch) and let it adopt it."""
+        t0 = time.perf_counter()
+        node_ok = self.world.fast.states_valid(roadmap.nodes) if roadmap.n_nodes else np.zeros(0, dtype=bool)
+        roadmap.revalidate(node_ok, self.scene.content_hash())
+        return {"nodes": roadmap.n_nodes, "invalid_nodes": int(np.count_nonzero(~node_ok)),
+                "time": time.perf_counter() - t0}
 
     # ----- persistent structures ---------------------------------------------------------------------------------
     def _cache_path(self, name: str) -> Path | None:
@@ -121,8 +155,10 @@ class PlanningSession:
         return self._vir
 
     def roadmap(self, planner: str) -> Roadmap:
+        """The planner's aggregated roadmap: loaded from the cache (keyed by the loaded scene, so it survives runtime
+        objects; revalidated when it was saved in another version of the scene), else empty."""
         if planner not in self.roadmaps:
-            key = roadmap_key(self.scene, self.robot, f"{planner}|{self.world.edge_resolution}")
+            key = roadmap_key(self.base_scene, self.robot, f"{planner}|{self.world.edge_resolution}")
             path = self._cache_path(f"roadmap_{planner}")
             if path is not None and path.exists():
                 try:
@@ -133,6 +169,11 @@ class PlanningSession:
                     self.events.append(f"discarded {planner} roadmap cache: {exc}")
             if planner not in self.roadmaps:
                 self.roadmaps[planner] = Roadmap(self.robot.dof, self.robot.joint_weights, key=key)
+                self.roadmaps[planner].scene_version = self.scene.content_hash()
+            elif self.roadmaps[planner].scene_version != self.scene.content_hash():
+                done = self._revalidate(self.roadmaps[planner])
+                self.events.append(f"{planner} roadmap was saved in another version of the scene: "
+                                   f"{done['invalid_nodes']} of {done['nodes']} nodes invalid here")
         return self.roadmaps[planner]
 
     def prebuild(self, planner: str) -> None:

@@ -15,7 +15,7 @@ from vistamp_ros.planning.algorithms.vi_tree import VITreeOptions, build_vi_tree
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.status import Status
 
-from ..conftest import make_query, valid_states
+from ..conftest import assert_checked_path, make_query, valid_states
 
 ALPHA = 0.75
 
@@ -74,8 +74,6 @@ def test_fov_prm_plans_a_checked_path_to_a_seeing_state(cell_world, tree):
             continue
         solved += 1
         path = outcome.path
-        np.testing.assert_array_equal(path[0], start)
-        assert query.sees(path[-1])
-        assert all(query.edge_valid(a, b) for a, b in zip(path[:-1], path[1:]))
+        assert_checked_path(query, path, start)
         assert roadmap.n_nodes >= len(path)  # the roadmap keeps what the query added
     assert solved >= 2

@@ -12,7 +12,7 @@ from vistamp_ros.planning.algorithms.fov_rrt import (FOVRRTOptions, GlancePoints
                                                      plan_fov_rrt)
 from vistamp_ros.planning.status import Status
 
-from ..conftest import make_query
+from ..conftest import assert_checked_path, make_query
 
 
 def test_glance_points_start_at_the_apex_and_are_reachable_from_the_mount(mobile_world):
@@ -63,9 +63,7 @@ def test_fov_rrt_reaches_a_seeing_state_along_checked_edges(mobile_world):
             continue
         solved += 1
         path = outcome.path
-        np.testing.assert_array_equal(path[0], start)
-        assert query.sees(path[-1])
-        assert all(query.edge_valid(a, b) for a, b in zip(path[:-1], path[1:]))
+        assert_checked_path(query, path, start)
         again = plan_fov_rrt(make_query(mobile_world, start=start, target=Sphere(np.array(center), 0.08), seed=k,
                                         deadline=time.perf_counter() + 10))
         np.testing.assert_array_equal(again.path, path)  # same seed, same plan
