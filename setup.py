@@ -47,6 +47,7 @@ setup(
             "vistamp-bringup = vistamp_ros.ros.bringup:main",
             "vistamp-call = vistamp_ros.ros.call:main",
             "vistamp-demo = vistamp_ros.ros.demo:main",
+            "vistamp-static-tf = vistamp_ros.ros.static_tf:main",
         ],
     },
 )

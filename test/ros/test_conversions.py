@@ -301,3 +301,28 @@ def test_trajectory_errors():
         conv.trajectory_from_msg(ok, joint_names=MOBILE)
     with pytest.raises(conv.TrajectoryError, match="lack the prefix 'ur_'"):
         conv.trajectory_from_msg(ok, prefix="ur_")
+
+
+def test_transform_round_trip_and_bad_transforms():
+    from geometry_msgs.msg import Transform
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        m = np.eye(4)
+        m[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+        m[:3, 3] = rng.normal(size=3)
+        msg = conv.matrix_to_transform(m)
+        assert msg.rotation.w >= 0.0
+        np.testing.assert_allclose(conv.transform_to_matrix(msg), m, atol=1e-12)
+    scaled = conv.matrix_to_transform(np.eye(4))
+    scaled.rotation.w = 2.0  # a non-unit quaternion is normalised
+    np.testing.assert_allclose(conv.transform_to_matrix(scaled), np.eye(4), atol=1e-12)
+    zero = Transform()
+    zero.rotation.w = 0.0
+    with pytest.raises(ValueError, match="zero quaternion"):
+        conv.transform_to_matrix(zero)
+    bad = conv.matrix_to_transform(np.eye(4))
+    bad.translation.x = float("nan")
+    with pytest.raises(ValueError, match="not finite"):
+        conv.transform_to_matrix(bad)

@@ -146,8 +146,54 @@ def test_node_publishes_the_sphere_of_each_message(ros_env, peer, tmp_path):
 
         out = node.output()
         assert "no usable object" in out and "0 of 2 objects kept" in out and "confidence 30.0 < 50" in out
-        assert "frame 'zed_left_camera_frame' but the planning frame is 'world'" in out
+        assert "no transform from frame 'zed_left_camera_frame' to frame 'world'" in out  # no /tf_static here
         assert node.proc.poll() is None, "the node died on bad input"
+    finally:
+        node.stop()
+
+
+def test_detections_in_the_camera_frame_become_a_world_sphere(ros_env, peer, tmp_path):
+    """With the camera's extrinsic on /tf_static, detections in zed_left_camera_frame give the sphere of the same
+    boxes in the world frame."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from scipy.spatial.transform import Rotation
+    from tf2_msgs.msg import TFMessage
+    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+
+    from ros.test_perception import f32_corners
+    from vistamp_ros.ros.conversions import matrix_to_transform
+    from vistamp_ros.ros.perception import sphere_from_boxes
+
+    cam = np.eye(4)
+    cam[:3, :3] = Rotation.from_euler("xyz", [0.0, 0.7, 0.0]).as_matrix()
+    cam[:3, 3] = [-0.6, 0.0, 1.9]
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    tf_pub = peer.node.create_publisher(TFMessage, "/tf_static", latched)
+    t = TransformStamped(child_frame_id="zed_left_camera_frame", transform=matrix_to_transform(cam))
+    t.header.frame_id = "world"
+    tf_pub.publish(TFMessage(transforms=[t]))
+    node = NodeProcess(ros_env.env, tmp_path / "node.log", {"hold_time": 0.0})
+    try:
+        spheres = Collector(peer, TARGET, TargetSphere)
+        pub = peer.node.create_publisher(ObjectsStamped, DETECTIONS, QoSProfile(depth=50))
+        _publisher_matched(pub, node)
+        world_objects = [make_object(), make_object("pen_holder", center=(0.62, 0.15, 0.81), label_id=1)]
+        want = sphere_from_boxes([f32_corners(o) for o in world_objects])
+        to_cam = np.linalg.inv(cam)
+        cam_objects = [make_object(o.label, corners=f32_corners(o) @ to_cam[:3, :3].T + to_cam[:3, 3],
+                                   label_id=o.label_id) for o in world_objects]
+        msg = make_msg(*cam_objects, frame="zed_left_camera_frame")
+        msg.header.stamp.sec = 200
+        for _round in range(20):  # best effort, and /tf_static must have reached the node first
+            pub.publish(msg)
+            if wait_until(lambda: len(spheres.snapshot()) > 0, 0.5):
+                break
+        assert spheres.snapshot(), f"no sphere; node output:\n{node.output()}"
+        got = spheres.snapshot()[-1]
+        assert got.header.frame_id == "world"
+        np.testing.assert_allclose([got.center.x, got.center.y, got.center.z], want.center, atol=1e-5)
+        assert got.radius == pytest.approx(want.radius, abs=1e-5)  # float32 corners through the transform
     finally:
         node.stop()
 

@@ -149,8 +149,8 @@ def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, model
     wrong.fields[2].name = "intensity"
     code(with_cloud(wrong), Status.INVALID_POINT_CLOUD, "'z'")
     code(with_cloud(conv.cloud_from_points(np.array([[3.6, 1.5, 0.8]]), frame_id="zed_camera_link")),
-         Status.FRAME_MISMATCH, "zed_camera_link")
-    code(make_request(frame="base_link", start=START, **rrt), Status.FRAME_MISMATCH, "'base_link'")
+         Status.FRAME_TRANSFORM_FAILURE, "zed_camera_link")
+    code(make_request(frame="base_link", start=START, **rrt), Status.FRAME_TRANSFORM_FAILURE, "'base_link'")
     code(make_request(center=(10.0, 0.0, 1.0), start=START, **rrt), Status.TARGET_OUTSIDE_WORKSPACE, "workspace")
     code(make_request(center=(0.0, 0.0, 1.0), start=START, **rrt), Status.TARGET_IN_COLLISION, "obstacle")
     in_wall = START.copy()

@@ -108,3 +108,96 @@ def test_vistamp_call_without_a_service_exits_3(tmp_path):
                              capture_output=True, text=True, timeout=60)
     assert out.returncode == 3, out.stdout + out.stderr
     assert "not available within 2 s" in out.stderr
+
+
+def _set(peer, atomically=False, **values):
+    """set_parameters (or set_parameters_atomically) on /planner_node over DDS: the SetParametersResult list (one
+    per parameter; atomically: one for all)."""
+    import threading
+
+    from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+    from rclpy.parameter import Parameter
+
+    kind, name = ((SetParametersAtomically, "set_parameters_atomically") if atomically
+                  else (SetParameters, "set_parameters"))
+    client = peer.node.create_client(kind, f"/planner_node/{name}")
+    try:
+        assert client.wait_for_service(timeout_sec=H.DISCOVERY)
+        request = kind.Request(parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()])
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _f: done.set())
+        assert done.wait(30.0), f"no answer from {name}"
+        answer = future.result()
+        return [answer.result] if atomically else list(answer.results)
+    finally:
+        peer.node.destroy_client(client)
+
+
+def test_parameters_read_only_refused_live_ones_checked_and_applied(planner):
+    proc, peer = planner
+    req = dict(center=TABLE_TARGET, start=HOME, names=H.UR, planner="fov_rrt", seed=1, time_limit=30.0)
+    slow = peer.call(H.make_request(**req))
+    assert slow.result_code == 1, slow.message
+    for name, value, fragment in (("scene", "double_room", "read-only"), ("planning_frame", "map", "read-only"),
+                                  ("max_time_limit", 1e9, "read-only"), ("velocity_scale", 5.0, "(0, 1]"),
+                                  ("default_time_limit", -5.0, "time limit"), ("default_alpha", "abc", "number"),
+                                  ("default_planner", "astar", "not one of"), ("use_sim_time", True, "system clock")):
+        [result] = _set(peer, **{name: value})
+        assert not result.successful and fragment in result.reason, (name, result.reason)
+    # the live ones take effect for the next request: faster scales give a shorter trajectory of the same path
+    [ok] = _set(peer, atomically=True, velocity_scale=0.9, acceleration_scale=0.9)
+    assert ok.successful, ok.reason
+    fast = peer.call(H.make_request(**req))
+    assert fast.result_code == 1, fast.message
+
+    def duration(resp):
+        t = resp.trajectory.points[-1].time_from_start
+        return t.sec + 1e-9 * t.nanosec
+
+    assert duration(fast) < 0.6 * duration(slow)
+    [ok] = _set(peer, default_planner="fov_rrt")
+    assert ok.successful
+    answer = peer.call(H.make_request(**{**req, "planner": ""}))
+    assert answer.planner == "fov_rrt" and answer.result_code == 1, answer.message
+    # an atomic call with one bad value changes nothing: the good one stays out too
+    [refused] = _set(peer, atomically=True, velocity_scale=0.5, acceleration_scale=7.0)
+    assert not refused.successful and "acceleration_scale" in refused.reason
+    again = peer.call(H.make_request(**req))
+    assert abs(duration(again) - duration(fast)) < 1e-6
+
+
+def test_a_target_in_the_camera_frame_is_planned_in_the_world_frame(planner, ros, tmp_path):
+    from scipy.spatial.transform import Rotation
+
+    from vistamp_ros.planning.status import Status
+    from vistamp_ros.ros import conversions as conv
+    from vistamp_ros.ros.processes import LoggedProcess
+
+    proc, peer = planner
+    cam = np.eye(4)
+    cam[:3, :3] = Rotation.from_euler("xyz", [0.0, 0.7, 0.0]).as_matrix()
+    cam[:3, 3] = [-0.6, 0.0, 1.9]
+    in_cam = np.linalg.solve(cam, np.r_[TABLE_TARGET, 1.0])[:3]
+    req = dict(start=HOME, names=H.UR, planner="fov_rrt", seed=1, time_limit=30.0)
+    # no transform yet: refused at once, both frames named
+    missing = peer.call(H.make_request(center=in_cam, frame="zed_left_camera_frame", **req))
+    assert missing.result_code == Status.FRAME_TRANSFORM_FAILURE
+    assert "'zed_left_camera_frame'" in missing.message and "'world'" in missing.message
+    static_tf = LoggedProcess([sys.executable, "-m", "vistamp_ros.ros.static_tf", "--parent", "world", "--child",
+                               "zed_left_camera_frame", "--xyz", "-0.6", "0", "1.9", "--rpy", "0", "0.7", "0"],
+                              ros.env, tmp_path / "static_tf.log")
+    try:
+        resp = None
+        for _ in range(20):  # until /tf_static has reached the node (discovery)
+            resp = peer.call(H.make_request(center=in_cam, frame="zed_left_camera_frame", **req))
+            if resp.result_code != Status.FRAME_TRANSFORM_FAILURE:
+                break
+        assert resp.result_code == Status.SUCCESS, resp.message
+        got = conv.sphere_from_msg(resp.planned_target, expected_frame="world")
+        np.testing.assert_allclose(got.center, TABLE_TARGET, atol=1e-9)
+        world = peer.call(H.make_request(center=TABLE_TARGET, **req))
+        assert world.result_code == Status.SUCCESS and abs(world.visible_fraction - resp.visible_fraction) < 0.05
+    finally:
+        static_tf.proc.terminate()
+        static_tf.proc.wait(timeout=20)

@@ -101,9 +101,44 @@ def test_planning_frame_accepted(frame):
 
 
 @pytest.mark.parametrize("frame", ["camera", "World", "map", "world/"])
-def test_other_frame_is_frame_mismatch(frame):
-    err(parse_request(request(frame=frame, start=fixed_start()), FIXED), Status.FRAME_MISMATCH, f"'{frame}'",
-        "'world'")
+def test_other_frame_without_transforms_is_a_transform_failure(frame):
+    err(parse_request(request(frame=frame, start=fixed_start()), FIXED), Status.FRAME_TRANSFORM_FAILURE,
+        f"'{frame}'", "'world'")
+    # with a frame graph that does not know the frame: the same code, both frames named
+    err(parse_request(request(frame=frame, start=fixed_start()), FIXED, frames=_camera_graph()[0]),
+        Status.FRAME_TRANSFORM_FAILURE, f"'{frame}'", "'world'", "known frames")
+
+
+def _camera_graph():
+    from vistamp_ros.ros.tf_buffer import FrameGraph
+
+    graph = FrameGraph()
+    m = np.eye(4)
+    m[:3, :3] = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]  # a camera at (-0.6, 0, 1.9) looking along world +x
+    m[:3, 3] = [-0.6, 0.0, 1.9]
+    graph.set_transform("world", "zed_left_camera_frame", m)
+    return graph, m
+
+
+def test_target_and_cloud_in_the_camera_frame_are_transformed():
+    graph, m = _camera_graph()
+    p_world = np.array([1.0, 0.5, 0.6])
+    p_cam = np.linalg.solve(m, np.r_[p_world, 1.0])[:3]
+    r = ok(parse_request(request(center=p_cam, frame="zed_left_camera_frame", start=fixed_start()), FIXED,
+                         frames=graph))
+    np.testing.assert_allclose(r.target.center, p_world, atol=1e-12)
+    assert r.target.radius == pytest.approx(0.1) and "zed_left_camera_frame" in r.target_source
+    rng = np.random.default_rng(1)
+    pts_world = p_world + rng.uniform(-0.05, 0.05, (50, 3))
+    pts_cam = (pts_world - m[:3, 3]) @ m[:3, :3]
+    req = request(start=fixed_start())
+    req.target_cloud = conv.cloud_from_points(pts_cam, frame_id="zed_left_camera_frame", dtype=np.float64)
+    cloud = ok(parse_request(req, FIXED, frames=graph))
+    from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
+
+    want = minimum_enclosing_sphere(pts_world)
+    np.testing.assert_allclose(cloud.target.center, want.center, atol=1e-9)
+    assert cloud.target.radius == pytest.approx(want.radius, abs=1e-9)
 
 
 @pytest.mark.parametrize("center,radius,fragment", [
@@ -142,7 +177,7 @@ def test_checks_run_in_documented_order():
     bad_everything.min_visible_fraction = 0.0
     err(parse_request(bad_everything, FIXED), Status.INVALID_TIME_LIMIT)
     bad_everything.time_limit = 0.0
-    err(parse_request(bad_everything, FIXED), Status.FRAME_MISMATCH)
+    err(parse_request(bad_everything, FIXED), Status.FRAME_TRANSFORM_FAILURE)
     bad_everything.target.header.frame_id = ""
     err(parse_request(bad_everything, FIXED), Status.INVALID_TARGET)
     bad_everything.target = conv.sphere_to_msg(Sphere((1, 1, 1), 0.2))
@@ -206,7 +241,7 @@ def _cloud(kind: str) -> PointCloud2:
     ("intensity_instead_of_z", Status.INVALID_POINT_CLOUD, "'z'"),
     ("short_data", Status.INVALID_POINT_CLOUD, "bytes"),
     ("huge", Status.INVALID_TARGET, "exceeds the maximum"),
-    ("wrong_frame", Status.FRAME_MISMATCH, "zed_left_camera_frame"),
+    ("wrong_frame", Status.FRAME_TRANSFORM_FAILURE, "zed_left_camera_frame"),
 ])
 def test_bad_clouds(kind, status, fragment):
     req = request(start=fixed_start())  # a valid sphere: the broken cloud must not fall back to it

@@ -67,7 +67,7 @@ def test_round_trip(client, server):
     assert "radius" in bad.message
     assert client.call(_request(radius=-1.0)).result_code == Status.INVALID_TARGET
     assert client.call(_request(center=(np.nan, 0, 0))).result_code == Status.INVALID_TARGET
-    assert client.call(_request(frame="camera")).result_code == Status.FRAME_MISMATCH
+    assert client.call(_request(frame="camera")).result_code == Status.FRAME_TRANSFORM_FAILURE
     assert client.call(_request(planner="astar")).result_code == Status.UNKNOWN_PLANNER
     assert client.call(_request(min_visible_fraction=1.5)).result_code == Status.INVALID_ALPHA
     assert client.call(_request(time_limit=-2.0)).result_code == Status.INVALID_TIME_LIMIT

@@ -20,7 +20,7 @@ class Status(IntEnum):
     INVALID_TARGET = -16  # NaN/inf centre, radius <= 0 or absurd
     TARGET_OUTSIDE_WORKSPACE = -17
     TARGET_IN_COLLISION = -18  # the target's centre lies inside an obstacle
-    FRAME_MISMATCH = -21
+    FRAME_TRANSFORM_FAILURE = -21  # no transform from the request's frame to the planning frame (MoveIt's -21)
     NO_IK_SOLUTION = -31
     INVALID_ALPHA = -40
     INVALID_TIME_LIMIT = -41

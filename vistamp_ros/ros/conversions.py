@@ -14,7 +14,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, Quaternion, Transform, Vector3
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -42,6 +42,8 @@ __all__ = [
     "config_to_joint_state",
     "trajectory_to_msg",
     "trajectory_from_msg",
+    "transform_to_matrix",
+    "matrix_to_transform",
 ]
 
 
@@ -402,3 +404,36 @@ def trajectory_from_msg(
     if missing:
         raise TrajectoryError(f"trajectory lacks joints {missing} (it has {names})")
     return times, positions[:, [index[j] for j in joint_names]], tuple(joint_names)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Transform
+
+
+def transform_to_matrix(msg: Transform) -> np.ndarray:
+    """The 4x4 homogeneous matrix of a geometry_msgs/Transform (the quaternion is normalised). ValueError for a
+    non-finite transform or a zero quaternion."""
+    from pytransform3d.rotations import matrix_from_quaternion
+
+    t = np.array([msg.translation.x, msg.translation.y, msg.translation.z], dtype=np.float64)
+    q = np.array([msg.rotation.w, msg.rotation.x, msg.rotation.y, msg.rotation.z], dtype=np.float64)
+    norm = float(np.linalg.norm(q))
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and norm > 1e-9):
+        raise ValueError(f"transform is not finite or has a zero quaternion: t {t.tolist()}, q (w, x, y, z) "
+                         f"{q.tolist()}")
+    m = np.eye(4)
+    m[:3, :3] = matrix_from_quaternion(q / norm)
+    m[:3, 3] = t
+    return m
+
+
+def matrix_to_transform(matrix) -> Transform:
+    """geometry_msgs/Transform of a 4x4 rigid transform (quaternion with w >= 0)."""
+    from pytransform3d.rotations import quaternion_from_matrix
+
+    m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
+    q = quaternion_from_matrix(m[:3, :3])
+    if q[0] < 0:
+        q = -q
+    return Transform(translation=Vector3(x=float(m[0, 3]), y=float(m[1, 3]), z=float(m[2, 3])),
+                     rotation=Quaternion(w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])))

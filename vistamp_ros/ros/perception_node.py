@@ -19,8 +19,10 @@ Parameters (defaults in brackets):
   hold_time [1.0 s]: an object kept within this time (header stamps) stays in the target while it is briefly filtered
   out or missing (a track ending in TERMINATE/OFF is dropped at once); 0 = use each message alone,
   target_topic [/vistamp/target_sphere], marker_topic [/vistamp/target_marker],
-  frame_id [""]: overrides the detections' header.frame_id; planning_frame [world]: detections in another frame are
-  ignored with a warning ("" disables the check: there is no TF lookup here),
+  frame_id [""]: overrides the detections' header.frame_id; planning_frame [world]: detections in another frame
+  (the ZED wrapper's camera frame) are transformed into it with /tf_static and /tf at their stamp; a message whose
+  transform is not known yet is ignored with a warning naming both frames (never waited for: the callback would
+  block the node's executor), "" publishes the sphere in the detections' own frame,
   auto_plan [false]: call ``service_name`` [/plan_to_illuminate] (vistamp_msgs/srv/PlanToIlluminate) asynchronously
   when the sphere moved by more than replan_distance [0.05 m] (centre shift or radius change) since the last
   request and at least debounce [1.0 s] passed since it; one request in flight at a time, forgotten after
@@ -50,6 +52,7 @@ from vistamp_ros.ros.perception import (
     sphere_from_boxes,
 )
 from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
+from vistamp_ros.ros.tf_buffer import TfListener
 
 NODE_NAME = "perception_node"
 
@@ -188,6 +191,7 @@ class PerceptionNode:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.target_pub = node.create_publisher(TargetSphere, self.target_topic, latched)
         self.marker_pub = node.create_publisher(Marker, self.marker_topic, latched)
+        self.tf = TfListener(node) if self.planning_frame else None
         self.sub = node.create_subscription(msg_cls, self.detections_topic, self._on_detections, sub_qos)
         self.client = node.create_client(PlanToIlluminate, self.service_name) if self.auto_plan else None
 
@@ -232,13 +236,14 @@ class PerceptionNode:
 
     def _process(self, msg) -> None:
         frame = self.frame_override or str(msg.header.frame_id)
+        to_planning = None
         if self.planning_frame and _strip_frame(frame) != _strip_frame(self.planning_frame):
-            self._warn(
-                "frame",
-                f"detections are in frame '{frame}' but the planning frame is '{self.planning_frame}': ignored "
-                "(set frame_id to override, or planning_frame:='' to disable the check)",
-            )
-            return
+            try:
+                to_planning = self.tf.lookup(self.planning_frame, frame, _stamp_ns(msg.header.stamp) * 1e-9)
+            except LookupError as exc:
+                self._warn("frame", f"detections ignored: {exc} (publish the camera's extrinsic on /tf_static, "
+                                    "e.g. with vistamp-static-tf)")
+                return
         stamp_ns = _stamp_ns(msg.header.stamp) or self.node.get_clock().now().nanoseconds
         try:
             scan = scan_objects(msg, self.labels, self.min_confidence, self.tracking_states)
@@ -249,6 +254,9 @@ class PerceptionNode:
         if not corners:
             self._warn("no_object", f"no usable object in detections of {self.detections_topic}: {scan.explain()}")
             return
+        if to_planning is not None:  # boxes in the camera frame -> the planning frame
+            corners = [c @ to_planning[:3, :3].T + to_planning[:3, 3] for c in corners]
+            frame = self.planning_frame
         try:
             sphere = sphere_from_boxes(corners)
         except (NoUsableObject, ValueError) as exc:

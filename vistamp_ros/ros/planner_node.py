@@ -9,9 +9,10 @@ path into a trajectory, and this node publishes and persists.
 
 Parameters (defaults in brackets):
   scene [double_room] (a built-in name or a yaml path), robot [""] (= the scene's default_robot; `ur5_mobile`,
-  `ur5_fixed` or a yaml path), planning_frame [world] (requests in another frame: FRAME_MISMATCH; there is no TF
-  lookup), fov_aperture_deg [0.0] / fov_range [0.0] (full beam aperture in degrees / range in metres; 0 = the
-  robot's default beam), default_planner [fov_prm], default_alpha [0.75], default_time_limit [12.0 s],
+  `ur5_fixed` or a yaml path), planning_frame [world] (targets and clouds in another frame are transformed into it
+  with /tf_static and /tf at the message's stamp; no transform within tf_timeout [0.5 s]:
+  FRAME_TRANSFORM_FAILURE), fov_aperture_deg [0.0] / fov_range [0.0] (full beam aperture in degrees / range in
+  metres; 0 = the robot's default beam), default_planner [fov_prm], default_alpha [0.75], default_time_limit [12.0 s],
   max_time_limit [600.0 s], joint_states_topic [/joint_states], driver_topic
   [/scaled_joint_trajectory_controller/joint_trajectory] (the six arm joints, named as the UR driver names them:
   driver_joint_prefix [""] + shoulder_pan_joint ...), full_plan_topic [/vistamp/planned_trajectory] (every joint,
@@ -21,6 +22,10 @@ Parameters (defaults in brackets):
   (fractions of the robot's limits for the time parameterisation, in (0, 1]), prebuild [false] (load or build the
   VI-tree right after start; requests wait for it), base_fallback [last_or_scene_start] (how a mobile robot's
   base pose is found when the start state lacks base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py).
+
+Runtime changes (set_parameters): default_planner, default_alpha, default_time_limit, velocity_scale and
+acceleration_scale take effect for the next request, checked as at start (set_parameters_atomically: all or none);
+every other parameter is read-only (the call is refused with the reason), and use_sim_time is refused.
 
 Concurrency: the service and the autosave/prebuild timers share one mutually exclusive callback group (one request
 at a time, never a save while planning); /joint_states has its own group; the node runs in a MultiThreadedExecutor.
@@ -89,37 +94,60 @@ class PlannerNode:
         from vistamp_ros.robot.model import load_robot
         from vistamp_ros.robot.spec import RobotError
         from vistamp_ros.ros.requests import BASE_FALLBACKS, JointStateCache, config_for
+        from vistamp_ros.ros.tf_buffer import TfListener
         from vistamp_ros.scene.loader import SceneError, load_scene
 
         node = self.node
         log = node.get_logger()
         self._PlanToIlluminate = PlanToIlluminate
-        num = ParameterDescriptor(dynamic_typing=True)  # `-p default_time_limit:=10` (an int) must work too
+        # numbers are dynamically typed: `-p default_time_limit:=10` (an int) must work too
 
         p = declarer(node)
 
-        scene_name = str(p("scene", "double_room"))
-        robot_name = str(p("robot", ""))
-        self.planning_frame = str(p("planning_frame", "world"))
-        aperture = _float_param(p("fov_aperture_deg", 0.0, num), "fov_aperture_deg")
-        fov_range = _float_param(p("fov_range", 0.0, num), "fov_range")
-        default_planner = str(p("default_planner", DEFAULT_PLANNER))
-        default_alpha = _float_param(p("default_alpha", DEFAULT_ALPHA, num), "default_alpha")
-        default_time_limit = _float_param(p("default_time_limit", 12.0, num), "default_time_limit")
-        max_time_limit = _float_param(p("max_time_limit", 600.0, num), "max_time_limit")
-        joint_states_topic = str(p("joint_states_topic", "/joint_states"))
-        driver_topic = str(p("driver_topic", "/scaled_joint_trajectory_controller/joint_trajectory"))
-        self.driver_prefix = str(p("driver_joint_prefix", ""))
-        full_plan_topic = str(p("full_plan_topic", "/vistamp/planned_trajectory"))
-        marker_topic = str(p("marker_topic", "/vistamp/markers"))
-        cache_dir = str(p("cache_dir", ""))
-        self.autosave_period = _float_param(p("autosave_period", 300.0, num), "autosave_period")
-        self.velocity_scale = _float_param(p("velocity_scale", 0.5, num), "velocity_scale")
-        self.acceleration_scale = _float_param(p("acceleration_scale", 0.5, num), "acceleration_scale")
-        prebuild = bool(p("prebuild", False))
-        base_fallback = str(p("base_fallback", "last_or_scene_start"))
+        def fixed(name, default, text, number=False):
+            """A parameter read at start only: set_parameters on it is refused (read-only)."""
+            return p(name, default, ParameterDescriptor(description=text, read_only=True, dynamic_typing=number))
+
+        def live(name, default, text, number=False):
+            """A parameter that takes effect when changed at runtime (validated by _on_set_parameters)."""
+            return p(name, default, ParameterDescriptor(description=text, dynamic_typing=number))
+
+        scene_name = str(fixed("scene", "double_room", "built-in scene name or scene yaml path"))
+        robot_name = str(fixed("robot", "", "robot name or yaml path; empty: the scene's default robot"))
+        self.planning_frame = str(fixed("planning_frame", "world", "the frame requests must be given in"))
+        aperture = _float_param(fixed("fov_aperture_deg", 0.0, "full beam aperture, deg in [0, 180); 0: the "
+                                      "robot's", True), "fov_aperture_deg")
+        fov_range = _float_param(fixed("fov_range", 0.0, "beam range, m >= 0; 0: the robot's", True), "fov_range")
+        default_planner = str(live("default_planner", DEFAULT_PLANNER, f"planner of requests that name none: "
+                                   f"{', '.join(PLANNERS)}"))
+        default_alpha = _float_param(live("default_alpha", DEFAULT_ALPHA, "visible fraction of requests that give "
+                                          "0, in (0, 1]", True), "default_alpha")
+        default_time_limit = _float_param(live("default_time_limit", 12.0, "time limit (s) of requests that give 0, "
+                                               "in (0, max_time_limit]", True), "default_time_limit")
+        max_time_limit = _float_param(fixed("max_time_limit", 600.0, "longest time limit a request may ask, s > 0",
+                                            True), "max_time_limit")
+        joint_states_topic = str(fixed("joint_states_topic", "/joint_states", "where start states come from"))
+        driver_topic = str(fixed("driver_topic", "/scaled_joint_trajectory_controller/joint_trajectory",
+                                 "the UR driver's trajectory topic (execute: true)"))
+        self.driver_prefix = str(fixed("driver_joint_prefix", "", "prefix of the driver's arm joint names"))
+        full_plan_topic = str(fixed("full_plan_topic", "/vistamp/planned_trajectory", "every joint of each plan"))
+        marker_topic = str(fixed("marker_topic", "/vistamp/markers", "target, goal cone and apex path markers"))
+        cache_dir = str(fixed("cache_dir", "", "VI-tree and roadmap files; empty: $ROS_HOME/vistamp/<scene>-<robot>"))
+        self.autosave_period = _float_param(fixed("autosave_period", 300.0, "seconds between cache saves, >= 0; 0: "
+                                                  "only on shutdown", True), "autosave_period")
+        self.velocity_scale = _float_param(live("velocity_scale", 0.5, "share of the joint velocity limits, in "
+                                                "(0, 1]", True), "velocity_scale")
+        self.acceleration_scale = _float_param(live("acceleration_scale", 0.5, "share of the joint acceleration "
+                                                    "limits, in (0, 1]", True), "acceleration_scale")
+        prebuild = bool(fixed("prebuild", False, "build or load the VI-tree right after start"))
+        self.tf_timeout = _float_param(fixed("tf_timeout", 0.5, "seconds a request waits for a transform of its "
+                                             "frame that has not arrived yet, >= 0", True), "tf_timeout")
+        base_fallback = str(fixed("base_fallback", "last_or_scene_start", "base pose of starts without base "
+                                  f"joints: {', '.join(BASE_FALLBACKS)}"))
 
         problems = []
+        if node.get_parameter("use_sim_time").value:
+            problems.append("use_sim_time is not supported: the node's timers run on the system clock")
         if default_planner not in PLANNERS:
             problems.append(f"default_planner {default_planner!r} is not one of {', '.join(PLANNERS)}")
         if not (0.0 < default_alpha <= 1.0):
@@ -132,6 +160,8 @@ class PlannerNode:
         for name, value in (("velocity_scale", self.velocity_scale), ("acceleration_scale", self.acceleration_scale)):
             if not (0.0 < value <= 1.0):
                 problems.append(f"{name} must be in (0, 1], got {value}")
+        if not (np.isfinite(self.tf_timeout) and self.tf_timeout >= 0):
+            problems.append(f"tf_timeout must be >= 0 s, got {self.tf_timeout}")
         if not (np.isfinite(self.autosave_period) and self.autosave_period >= 0):
             problems.append(f"autosave_period must be >= 0 s, got {self.autosave_period}")
         if base_fallback not in BASE_FALLBACKS:
@@ -207,6 +237,8 @@ class PlannerNode:
         state_qos = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.state_sub = node.create_subscription(JointState, joint_states_topic, self._on_joint_state, state_qos,
                                                   callback_group=self.state_group)
+        # /tf_static and /tf in the reentrant group: a request waiting for a transform does not block them
+        self.tf = TfListener(node, callback_group=self.state_group)
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -222,6 +254,7 @@ class PlannerNode:
         self.prebuild_timer = None
         if prebuild:
             self.prebuild_timer = node.create_timer(0.01, self._on_prebuild, callback_group=self.service_group)
+        node.add_on_set_parameters_callback(self._on_set_parameters)  # after every declaration
         log.info(f"serving /{SERVICE_NAME} (default planner {default_planner}, alpha {default_alpha:g}, time limit "
                  f"{default_time_limit:g} s); start states from {joint_states_topic}; arm trajectories to "
                  f"{driver_topic} (joint prefix '{self.driver_prefix}'), full plans to {full_plan_topic}, markers to "
@@ -229,6 +262,57 @@ class PlannerNode:
                  + ("; building the VI-tree first" if prebuild else ""))
 
     # ------------------------------------------------------------------------------------------------------------
+    def lookup(self, target: str, source: str, stamp: float) -> np.ndarray:
+        """The request parser's frame lookup: /tf_static and /tf, waiting up to tf_timeout for a late transform."""
+        return self.tf.lookup(target, source, stamp, timeout=self.tf_timeout)
+
+    def _on_set_parameters(self, params):
+        """Runtime parameter changes: the live ones are checked as at start and take effect for the next request
+        (set_parameters_atomically: all or none); read-only ones never get here (rclpy refuses them); use_sim_time
+        is refused (the node's timers run on the system clock and would stop without a /clock)."""
+        from dataclasses import replace
+
+        from rcl_interfaces.msg import SetParametersResult
+
+        from vistamp_ros.planning.problem import alpha_problem, time_limit_problem
+        from vistamp_ros.planning.registry import PLANNERS
+
+        def refuse(reason: str):
+            self.node.get_logger().warning(f"parameter change refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+
+        cfg = {"default_planner": self.req_config.default_planner, "default_alpha": self.req_config.default_alpha,
+               "default_time_limit": self.req_config.default_time_limit, "velocity_scale": self.velocity_scale,
+               "acceleration_scale": self.acceleration_scale}
+        for prm in params:
+            name, value = prm.name, prm.value
+            if name == "use_sim_time":
+                if value:
+                    return refuse("use_sim_time: this node runs on the system clock (its autosave timer would stop "
+                                  "without a /clock publisher)")
+                continue
+            if name not in cfg:
+                continue
+            if name == "default_planner":
+                if str(value) not in PLANNERS:
+                    return refuse(f"default_planner {value!r} is not one of {', '.join(PLANNERS)}")
+                cfg[name] = str(value)
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return refuse(f"{name} must be a number, got {value!r}")
+            cfg[name] = float(value)
+        problem = (alpha_problem(cfg["default_alpha"])
+                   or time_limit_problem(cfg["default_time_limit"], self.req_config.max_time_limit))
+        if problem:
+            return refuse(f"default_alpha / default_time_limit: {problem}")
+        for name in ("velocity_scale", "acceleration_scale"):
+            if not (np.isfinite(cfg[name]) and 0.0 < cfg[name] <= 1.0):
+                return refuse(f"{name} must be in (0, 1], got {cfg[name]}")
+        self.req_config = replace(self.req_config, default_planner=cfg["default_planner"],
+                                  default_alpha=cfg["default_alpha"], default_time_limit=cfg["default_time_limit"])
+        self.velocity_scale, self.acceleration_scale = cfg["velocity_scale"], cfg["acceleration_scale"]
+        return SetParametersResult(successful=True)
+
     def _log_events(self) -> None:
         events = self.session.events
         log = self.node.get_logger()
@@ -327,7 +411,7 @@ class PlannerNode:
 
         log = self.node.get_logger()
         robot = self.robot
-        parsed = parse_request(request, self.req_config, self.joint_cache)
+        parsed = parse_request(request, self.req_config, self.joint_cache, frames=self)
         if isinstance(parsed, RequestError):
             response.result_code = int(parsed.status)
             response.message = parsed.message

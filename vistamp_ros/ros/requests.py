@@ -13,12 +13,13 @@ The checks, in this order (the first failure is the answer):
   `config.max_time_limit` -> INVALID_TIME_LIMIT (the core's check, `problem.time_limit_problem`);
 * target: a "given" `target_cloud` wins over `target`. A cloud is given when it has points (width * height > 0)
   *or* declares fields / carries data: a cloud with fields but no points is an error (INVALID_POINT_CLOUD), never
-  silently replaced by the (usually zero) `target` sphere. The cloud's frame must be the planning frame
-  (FRAME_MISMATCH; "" = planning frame); missing/non-float x/y/z fields, inconsistent sizes, no finite point ->
-  INVALID_POINT_CLOUD; the target is the minimum enclosing sphere of its finite points, its radius raised to at
-  least `config.min_cloud_radius` (a one-point cloud is a legitimate "look here"). Without a cloud: the sphere's
-  frame must be the planning frame (FRAME_MISMATCH); a NaN/inf centre, radius <= 0 or > `config.max_radius`
-  (absurdly large) -> INVALID_TARGET (the same bound applies to a cloud's enclosing sphere);
+  silently replaced by the (usually zero) `target` sphere. Missing/non-float x/y/z fields, inconsistent sizes, no
+  finite point -> INVALID_POINT_CLOUD; the target is the minimum enclosing sphere of its finite points, its radius
+  raised to at least `config.min_cloud_radius` (a one-point cloud is a legitimate "look here"). Without a cloud:
+  a NaN/inf centre, radius <= 0 or > `config.max_radius` (absurdly large) -> INVALID_TARGET (the same bound applies
+  to a cloud's enclosing sphere). Frames: a target or cloud in another frame than the planning frame ("" = the
+  planning frame) is transformed into it by `frames.lookup(planning_frame, frame, stamp)` (the node's TF listener,
+  at the message's stamp); no `frames`, or no transform -> FRAME_TRANSFORM_FAILURE naming both frames;
 * start: `start_state` with names -> joints read BY NAME (any order, extra joints ignored); an empty start_state
   (no names and no positions) -> the node's `/joint_states` (`JointStateCache`); none received yet ->
   NO_START_STATE; names/positions (or non-empty velocity/effort) of different lengths, duplicated names, missing
@@ -228,11 +229,23 @@ def _fallback_base(config: RequestConfig, what: str, cache: JointStateCache | No
 # Target
 
 
-def _target_from_cloud(cloud, config: RequestConfig) -> tuple[Sphere, str]:
-    if not conv.frame_matches(cloud.header.frame_id, config.planning_frame):
-        raise _Invalid(Status.FRAME_MISMATCH,
-                       f"target_cloud is in frame '{cloud.header.frame_id}' but the planner works in frame "
-                       f"'{config.planning_frame}'")
+def _to_planning_frame(header, config: RequestConfig, frames, what: str) -> np.ndarray | None:
+    """The 4x4 transform from ``header``'s frame to the planning frame (None when they are the same frame)."""
+    if conv.frame_matches(header.frame_id, config.planning_frame):
+        return None
+    if frames is None:
+        raise _Invalid(Status.FRAME_TRANSFORM_FAILURE,
+                       f"{what} is in frame '{header.frame_id}', the planner works in frame '{config.planning_frame}' "
+                       f"and has no transforms (TF) to convert it")
+    try:
+        return np.asarray(frames.lookup(config.planning_frame, header.frame_id, conv.time_to_sec(header.stamp)),
+                          dtype=np.float64)
+    except LookupError as exc:
+        raise _Invalid(Status.FRAME_TRANSFORM_FAILURE, f"{what}: {exc}") from None
+
+
+def _target_from_cloud(cloud, config: RequestConfig, frames=None) -> tuple[Sphere, str]:
+    to_planning = _to_planning_frame(cloud.header, config, frames, "target_cloud")
     if int(cloud.width) * int(cloud.height) == 0:
         raise _Invalid(Status.INVALID_POINT_CLOUD,
                        f"target_cloud is empty (width {cloud.width} x height {cloud.height} = 0 points)")
@@ -243,9 +256,12 @@ def _target_from_cloud(cloud, config: RequestConfig) -> tuple[Sphere, str]:
     n_total = int(cloud.width) * int(cloud.height)
     if points.shape[0] == 0:
         raise _Invalid(Status.INVALID_POINT_CLOUD, f"target_cloud has no finite point (all {n_total} are NaN/inf)")
+    if to_planning is not None:
+        points = points @ to_planning[:3, :3].T + to_planning[:3, 3]
     ball = minimum_enclosing_sphere(points)
     radius = float(ball.radius)
-    source = f"cloud of {points.shape[0]} points"
+    source = f"cloud of {points.shape[0]} points" + (f" in frame '{cloud.header.frame_id}'" if to_planning is not None
+                                                     else "")
     if radius < config.min_cloud_radius:
         radius = config.min_cloud_radius
         source += f" (radius raised to {radius:g} m)"
@@ -256,11 +272,9 @@ def _target_from_cloud(cloud, config: RequestConfig) -> tuple[Sphere, str]:
     return Sphere(ball.center, radius), source
 
 
-def _target_from_sphere(msg, config: RequestConfig) -> Sphere:
-    try:
-        sphere = conv.sphere_from_msg(msg, expected_frame=config.planning_frame)
-    except conv.FrameMismatchError as exc:
-        raise _Invalid(Status.FRAME_MISMATCH, str(exc)) from None
+def _target_from_sphere(msg, config: RequestConfig, frames=None) -> Sphere:
+    to_planning = _to_planning_frame(msg.header, config, frames, "target")
+    sphere = conv.sphere_from_msg(msg)
     c, r = sphere.center, float(sphere.radius)
     if not np.all(np.isfinite(c)):
         raise _Invalid(Status.INVALID_TARGET, f"target centre is not finite: {c.tolist()}")
@@ -269,6 +283,8 @@ def _target_from_sphere(msg, config: RequestConfig) -> Sphere:
     if r > config.max_radius:
         raise _Invalid(Status.INVALID_TARGET,
                        f"target radius {r:g} m is absurdly large (maximum {config.max_radius:g} m)")
+    if to_planning is not None:  # a rigid transform moves the centre and keeps the radius
+        c = to_planning[:3, :3] @ c + to_planning[:3, 3]
     return Sphere(c, r)
 
 
@@ -283,18 +299,20 @@ def _number(value, what: str, status: Status) -> float:
         raise _Invalid(status, f"{what} is not a number: {value!r}") from None
 
 
-def parse_request(request, config: RequestConfig, joint_states: JointStateCache | None = None
-                  ) -> ParsedRequest | RequestError:
-    """A PlanToIlluminate.Request -> ParsedRequest, or RequestError(status, message). Never raises."""
+def parse_request(request, config: RequestConfig, joint_states: JointStateCache | None = None,
+                  frames=None) -> ParsedRequest | RequestError:
+    """A PlanToIlluminate.Request -> ParsedRequest, or RequestError(status, message). Never raises. ``frames``:
+    anything with ``lookup(target_frame, source_frame, stamp_s) -> (4, 4)`` raising LookupError (the node's
+    ``tf_buffer.TfListener``); None: only the planning frame is accepted."""
     try:
-        return _parse(request, config, joint_states)
+        return _parse(request, config, joint_states, frames)
     except _Invalid as exc:
         return RequestError(exc.status, exc.message)
     except Exception as exc:  # noqa: BLE001 - a bug must come back as an answer, not an exception
         return RequestError(Status.INTERNAL_ERROR, f"cannot read the request: {type(exc).__name__}: {exc}")
 
 
-def _parse(request, config: RequestConfig, joint_states: JointStateCache | None) -> ParsedRequest:
+def _parse(request, config: RequestConfig, joint_states: JointStateCache | None, frames) -> ParsedRequest:
     planner = str(request.planner).strip() or config.default_planner
     if planner not in config.planners:
         raise _Invalid(Status.UNKNOWN_PLANNER,
@@ -311,9 +329,11 @@ def _parse(request, config: RequestConfig, joint_states: JointStateCache | None)
         raise _Invalid(Status.INVALID_TIME_LIMIT, f"time_limit: {text} (0 = node default)")
 
     if conv.cloud_given(request.target_cloud):
-        target, source = _target_from_cloud(request.target_cloud, config)
+        target, source = _target_from_cloud(request.target_cloud, config, frames)
     else:
-        target, source = _target_from_sphere(request.target, config), "target"
+        target = _target_from_sphere(request.target, config, frames)
+        frame = request.target.header.frame_id
+        source = "target" if conv.frame_matches(frame, config.planning_frame) else f"target in frame '{frame}'"
 
     state = request.start_state
     if len(state.name) == 0 and len(state.position) == 0:

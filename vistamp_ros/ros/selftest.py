@@ -157,7 +157,7 @@ def answer(request, response, planning_frame: str = "world"):
                 f"radius {sphere.radius}",
             )
     if frame not in ("", planning_frame, "/" + planning_frame):
-        return done(Status.FRAME_MISMATCH, f"{source} is in frame '{frame}', the planner works in '{planning_frame}'")
+        return done(Status.FRAME_TRANSFORM_FAILURE, f"{source} is in frame '{frame}', the planner works in '{planning_frame}'")
     response.planned_target = conv.sphere_to_msg(sphere, frame_id=planning_frame)
 
     if request.start_state.name:
