@@ -18,9 +18,22 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>coal</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <!-- pip keys of rosdep; requirements/runtime.txt pins the same packages for a pip install -->
+  <exec_depend>python3-trimesh-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-pytransform3d-pip</exec_depend>
+  <!-- the benchmark's OMPL peer (vistamp-bench) -->
+  <exec_depend>ompl</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -68,16 +68,13 @@ class Query:
         it colliding. ``goal_fields`` override ``GoalTest``'s margins."""
         start = np.asarray(start, dtype=np.float64)
         goal = GoalTest(target, float(alpha), world.fov, world.occluder, **goal_fields)
-        query = Query(world, goal, start, rng, deadline)
-        query.trusted_start = None if world.fast.state_valid(start) else start.copy()
-        return query
+        return Query(world, goal, start, rng, deadline, trusted_start=_trusted(world, start))
 
     def from_start(self, start: np.ndarray, arm_window=None, node_ok=None) -> "Query":
         """The same query (goal, generator, deadline, counters) from another start."""
         start = np.asarray(start, dtype=np.float64)
-        trusted = None if self.world.fast.state_valid(start) else start.copy()
-        return Query(self.world, self.goal, start, self.rng, self.deadline, self.counters, trusted, arm_window,
-                     node_ok)
+        return Query(self.world, self.goal, start, self.rng, self.deadline, self.counters, _trusted(self.world, start),
+                     arm_window, node_ok)
 
     # ----- shortcuts to the world and the goal ------------------------------------------------------------------
     @property
@@ -143,3 +140,8 @@ class Query:
         """The paper's alpha-relaxed score of one state (100 points)."""
         self.counters.fov_checks += 1
         return self.goal.fraction(self.world.beam(q))
+
+
+def _trusted(world: World, start: np.ndarray) -> np.ndarray | None:
+    """The start itself when only the fast tier calls it colliding (the session checked it on the meshes)."""
+    return None if world.fast.state_valid(start) else start.copy()

@@ -422,6 +422,8 @@ class Roadmap:
 
     def unverified_edges(self, path: list[int]) -> list[tuple[int, int]]:
         """The edges of ``path`` (consecutive node ids) not yet checked in the current world."""
+        if self.world_version == 0:  # never revalidated: every edge was checked when it was added
+            return []
         out = []
         for a, b in zip(path[:-1], path[1:]):
             e = self._edge_id[(min(a, b), max(a, b))]

@@ -119,7 +119,7 @@ class PlanningSession:
         """Check every node of ``roadmap`` in the current world (fast tier, one batch) and let it adopt it."""
         t0 = time.perf_counter()
         node_ok = self.world.fast.states_valid(roadmap.nodes) if roadmap.n_nodes else np.zeros(0, dtype=bool)
-        roadmap.revalidate(node_ok, self.scene.content_hash())
+        roadmap.revalidate(node_ok, self.world.scene_version)
         return {"nodes": roadmap.n_nodes, "invalid_nodes": int(np.count_nonzero(~node_ok)),
                 "time": time.perf_counter() - t0}
 
@@ -169,8 +169,8 @@ class PlanningSession:
                     self.events.append(f"discarded {planner} roadmap cache: {exc}")
             if planner not in self.roadmaps:
                 self.roadmaps[planner] = Roadmap(self.robot.dof, self.robot.joint_weights, key=key)
-                self.roadmaps[planner].scene_version = self.scene.content_hash()
-            elif self.roadmaps[planner].scene_version != self.scene.content_hash():
+                self.roadmaps[planner].scene_version = self.world.scene_version
+            elif self.roadmaps[planner].scene_version != self.world.scene_version:
                 done = self._revalidate(self.roadmaps[planner])
                 self.events.append(f"{planner} roadmap was saved in another version of the scene: "
                                    f"{done['invalid_nodes']} of {done['nodes']} nodes invalid here")

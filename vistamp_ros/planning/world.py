@@ -67,6 +67,7 @@ class World:
         self.exact = exact if exact is not None else ExactChecker(robot, scene)
         self.occluder = occluder if occluder is not None else Occluder(scene)
         self.solids = SolidTester(scene)  # points inside obstacles (targets, goal positions)
+        self.scene_version = scene.content_hash()  # what roadmap node validity is recorded against
         self.lower = np.asarray(robot.lower, dtype=np.float64)
         self.upper = np.asarray(robot.upper, dtype=np.float64)
         self.sample_lower, self.sample_upper = self._sampling_box()
