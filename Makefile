@@ -4,6 +4,8 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
+# pytest-xdist workers: the machine's two cores (many tests wait on DDS and subprocesses); 0 = in this process
+TEST_WORKERS ?= 2
 
 # ROS 2 stays on this machine: loopback discovery, logs inside the checkout. ROS_DOMAIN_ID is leased per run by
 # test/conftest.py and vistamp-selftest; set it yourself to pin one.
@@ -19,7 +21,7 @@ setup:
 	@VENV="$(VENV)" bash scripts/setup.sh
 
 test: setup
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
 demo: setup
 	@if [ -x "$(VENV)/bin/vistamp-demo" ]; then "$(VENV)/bin/vistamp-demo"; \

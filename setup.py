@@ -46,6 +46,7 @@ setup(
             "planner_node = vistamp_ros.ros.planner_node:main",
             "vistamp-bringup = vistamp_ros.ros.bringup:main",
             "vistamp-call = vistamp_ros.ros.call:main",
+            "vistamp-objects = vistamp_ros.ros.objects_cli:main",
             "vistamp-demo = vistamp_ros.ros.demo:main",
             "vistamp-static-tf = vistamp_ros.ros.static_tf:main",
         ],

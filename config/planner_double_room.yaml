@@ -19,6 +19,9 @@ planner_node:
     driver_joint_prefix: ""
     full_plan_topic: /vistamp/planned_trajectory
     marker_topic: /vistamp/markers
+    scene_marker_topic: /vistamp/scene_markers
+    collision_object_topic: /collision_object   # MoveIt's; perception_node publishes detected objects there
+    collision_object_type: vistamp_msgs/msg/CollisionObject   # or moveit_msgs/msg/CollisionObject
     cache_dir: ""                # "" = $ROS_HOME/vistamp/double_room-ur5_mobile (ROS_HOME defaults to ~/.ros)
     autosave_period: 300.0
     velocity_scale: 0.5

@@ -18,6 +18,9 @@ planner_node:
     driver_joint_prefix: ""
     full_plan_topic: /vistamp/planned_trajectory
     marker_topic: /vistamp/markers
+    scene_marker_topic: /vistamp/scene_markers
+    collision_object_topic: /collision_object   # MoveIt's; perception_node publishes detected objects there
+    collision_object_type: vistamp_msgs/msg/CollisionObject   # or moveit_msgs/msg/CollisionObject
     cache_dir: ""                # "" = $ROS_HOME/vistamp/ur5_cell-ur5_fixed
     autosave_period: 300.0
     velocity_scale: 0.3          # a real arm: start slow

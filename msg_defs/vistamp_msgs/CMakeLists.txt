@@ -16,6 +16,7 @@ find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(shape_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TargetSphere.msg"
@@ -29,8 +30,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Skeleton3D.msg"
   "msg/Object.msg"
   "msg/ObjectsStamped.msg"
+  "msg/CollisionObject.msg"
   "srv/PlanToIlluminate.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs trajectory_msgs
+  "srv/ApplyCollisionObjects.srv"
+  "srv/GetCollisionObjects.srv"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

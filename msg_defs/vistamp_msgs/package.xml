@@ -3,7 +3,7 @@
 <package format="3">
   <name>vistamp_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of vistamp_ros: TargetSphere, ZED-style object detections, PlanToIlluminate.</description>
+  <description>Messages and services of vistamp_ros: TargetSphere, ZED-style object detections, PlanToIlluminate, CollisionObject (a subset of moveit_msgs/CollisionObject) and the services that change and list them.</description>
   <maintainer email="dev@vistamp.invalid">vistamp developers</maintainer>
   <license>BSD-3-Clause</license>
 
@@ -15,6 +15,7 @@
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>trajectory_msgs</depend>
+  <depend>shape_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -98,6 +98,7 @@ def test_target_sphere_fields():
         "header": "std_msgs/Header",
         "center": "geometry_msgs/Point",
         "radius": "double",
+        "object_ids": "sequence<string>",
     }
 
 
@@ -163,3 +164,33 @@ def test_objects_stamped_serialization_round_trip():
     assert back == msg
     assert back.objects[0].bounding_box_2d.corners[2].kp.tolist() == [640, 360]
     assert back.objects[1].label == "Bottle"
+
+
+# moveit_msgs/msg/CollisionObject (moveit/moveit_msgs, ROS 2 branches) as rosidl spells it, for the fields we keep.
+MOVEIT_COLLISION_OBJECT = {
+    "header": "std_msgs/Header",
+    "pose": "geometry_msgs/Pose",
+    "id": "string",
+    "primitives": "sequence<shape_msgs/SolidPrimitive>",
+    "primitive_poses": "sequence<geometry_msgs/Pose>",
+    "meshes": "sequence<shape_msgs/Mesh>",
+    "mesh_poses": "sequence<geometry_msgs/Pose>",
+    "operation": "octet",
+}
+
+
+def test_collision_object_is_moveits_for_the_fields_it_has():
+    from vistamp_msgs.msg import CollisionObject
+
+    assert CollisionObject.get_fields_and_field_types() == MOVEIT_COLLISION_OBJECT
+    assert [CollisionObject.ADD, CollisionObject.REMOVE, CollisionObject.APPEND, CollisionObject.MOVE] == [
+        bytes([0]), bytes([1]), bytes([2]), bytes([3])]
+
+
+def test_collision_object_services_use_the_status_values():
+    from vistamp_msgs.srv import ApplyCollisionObjects, GetCollisionObjects
+
+    got = _generated_constants(ApplyCollisionObjects.Response)
+    assert got and all(STATUS[name] == value for name, value in got.items()), got
+    assert GetCollisionObjects.Response.get_fields_and_field_types() == {
+        "objects": "sequence<vistamp_msgs/CollisionObject>"}

@@ -94,13 +94,15 @@ class Peer(BackgroundNode):
     def wait_for_service(self, timeout: float = DISCOVERY) -> bool:
         return self.client.wait_for_service(timeout_sec=timeout)
 
-    def call(self, request, timeout: float = 60.0):
+    def call(self, request, timeout: float = 60.0, client=None):
+        """The answer of ``client`` (default: /plan_to_illuminate's) to ``request``; TimeoutError without one."""
+        client = client or self.client
         done = threading.Event()
-        future = self.client.call_async(request)
+        future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
         if not done.wait(timeout):
-            self.client.remove_pending_request(future)
-            raise TimeoutError(f"no answer from /plan_to_illuminate within {timeout} s")
+            client.remove_pending_request(future)
+            raise TimeoutError(f"no answer from {client.srv_name} within {timeout} s")
         return future.result()
 
     def call_async(self, request):

@@ -348,7 +348,7 @@ def test_parameters_are_parsed_leniently_and_bad_ones_are_clear(ros_env):
             make(allowed_tracking_states=["ok"])
         with pytest.raises(PerceptionConfigError, match="not of the form"):
             make(message_type="ObjectsStamped")
-        with pytest.raises(PerceptionConfigError, match="no 'header' and 'objects' fields"):
+        with pytest.raises(PerceptionConfigError, match="has no 'objects' field"):
             make(message_type="sensor_msgs/msg/JointState")
     finally:
         ctx.try_shutdown()

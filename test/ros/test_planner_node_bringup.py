@@ -74,3 +74,17 @@ def test_launch_file_and_params_files():
         params = data["planner_node"]["ros__parameters"]
         assert params["scene"] == name
         assert params["robot"] == {"double_room": "ur5_mobile", "ur5_cell": "ur5_fixed"}[name]
+
+
+def test_rviz_config_shows_the_topics_the_nodes_publish():
+    import yaml
+
+    rviz = yaml.safe_load((REPO / "config" / "rviz" / "vistamp.rviz").read_text())
+    manager = rviz["Visualization Manager"]
+    topics = {d["Topic"]["Value"]: d["Class"] for d in manager["Displays"] if "Topic" in d}
+    params = yaml.safe_load((REPO / "config" / "planner_ur5_cell.yaml").read_text())["planner_node"]["ros__parameters"]
+    assert topics[params["marker_topic"]] == topics[params["scene_marker_topic"]] == "rviz_default_plugins/MarkerArray"
+    assert topics["/vistamp/target_marker"] == "rviz_default_plugins/Marker"  # perception_node's marker_topic
+    robot = next(d for d in manager["Displays"] if d["Class"] == "rviz_default_plugins/RobotModel")
+    assert robot["Description Topic"]["Value"] == "/robot_description"
+    assert manager["Global Options"]["Fixed Frame"] == params["planning_frame"]

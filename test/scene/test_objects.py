@@ -73,3 +73,47 @@ def test_bad_shapes_are_refused_with_the_reason(bad, match):
         Shape(**bad)
     with pytest.raises(ValueError, match="no shapes"):
         CollisionObject("x", ())
+
+
+def test_object_pose_places_its_shapes_and_contains_agrees_with_the_solids(scene):
+    rng = np.random.default_rng(3)
+    shapes = (Shape("box", (0.2, 0.1, 0.3), _pose([0.1, 0.0, 0.0], 0.4)), Shape("sphere", (0.08,), _pose([-0.2, 0, 0])),
+              Shape("cylinder", (0.25, 0.06), _pose([0.0, 0.2, 0.0])))
+    obj = CollisionObject("thing", shapes, _pose([0.4, -0.3, 1.2], 1.1))
+    solids = SolidTester(with_objects(scene, {"thing": obj}))
+    points = obj.pose[:3, 3] + rng.uniform(-0.35, 0.35, size=(4000, 3))
+    inside = obj.contains(points)
+    assert inside.sum() > 50  # ~3 % of the cube about the object
+    # the prism circumscribes the cylinder, so the solids may hold a sliver more than contains() does
+    assert np.all(solids.contains(points[inside]))
+    assert np.mean(solids.contains(points[~inside])) < 0.01
+
+
+def test_moveit_operations_add_remove_append_move():
+    from vistamp_ros.scene.objects import ADD, APPEND, MOVE, REMOVE, ObjectChange, apply_change, same_object
+
+    box = (Shape("box", (0.1, 0.1, 0.1)),)
+    ball = (Shape("sphere", (0.05,), _pose([0.0, 0.0, 0.2])),)
+    objs = apply_change({}, ObjectChange(ADD, "a", box, _pose([1.0, 0.0, 0.5])))
+    again = apply_change(objs, ObjectChange(ADD, "a", box, _pose([1.0, 0.0, 0.5])))
+    assert same_object(objs["a"], again["a"]) and again is not objs  # ADD replaces
+    moved = apply_change(objs, ObjectChange(MOVE, "a", (), _pose([2.0, 0.0, 0.5], 0.3)))
+    assert moved["a"].shapes == objs["a"].shapes and np.allclose(moved["a"].pose[:3, 3], [2.0, 0.0, 0.5])
+    assert not same_object(moved["a"], objs["a"]) and np.allclose(objs["a"].pose[:3, 3], [1.0, 0.0, 0.5])
+    # APPEND to an existing object: the new shape keeps its place in the planning frame
+    grown = apply_change(moved, ObjectChange(APPEND, "a", ball, _pose([2.0, 0.0, 0.5])))
+    assert len(grown["a"].shapes) == 2
+    placed = grown["a"].placed_shapes()[1][1]
+    np.testing.assert_allclose(placed[:3, 3], [2.0, 0.0, 0.7], atol=1e-12)
+    assert grown["a"].contains(np.array([[2.0, 0.0, 0.7]]))[0]
+    created = apply_change({}, ObjectChange(APPEND, "b", ball))  # APPEND of a missing object adds it
+    assert list(created) == ["b"]
+    assert apply_change(grown, ObjectChange(REMOVE, "a")) == {}
+    assert apply_change({**grown, **created}, ObjectChange(REMOVE, "")) == {}  # an empty id: all
+    for change, match in ((ObjectChange(REMOVE, "zz"), "REMOVE of object 'zz': no such object"),
+                          (ObjectChange(MOVE, "zz"), "MOVE of object 'zz': no such object"),
+                          (ObjectChange(MOVE, "a", box), "must not carry shapes"),
+                          (ObjectChange(7, "a", box), "operation 7")):
+        with pytest.raises(ValueError, match=match):
+            apply_change(grown, change)
+    assert len(grown["a"].shapes) == 2  # a refused change leaves the input as it was

@@ -7,6 +7,7 @@ Examples::
     vistamp-bench --paper --out out/bench/paper --resume
     vistamp-bench --experiment sim --planners fov_rrt,ompl_rrtconnect --trials 10 --time-limit 5
     vistamp-bench --report --out out/bench/<dir>  # rebuild summary.md and the plots from trials.jsonl
+    vistamp-bench --experiment dynamic --trials 30 --out docs/results/dynamic   # scene changes between queries
 
 Defaults: 200 sim trials at 12 s, 20 cell trials at 60 s. ``--paper``: 200 sim trials at the paper's 120 s, 20
 cell trials at 60 s. ``--quick``: 20 sim trials (10 per room, the first of each room in the 200-trial set) at
@@ -33,7 +34,9 @@ PLANNERS = ",".join((*planner_names(), OMPL))  # every registered planner and th
 def parse_args(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="vistamp-bench", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    p.add_argument("--experiment", default="all", choices=["sim", "cell", "kernels", "all"])
+    p.add_argument("--experiment", default="all", choices=["sim", "cell", "kernels", "all", "dynamic"],
+                   help="dynamic: obstacles added/moved/removed between FOV-PRM queries, repaired vs rebuilt "
+                        "roadmap (vistamp_ros/benchmark/dynamic.py; --trials default 30, --time-limit default 10)")
     p.add_argument("--planners", default=PLANNERS, help="comma list; name@deg overrides the beam aperture")
     p.add_argument("--cell-planners", default=None, help="default: --planners plus prm@30 when prm is listed")
     p.add_argument("--trials", type=int, default=None)
@@ -105,6 +108,15 @@ def main(argv: list[str] | None = None) -> int:
 
         for path in write_reports(args.out):
             print(path)
+        return 0
+    if args.experiment == "dynamic":
+        from vistamp_ros.benchmark.dynamic import run as run_dynamic
+
+        out = args.out or Path("out/bench") / time.strftime("dynamic-%Y%m%d-%H%M%S")
+        t0 = time.time()
+        run_dynamic(out, args.trials or 30, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
+        print((out / "summary.md").read_text())
+        print(f"wrote {out} in {time.time() - t0:.0f} s")
         return 0
     from vistamp_ros.benchmark.runner import run
 

@@ -63,11 +63,13 @@ class Query:
 
     @staticmethod
     def make(world: World, start: np.ndarray, target: Sphere, alpha: float, rng: np.random.Generator,
-             deadline: float, **goal_fields) -> "Query":
+             deadline: float, occluder=None, **goal_fields) -> "Query":
         """A query from ``start`` for ``target`` at ``alpha``; the start is trusted when only the fast tier calls
-        it colliding. ``goal_fields`` override ``GoalTest``'s margins."""
+        it colliding. ``occluder``: what hides the target (default the world's; the session passes one without the
+        target's own objects). ``goal_fields`` override ``GoalTest``'s margins."""
         start = np.asarray(start, dtype=np.float64)
-        goal = GoalTest(target, float(alpha), world.fov, world.occluder, **goal_fields)
+        goal = GoalTest(target, float(alpha), world.fov, world.occluder if occluder is None else occluder,
+                        **goal_fields)
         return Query(world, goal, start, rng, deadline, trusted_start=_trusted(world, start))
 
     def from_start(self, start: np.ndarray, arm_window=None, node_ok=None) -> "Query":

@@ -40,6 +40,8 @@ from vistamp_ros.planning.world import World, WorldOptions
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
 from vistamp_ros.scene.objects import CollisionObject, with_objects
+from vistamp_ros.scene.solids import SolidTester
+from vistamp_ros.visibility.raycast import Occluder
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +68,16 @@ class SessionOptions:
     vi_tree: VITreeOptions = field(default_factory=VITreeOptions)
 
 
+@dataclass(frozen=True)
+class Sight:
+    """What a target is seen against (``PlanningSession.sight``): the scene the verifier ray-casts, the occluder
+    the goal test uses, the solids the target's centre must be outside of."""
+
+    scene: Scene
+    occluder: Occluder
+    solids: SolidTester
+
+
 class PlanningSession:
     def __init__(self, robot: RobotModel, scene: Scene, fov: FieldOfView | None = None,
                  cache_dir: str | Path | None = None, options: SessionOptions | None = None) -> None:
@@ -76,6 +88,8 @@ class PlanningSession:
         self.cache_dir = Path(cache_dir) if cache_dir else None
         self._vi_tree: VITree | None = None
         self._vir: VIRClusters | None = None
+        self._base_occluder: Occluder | None = None  # the loaded scene's, for the VI-tree once objects exist
+        self._sights: dict[tuple[str, ...], Sight] = {}  # by the target's own objects (``sight``)
         self.roadmaps: dict[str, Roadmap] = {}
         self.events: list[str] = []  # what was loaded, rebuilt or discarded, for the node's log
         self.build_times: dict[str, float] = {}
@@ -96,16 +110,21 @@ class PlanningSession:
     def set_objects(self, objects: dict[str, CollisionObject]) -> dict:
         """Make the world the loaded scene plus ``objects`` (by id). The roadmaps are repaired, not discarded:
         their nodes are checked in the new world at once (one batch; invalid ones are left out of every search
-        until a later change frees them) and their edges lazily, when a path uses them; the VI-tree and the VIR
-        clusters are dropped and rebuilt for the new scene on their next use (their cache keys carry the scene's
-        content hash, so no query is answered from a stale one). Returns what the repair did."""
+        until a later change frees them) and their edges lazily, when a path uses them. The VI-tree is the loaded
+        scene's and stays: it only proposes apex positions, and every proposal is judged by the goal test in the
+        current world (runtime objects occluding), so a change can make a proposal useless, never a plan wrong.
+        The VIR clusters (a baseline's precomputation over the scene) are dropped and rebuilt on their next use.
+        Returns what the repair did."""
         t0 = time.perf_counter()
         scene = with_objects(self.base_scene, objects)
         world = World(self.robot, scene, self.fov, self.options.world)
         t_world = time.perf_counter() - t0
+        if not self.objects and self._base_occluder is None:
+            self._base_occluder = self.world.occluder  # the loaded scene's: kept for VI-tree builds
         self.objects = dict(objects)
         self.world = world
-        self._vi_tree, self._vir = None, None
+        self._vir = None
+        self._sights = {}
         report = {"objects": len(objects), "time_world": t_world, "roadmaps": {}}
         for name, roadmap in self.roadmaps.items():
             report["roadmaps"][name] = self._revalidate(roadmap)
@@ -123,13 +142,41 @@ class PlanningSession:
         return {"nodes": roadmap.n_nodes, "invalid_nodes": int(np.count_nonzero(~node_ok)),
                 "time": time.perf_counter() - t0}
 
+    # ----- what the target is seen against --------------------------------------------------------------------
+    def own_objects(self, target: Sphere, named: tuple[str, ...] = ()) -> tuple[str, ...]:
+        """The runtime objects ``target`` is part of: those ``named`` (ids the caller knows the target was made
+        from, e.g. the detections perception enclosed; ids not in the scene are ignored) and those containing the
+        target's centre (``CollisionObject.contains``).
+
+        The rule: such an object still collides with the robot, but it does not occlude the target and does not
+        make it TARGET_IN_COLLISION. A detected mug is the target and an obstacle at once; the ball made from its
+        box has its centre inside the box, and the box would otherwise hide most of the ball."""
+        centre = np.asarray(target.center, dtype=np.float64)[None]
+        return tuple(oid for oid in sorted(self.objects)
+                     if oid in named or self.objects[oid].contains(centre)[0])
+
+    def sight(self, own: tuple[str, ...] = ()) -> "Sight":
+        """The scene, occluder and solids a target is seen against: the world's, without the objects ``own``."""
+        if not own:
+            return Sight(self.world.scene, self.world.occluder, self.world.solids)
+        if own not in self._sights:
+            scene = with_objects(self.base_scene, {k: v for k, v in self.objects.items() if k not in own})
+            self._sights[own] = Sight(scene, Occluder(scene), SolidTester(scene))
+        return self._sights[own]
+
+    def base_occluder(self) -> Occluder:
+        """The loaded scene's occluder (the VI-tree is built with it): the world's while no runtime object exists."""
+        if self._base_occluder is None:
+            self._base_occluder = self.world.occluder if not self.objects else Occluder(self.base_scene)
+        return self._base_occluder
+
     # ----- persistent structures ---------------------------------------------------------------------------------
     def _cache_path(self, name: str) -> Path | None:
         return self.cache_dir / f"{name}.npz" if self.cache_dir else None
 
     def vi_tree(self) -> VITree:
         if self._vi_tree is None:
-            key = vi_tree_key(self.scene, self.options.vi_tree)
+            key = vi_tree_key(self.base_scene, self.options.vi_tree)
             path = self._cache_path("vi_tree")
             if path is not None and path.exists():
                 try:
@@ -139,7 +186,7 @@ class PlanningSession:
                     self.events.append(f"discarded VI-tree cache: {exc}")
             if self._vi_tree is None:
                 t0 = time.perf_counter()
-                self._vi_tree = build_vi_tree(self.scene, self.world.occluder, self.options.vi_tree)
+                self._vi_tree = build_vi_tree(self.base_scene, self.base_occluder(), self.options.vi_tree)
                 self.build_times["vi_tree"] = time.perf_counter() - t0
                 self.events.append(f"built VI-tree in {self.build_times['vi_tree']:.2f} s")
         return self._vi_tree
@@ -208,10 +255,11 @@ class PlanningSession:
 
     # ----- a query -----------------------------------------------------------------------------------------------
     def plan(self, start_q, target: Sphere, planner: str, alpha: float, time_limit: float,
-             seed: int = 0) -> PlanResult:
+             seed: int = 0, target_objects: tuple[str, ...] = ()) -> PlanResult:
         """Plan from ``start_q`` (dof,) to a state whose beam sees ``alpha`` of ``target``, within ``time_limit``
         seconds on the wall clock, everything included (a VI-tree or VIR build on first use too: ``prebuild``
-        keeps it out of the query). Same seed, same world and roadmap: same plan."""
+        keeps it out of the query). ``target_objects``: ids of runtime objects the target is part of
+        (``own_objects``). Same seed, same world and roadmap: same plan."""
         t0 = time.perf_counter()
         dof = self.robot.dof
         spec = PLANNERS.get(planner)
@@ -223,7 +271,9 @@ class PlanningSession:
             return PlanResult.failure(Status.INVALID_TIME_LIMIT, problem_text, dof)
         problem = Problem(self.robot, self.scene, np.asarray(start_q, dtype=np.float64).reshape(-1), target,
                           self.fov, alpha)
-        failure = (validate_problem(problem, solid_tester=self.world.solids)
+        own = self.own_objects(target, tuple(target_objects))  # (a NaN centre is inside nothing)
+        sight = self.sight(own)
+        failure = (validate_problem(problem, solid_tester=sight.solids)
                    or validate_start(problem, self.world.exact))
         if failure is not None:
             failure.planning_time = time.perf_counter() - t0
@@ -235,7 +285,7 @@ class PlanningSession:
         # A share of the budget is kept for shortcutting and the exact verification.
         reserve = min(self.options.reserve_max, self.options.reserve_share * time_limit)
         query = Query.make(self.world, start, problem.target, problem.alpha, np.random.default_rng(seed),
-                           t0 + time_limit - reserve)
+                           t0 + time_limit - reserve, occluder=sight.occluder)
         built = [k for k, v in self.build_times.items() if built_before.get(k) != v]
         if built and query.expired():
             result = PlanResult.failure(
@@ -252,13 +302,13 @@ class PlanningSession:
                 log.exception("planner %s failed", planner)
                 return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}",
                                           dof)
-            stats = {**outcome.stats, **query.counters.as_dict(), "time_build": build_time,
+            stats = {**outcome.stats, **query.counters.as_dict(), "time_build": build_time, "target_objects": own,
                      **{f"build_{k}": v for k, v in self.build_times.items()}, "edges_blocked": blocked}
             if outcome.status != Status.SUCCESS:
                 result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
                 result.planning_time = time.perf_counter() - t0
                 return result
-            result, bad_segment = self._finish(outcome, query, t0, t0 + time_limit, stats)
+            result, bad_segment = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)
             # A roadmap edge that the exact verifier rejects (a contact between the fast checker's samples) is
             # blocked and the query searched again, while time remains.
             if (result.status != Status.INVALID_MOTION_PLAN or outcome.node_ids is None or bad_segment < 0
@@ -290,10 +340,10 @@ class PlanningSession:
         outcome.stats["unwound_joints"] = int(np.count_nonzero(offset))
         return outcome
 
-    def _finish(self, outcome: SearchOutcome, query: Query, t0: float, hard_deadline: float,
+    def _finish(self, outcome: SearchOutcome, query: Query, seen_scene: Scene, t0: float, hard_deadline: float,
                 stats: dict) -> tuple[PlanResult, int]:
-        """Shortcut, verify; returns the result and the first colliding segment of the unshortened path (-1 if
-        none was found)."""
+        """Shortcut, verify (collisions in the world, visibility against ``seen_scene``: ``sight``); returns the
+        result and the first colliding segment of the unshortened path (-1 if none was found)."""
         o, world = self.options, self.world
         path = np.asarray(outcome.path, dtype=np.float64)
         path[0] = query.start
@@ -304,11 +354,11 @@ class PlanningSession:
         stats["time_shortcut"] = time.perf_counter() - ts
         tv = time.perf_counter()
         target, alpha = query.target, query.alpha
-        verdict = verify_plan(world.robot, world.scene, world.exact, short, target, alpha, world.fov,
+        verdict = verify_plan(world.robot, seen_scene, world.exact, short, target, alpha, world.fov,
                               o.verify_resolution)
         bad_segment = verdict.failed_segment
         if not verdict.ok and not np.array_equal(short, path):
-            long_verdict = verify_plan(world.robot, world.scene, world.exact, path, target, alpha, world.fov,
+            long_verdict = verify_plan(world.robot, seen_scene, world.exact, path, target, alpha, world.fov,
                                        o.verify_resolution)
             bad_segment = long_verdict.failed_segment
             if long_verdict.ok:

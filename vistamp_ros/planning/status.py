@@ -28,4 +28,5 @@ class Status(IntEnum):
     INVALID_JOINT_STATE = -43  # missing joints, mismatched array lengths, non-finite values
     INVALID_POINT_CLOUD = -44  # empty, all-NaN, or without float x/y/z fields
     NO_USABLE_OBJECT = -45  # a detection message with no object passing the filters
+    INVALID_OBJECT = -46  # a collision object change that cannot be applied (shape, pose, unknown id, operation)
     INTERNAL_ERROR = -99

@@ -147,7 +147,8 @@ def reference_visible_fraction(apex: np.ndarray, axis: np.ndarray, fov: FieldOfV
 
 def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray, target: Sphere, alpha: float,
                 fov: FieldOfView, resolution: float = 0.005) -> Verdict:
-    """Check joint limits, every intermediate state on the meshes, and the goal's visibility; say what failed."""
+    """Check joint limits, every intermediate state on the meshes (``exact_checker``, the world's), and the goal's
+    visibility ray-cast against ``scene`` (the world's scene, less the target's own objects); say what failed."""
     path = np.asarray(path, dtype=np.float64)
     if path.ndim != 2 or len(path) == 0 or path.shape[1] != robot.dof:
         return Verdict(False, f"plan has shape {path.shape}, expected (K>=1, {robot.dof})", 0.0)

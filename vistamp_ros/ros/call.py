@@ -89,6 +89,36 @@ def summarize(resp) -> dict:
     }
 
 
+def call_once(prog: str, srv_type, service: str, request, wait_timeout: float, answer_timeout: float):
+    """One call of ``service`` from a node of its own: the response, or an exit code (3: no service or no answer
+    in time, with the reason on stderr; 130: interrupted)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node(prog.replace("-", "_"), context=context)
+        client = node.create_client(srv_type, service)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        if not client.wait_for_service(timeout_sec=wait_timeout):
+            print(f"{prog}: service {service} not available within {wait_timeout:g} s "
+                  f"(ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE?)", file=sys.stderr)
+            return 3
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=answer_timeout)
+        if not future.done():
+            client.remove_pending_request(future)
+            print(f"{prog}: no answer from {service} within {answer_timeout:g} s", file=sys.stderr)
+            return 3
+        return future.result()
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        context.try_shutdown()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="vistamp-call", description="Call plan_to_illuminate and print the answer.")
     ap.add_argument("--center", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target centre [m]")
@@ -111,8 +141,6 @@ def main(argv=None) -> int:
     if args.center is None and not args.cloud_file:
         ap.error("give --center X Y Z (and --radius) or --cloud-file")
 
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from vistamp_msgs.srv import PlanToIlluminate
 
     try:
@@ -120,29 +148,11 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as exc:
         print(f"vistamp-call: {exc}", file=sys.stderr)
         return 2
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node("vistamp_call", context=context)
-        client = node.create_client(PlanToIlluminate, args.service)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        if not client.wait_for_service(timeout_sec=args.timeout):
-            print(f"vistamp-call: service {args.service} not available within {args.timeout:g} s "
-                  f"(ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE?)", file=sys.stderr)
-            return 3
-        future = client.call_async(request)
-        answer_timeout = max(args.timeout, args.time_limit + 15.0)  # never give up before the planner's budget
-        executor.spin_until_future_complete(future, timeout_sec=answer_timeout)
-        if not future.done():
-            client.remove_pending_request(future)
-            print(f"vistamp-call: no answer from {args.service} within {answer_timeout:g} s", file=sys.stderr)
-            return 3
-        resp = future.result()
-    except KeyboardInterrupt:
-        return 130
-    finally:
-        context.try_shutdown()
+    # never give up before the planner's budget
+    resp = call_once("vistamp-call", PlanToIlluminate, args.service, request, args.timeout,
+                     max(args.timeout, args.time_limit + 15.0))
+    if isinstance(resp, int):
+        return resp
     s = summarize(resp)
     if args.json:
         print(json.dumps(s))

@@ -14,7 +14,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, Quaternion, Transform, Vector3
+from geometry_msgs.msg import Point, Pose, Quaternion, Transform, Vector3
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -44,6 +44,8 @@ __all__ = [
     "trajectory_from_msg",
     "transform_to_matrix",
     "matrix_to_transform",
+    "matrix_to_pose",
+    "pose_to_matrix",
 ]
 
 
@@ -110,13 +112,15 @@ def frame_matches(frame_id: str, planning_frame: str) -> bool:
 # TargetSphere
 
 
-def sphere_to_msg(sphere: Sphere, frame_id: str = "world", stamp=None) -> TargetSphere:
-    """vistamp_msgs/TargetSphere with `header.frame_id = frame_id` and `header.stamp` from `stamp` (see to_time_msg)."""
+def sphere_to_msg(sphere: Sphere, frame_id: str = "world", stamp=None, object_ids=()) -> TargetSphere:
+    """vistamp_msgs/TargetSphere with `header.frame_id = frame_id`, `header.stamp` from `stamp` (see to_time_msg)
+    and the ids of the runtime objects the ball was made of."""
     center = np.asarray(sphere.center, dtype=np.float64).reshape(3)
     return TargetSphere(
         header=Header(frame_id=frame_id, stamp=to_time_msg(stamp)),
         center=Point(x=float(center[0]), y=float(center[1]), z=float(center[2])),
         radius=float(sphere.radius),
+        object_ids=[str(i) for i in object_ids],
     )
 
 
@@ -427,13 +431,41 @@ def transform_to_matrix(msg: Transform) -> np.ndarray:
     return m
 
 
-def matrix_to_transform(matrix) -> Transform:
-    """geometry_msgs/Transform of a 4x4 rigid transform (quaternion with w >= 0)."""
+def _translation_and_quaternion(matrix) -> tuple[list[float], Quaternion]:
+    """The translation and the unit quaternion (w >= 0) of a 4x4 rigid transform."""
     from pytransform3d.rotations import quaternion_from_matrix
 
     m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
     q = quaternion_from_matrix(m[:3, :3])
     if q[0] < 0:
         q = -q
-    return Transform(translation=Vector3(x=float(m[0, 3]), y=float(m[1, 3]), z=float(m[2, 3])),
-                     rotation=Quaternion(w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])))
+    return [float(v) for v in m[:3, 3]], Quaternion(w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3]))
+
+
+def matrix_to_transform(matrix) -> Transform:
+    """geometry_msgs/Transform of a 4x4 rigid transform (quaternion with w >= 0)."""
+    (x, y, z), q = _translation_and_quaternion(matrix)
+    return Transform(translation=Vector3(x=x, y=y, z=z), rotation=q)
+
+
+def matrix_to_pose(matrix) -> Pose:
+    """geometry_msgs/Pose of a 4x4 rigid transform (quaternion with w >= 0)."""
+    (x, y, z), q = _translation_and_quaternion(matrix)
+    return Pose(position=Point(x=x, y=y, z=z), orientation=q)
+
+
+def pose_to_matrix(pose: Pose) -> np.ndarray:
+    """4x4 matrix of a geometry_msgs/Pose; an all-zero quaternion (an unset Pose()) counts as the identity, as in
+    MoveIt. ValueError for non-finite values."""
+    from pytransform3d.rotations import matrix_from_quaternion
+
+    t = np.array([pose.position.x, pose.position.y, pose.position.z], dtype=np.float64)
+    q = np.array([pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z], dtype=np.float64)
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise ValueError(f"pose is not finite: position {t.tolist()}, orientation (w, x, y, z) {q.tolist()}")
+    norm = float(np.linalg.norm(q))
+    m = np.eye(4)
+    if norm > 1e-9:
+        m[:3, :3] = matrix_from_quaternion(q / norm)
+    m[:3, 3] = t
+    return m

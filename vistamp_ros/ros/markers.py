@@ -1,10 +1,11 @@
-"""RViz markers of a plan (pure: values in, a visualization_msgs/MarkerArray out; no node).
+"""RViz markers of a plan and of the planning scene (pure: values in, a visualization_msgs/MarkerArray out; no node).
 
-Namespace `vistamp_plan`, fixed ids so every new plan replaces the previous one:
+Plans: namespace `vistamp_plan`, fixed ids so every new plan replaces the previous one:
   0 target sphere (SPHERE; yellow on success, red when planning failed),
   1 the beam cone at the goal (TRIANGLE_LIST: side fan from the apex to the rim at the beam range, plus the cap),
   2 the flashlight apex path along the trajectory (LINE_STRIP),
   3 the beam axis at the goal (LINE_LIST, apex to range).
+The scene (``scene_markers``): the loaded scene's obstacles and the runtime collision objects.
 """
 
 from __future__ import annotations
@@ -88,4 +89,64 @@ def plan_markers(target: Sphere, frame_id: str, stamp=None, goal_ray=None, fov: 
     axis_m.scale.x = 0.005
     axis_m.points = [_pt(apex), _pt(apex + float(fov.range) * axis / np.linalg.norm(axis))]
     out.markers.append(axis_m)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The scene the planner believes in (namespaces `vistamp_scene`: the loaded scene, grey; `vistamp_objects`: the
+# runtime collision objects, orange, one id per shape). The array starts with DELETEALL, so removed objects vanish.
+SCENE_NAMESPACE, OBJECTS_NAMESPACE = "vistamp_scene", "vistamp_objects"
+SCENE_RGBA, OBJECT_RGBA = (0.6, 0.6, 0.65, 0.35), (1.0, 0.5, 0.1, 0.6)
+
+
+def _pose_msg(matrix):
+    from vistamp_ros.ros.collision_objects import matrix_to_pose
+
+    return matrix_to_pose(matrix)
+
+
+def _mesh_points(vertices: np.ndarray, faces: np.ndarray) -> list[Point]:
+    return [_pt(p) for p in np.asarray(vertices)[np.asarray(faces).reshape(-1)]]
+
+
+def scene_markers(scene, objects, frame_id: str, stamp=None) -> MarkerArray:
+    """Markers of ``scene`` (a ``scene.model.Scene``: boxes, balls, meshes) and of ``objects`` (id ->
+    ``scene.objects.CollisionObject``) in ``frame_id``."""
+    from vistamp_ros.ros.conversions import to_time_msg
+
+    header = Header(frame_id=frame_id, stamp=to_time_msg(stamp))
+    out = MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])
+
+    def add(ns, mtype, rgba, pose=None, scale=(1.0, 1.0, 1.0), points=None):
+        m = _marker(header, len(out.markers) - 1, mtype, rgba)
+        m.ns = ns
+        if pose is not None:
+            m.pose = _pose_msg(pose)
+        m.scale.x, m.scale.y, m.scale.z = (float(v) for v in scale)
+        if points is not None:
+            m.points = points
+        out.markers.append(m)
+
+    for lo, hi in np.asarray(scene.boxes).reshape(-1, 2, 3):
+        pose = np.eye(4)
+        pose[:3, 3] = 0.5 * (lo + hi)
+        add(SCENE_NAMESPACE, Marker.CUBE, SCENE_RGBA, pose, hi - lo)
+    for x, y, z, r in np.asarray(scene.spheres).reshape(-1, 4):
+        pose = np.eye(4)
+        pose[:3, 3] = (x, y, z)
+        add(SCENE_NAMESPACE, Marker.SPHERE, SCENE_RGBA, pose, (2 * r,) * 3)
+    for mesh in scene.meshes:
+        add(SCENE_NAMESPACE, Marker.TRIANGLE_LIST, SCENE_RGBA, points=_mesh_points(mesh.vertices, mesh.faces))
+    for oid in sorted(objects):
+        for shape, pose in objects[oid].placed_shapes():
+            d = shape.dimensions
+            if shape.kind == "box":
+                add(OBJECTS_NAMESPACE, Marker.CUBE, OBJECT_RGBA, pose, d)
+            elif shape.kind == "sphere":
+                add(OBJECTS_NAMESPACE, Marker.SPHERE, OBJECT_RGBA, pose, (2 * d[0],) * 3)
+            elif shape.kind == "cylinder":  # RViz's cylinder: axis z, scale x/y the diameter (d = height, radius)
+                add(OBJECTS_NAMESPACE, Marker.CYLINDER, OBJECT_RGBA, pose, (2 * d[1], 2 * d[1], d[0]))
+            else:
+                placed = shape.vertices @ pose[:3, :3].T + pose[:3, 3]
+                add(OBJECTS_NAMESPACE, Marker.TRIANGLE_LIST, OBJECT_RGBA, points=_mesh_points(placed, shape.faces))
     return out

@@ -38,3 +38,31 @@ def setup_or_destroy(node, setup: Callable[[], None], error: type[Exception], co
     except BaseException:
         node.destroy_node()
         raise
+
+
+def import_message_type(name: str, fields: tuple[str, ...], what: str, error: type[Exception] = ValueError,
+                        hints: dict[str, str] | None = None):
+    """A message type parameter ("pkg/msg/Name" or "pkg/Name") -> the generated class, which must have ``fields``
+    (duck typing: any type with them works, e.g. zed_msgs or moveit_msgs ones); ``error`` naming the problem
+    otherwise (``what`` describes the expected message; ``hints``: package -> how to install it)."""
+    import importlib
+
+    parts = name.strip().split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise error(f"message type {name!r} is not of the form 'package/msg/Name'")
+    pkg, sub, cls_name = parts
+    try:
+        module = importlib.import_module(f"{pkg}.{sub}")
+    except ImportError as exc:
+        hint = (hints or {}).get(pkg, "")
+        raise error(f"message type {name!r}: package {pkg!r} is not installed{hint}: {exc}") from None
+    cls = getattr(module, cls_name, None)
+    if cls is None:
+        raise error(f"message type {name!r}: {pkg}.{sub} has no message {cls_name!r}")
+    have = getattr(cls, "get_fields_and_field_types", lambda: {})()
+    missing = [f for f in fields if f not in have]
+    if missing:
+        raise error(f"message type {name!r} has no {' and '.join(repr(f) for f in missing)} field(s): not {what}")
+    return cls

@@ -27,7 +27,14 @@ Parameters (defaults in brackets):
   when the sphere moved by more than replan_distance [0.05 m] (centre shift or radius change) since the last
   request and at least debounce [1.0 s] passed since it; one request in flight at a time, forgotten after
   request_timeout [120 s]; planner [""] (node default), min_visible_fraction [0.0], time_limit [0.0], execute
-  [false], seed [0] are passed on; the result code and message are logged.
+  [false], seed [0] are passed on; the result code and message are logged. The sphere's object_ids name the
+  detected obstacles it encloses (they collide but do not occlude their own target).
+  obstacle_topic [/collision_object] ("" = off): every detection passing the confidence and tracking filters whose
+  label is in obstacle_labels [["*"]] (any label) is published there as a vistamp_msgs/CollisionObject box,
+  padded by obstacle_padding [0.03 m] per side, id obstacle_prefix [detected/] + label + "_" + label_id; ADD when
+  it appears or moved by more than obstacle_update_distance [0.02 m], REMOVE when its track ends or it was not seen
+  for hold_time; all current ones are sent again every obstacle_republish_period [2.0 s] (0 = never) for a planner
+  that started later (the planner ignores an ADD that changes nothing). See vistamp_ros/ros/detected_obstacles.py.
 
 Bad input never stops the node: each problem (no usable object, wrong frame, broken message) is logged as a warning
 saying why, at most once per ``warn_period`` [5 s] per kind of problem.
@@ -35,7 +42,6 @@ saying why, at most once per ``warn_period`` [5 s] per kind of problem.
 
 from __future__ import annotations
 
-import importlib
 import sys
 import time
 
@@ -51,7 +57,9 @@ from vistamp_ros.ros.perception import (
     scan_objects,
     sphere_from_boxes,
 )
+from vistamp_ros.ros.detected_obstacles import ObstacleTracker, obstacle_id
 from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
+from vistamp_ros.ros.params import import_message_type as _import_type
 from vistamp_ros.ros.tf_buffer import TfListener
 
 NODE_NAME = "perception_node"
@@ -63,28 +71,8 @@ class PerceptionConfigError(RuntimeError):
 
 def import_message_type(name: str):
     """"pkg/msg/Name" -> the generated class; PerceptionConfigError with a clear reason otherwise."""
-    parts = name.strip().split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3 or not all(parts):
-        raise PerceptionConfigError(f"message_type {name!r} is not of the form 'package/msg/Name'")
-    pkg, sub, cls_name = parts
-    try:
-        module = importlib.import_module(f"{pkg}.{sub}")
-    except ImportError as exc:
-        hint = " (install the ZED ROS 2 interfaces, zed_msgs, and source their setup)" if pkg == "zed_msgs" else ""
-        raise PerceptionConfigError(
-            f"message_type {name!r}: package {pkg!r} is not installed{hint}: {exc}"
-        ) from None
-    cls = getattr(module, cls_name, None)
-    if cls is None:
-        raise PerceptionConfigError(f"message_type {name!r}: {pkg}.{sub} has no message {cls_name!r}")
-    fields = getattr(cls, "get_fields_and_field_types", lambda: {})()
-    if "objects" not in fields or "header" not in fields:
-        raise PerceptionConfigError(
-            f"message_type {name!r} has no 'header' and 'objects' fields: not a ZED ObjectsStamped-like message"
-        )
-    return cls
+    return _import_type(name, ("header", "objects"), "a ZED ObjectsStamped-like message", PerceptionConfigError,
+                        {"zed_msgs": " (install the ZED ROS 2 interfaces, zed_msgs, and source their setup)"})
 
 
 def _string_list(value, name: str) -> list[str]:
@@ -174,10 +162,18 @@ class PerceptionNode:
         self.execute = bool(p("execute", False))
         self.seed = int(p("seed", 0))
         self.warn_period = _float(p("warn_period", 5.0, dyn), "warn_period")
+        self.obstacle_topic = p("obstacle_topic", "/collision_object")
+        self.obstacle_labels = _string_list(p("obstacle_labels", ["*"], dyn), "obstacle_labels")
+        padding = _float(p("obstacle_padding", 0.03, dyn), "obstacle_padding")
+        update_distance = _float(p("obstacle_update_distance", 0.02, dyn), "obstacle_update_distance")
+        obstacle_prefix = p("obstacle_prefix", "detected/")
+        republish = _float(p("obstacle_republish_period", 2.0, dyn), "obstacle_republish_period")
         if not (np.isfinite(self.min_confidence)):
             raise PerceptionConfigError(f"min_confidence must be finite, got {self.min_confidence}")
-        for name in ("replan_distance", "debounce", "hold_time", "request_timeout"):
-            value = getattr(self, name)
+        for name, value in (("replan_distance", self.replan_distance), ("debounce", self.debounce),
+                            ("hold_time", self.hold_time), ("request_timeout", self.request_timeout),
+                            ("obstacle_padding", padding), ("obstacle_update_distance", update_distance),
+                            ("obstacle_republish_period", republish)):
             if not (np.isfinite(value) and value >= 0):
                 raise PerceptionConfigError(f"parameter {name} must be finite and >= 0, got {value}")
         if detections_qos not in ("best_effort", "reliable"):
@@ -194,6 +190,18 @@ class PerceptionNode:
         self.tf = TfListener(node) if self.planning_frame else None
         self.sub = node.create_subscription(msg_cls, self.detections_topic, self._on_detections, sub_qos)
         self.client = node.create_client(PlanToIlluminate, self.service_name) if self.auto_plan else None
+        self.obstacles = ObstacleTracker(padding, self.hold_time, update_distance, obstacle_prefix)
+        self.obstacle_pub = None
+        if self.obstacle_topic:
+            from vistamp_msgs.msg import CollisionObject
+
+            self._CollisionObject = CollisionObject
+            self.obstacle_pub = node.create_publisher(CollisionObject, self.obstacle_topic,
+                                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+            if republish > 0:
+                node.create_timer(republish, self._republish_obstacles)
+        self._obstacle_frame = ""
+        self.n_obstacle_changes = 0
 
         self._memory: dict[tuple[str, int], tuple[int, np.ndarray]] = {}
         self._last_stamp_ns: int | None = None
@@ -213,6 +221,8 @@ class PerceptionNode:
             f"{self.labels or 'any'}, confidence >= {self.min_confidence:g}, tracking states "
             f"{self.tracking_states or 'any'}, hold {self.hold_time:g} s; publishing {self.target_topic}"
             + (f"; auto_plan via {self.service_name}" if self.auto_plan else "")
+            + (f"; obstacles (labels {self.obstacle_labels or 'any'}, padding {padding:g} m) on {self.obstacle_topic}"
+               if self.obstacle_topic else "; no obstacles published")
         )
 
     # ---------------------------------------------------------------------------------------------------------
@@ -250,24 +260,67 @@ class PerceptionNode:
         except NoUsableObject as exc:
             self._warn("bad_message", f"unusable detection message: {exc}")
             return
-        corners = self._update_memory(msg, scan, stamp_ns)
-        if not corners:
+        held = self._update_memory(msg, scan, stamp_ns)
+
+        def placed(c):  # a box in the camera frame -> the planning frame
+            return c if to_planning is None else c @ to_planning[:3, :3].T + to_planning[:3, 3]
+
+        out_frame = self.planning_frame if to_planning is not None else frame
+        if self.obstacle_pub is not None:
+            self._update_obstacles(msg, placed, out_frame, stamp_ns)
+        if not held:
             self._warn("no_object", f"no usable object in detections of {self.detections_topic}: {scan.explain()}")
             return
-        if to_planning is not None:  # boxes in the camera frame -> the planning frame
-            corners = [c @ to_planning[:3, :3].T + to_planning[:3, 3] for c in corners]
-            frame = self.planning_frame
+        corners = [placed(c) for c in held.values()]
+        frame = out_frame
+        # the obstacles the ball is made of: they must not hide it (TargetSphere.object_ids)
+        target_ids = (tuple(obstacle_id(self.obstacles.prefix, label, lid) for label, lid in held)
+                      if self.obstacle_pub is not None else ())
         try:
             sphere = sphere_from_boxes(corners)
         except (NoUsableObject, ValueError) as exc:
             self._warn("bad_message", f"cannot enclose the kept boxes: {exc}")
             return
-        self._publish(sphere, frame, msg.header.stamp)
-        self._maybe_plan(sphere, frame)
+        self._publish(sphere, frame, msg.header.stamp, target_ids)
+        self._maybe_plan(sphere, frame, target_ids)
 
-    def _update_memory(self, msg, scan, stamp_ns: int) -> list[np.ndarray]:
+    def _update_obstacles(self, msg, placed, frame: str, stamp_ns: int) -> None:
+        scan = scan_objects(msg, self.obstacle_labels, self.min_confidence, self.tracking_states)
+        prefix = self.obstacles.prefix
+        boxes = {obstacle_id(prefix, k.label, k.label_id): placed(k.corners) for k in scan.kept}
+        ended = {obstacle_id(prefix, r.label, int(getattr(msg.objects[r.index], "label_id", 0)))
+                 for r in scan.rejected
+                 if int(getattr(msg.objects[r.index], "tracking_state", -1)) in (TRACKING_OFF, TRACKING_TERMINATE)}
+        self._obstacle_frame = frame
+        for change in self.obstacles.update(boxes, stamp_ns, ended):
+            self._send_obstacle(change, frame)
+
+    def _send_obstacle(self, change, frame: str) -> None:
+        from shape_msgs.msg import SolidPrimitive
+
+        from vistamp_ros.ros.collision_objects import matrix_to_pose
+        from vistamp_ros.ros.conversions import to_time_msg
+
+        msg = self._CollisionObject()
+        msg.header.frame_id = frame
+        msg.header.stamp = to_time_msg(self.node.get_clock().now())
+        msg.id = change.id
+        msg.operation = bytes([change.operation])
+        if change.size is not None:
+            msg.pose = matrix_to_pose(change.pose)
+            msg.primitives = [SolidPrimitive(type=SolidPrimitive.BOX, dimensions=[float(v) for v in change.size])]
+            msg.primitive_poses = [matrix_to_pose(np.eye(4))]
+        self.obstacle_pub.publish(msg)
+        self.n_obstacle_changes += 1
+
+    def _republish_obstacles(self) -> None:
+        for change in self.obstacles.current():
+            self._send_obstacle(change, self._obstacle_frame)
+
+    def _update_memory(self, msg, scan, stamp_ns: int) -> dict[tuple[str, int], np.ndarray]:
+        """The target's objects: (label, label_id) -> corners, kept for hold_time."""
         if self.hold_time <= 0:
-            return [k.corners for k in scan.kept]
+            return {(k.label, k.label_id): k.corners for k in scan.kept}
         if self._last_stamp_ns is not None and stamp_ns < self._last_stamp_ns - 1_000_000_000:
             self._memory.clear()  # time jumped back (bag loop, restarted camera)
         self._last_stamp_ns = stamp_ns
@@ -281,12 +334,12 @@ class PerceptionNode:
         horizon = stamp_ns - int(self.hold_time * 1e9)
         for key in [key for key, (t, _) in self._memory.items() if t < horizon]:
             del self._memory[key]
-        return [c for _t, c in self._memory.values()]
+        return {key: c for key, (_t, c) in self._memory.items()}
 
-    def _publish(self, sphere, frame: str, stamp) -> None:
+    def _publish(self, sphere, frame: str, stamp, object_ids=()) -> None:
         from vistamp_ros.ros.conversions import sphere_to_msg
 
-        msg = sphere_to_msg(sphere, frame_id=frame, stamp=stamp)
+        msg = sphere_to_msg(sphere, frame_id=frame, stamp=stamp, object_ids=object_ids)
         self.target_pub.publish(msg)
         marker = self._Marker()
         marker.header = msg.header
@@ -304,7 +357,7 @@ class PerceptionNode:
         self.n_published += 1
 
     # ---------------------------------------------------------------------------------------------------------
-    def _maybe_plan(self, sphere, frame: str) -> None:
+    def _maybe_plan(self, sphere, frame: str, target_ids: tuple[str, ...] = ()) -> None:
         if not self.auto_plan:
             return
         now = time.monotonic()
@@ -329,7 +382,7 @@ class PerceptionNode:
         from vistamp_ros.ros.conversions import sphere_to_msg
 
         req = self._PlanToIlluminate.Request()
-        req.target = sphere_to_msg(sphere, frame_id=frame, stamp=self.node.get_clock().now())
+        req.target = sphere_to_msg(sphere, frame_id=frame, stamp=self.node.get_clock().now(), object_ids=target_ids)
         req.planner = self.planner
         req.min_visible_fraction = self.min_visible_fraction
         req.time_limit = self.time_limit

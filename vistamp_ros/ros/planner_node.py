@@ -21,7 +21,11 @@ Parameters (defaults in brackets):
   ~/.ros), autosave_period [300.0 s] (0 = only on shutdown), velocity_scale [0.5], acceleration_scale [0.5]
   (fractions of the robot's limits for the time parameterisation, in (0, 1]), prebuild [false] (load or build the
   VI-tree right after start; requests wait for it), base_fallback [last_or_scene_start] (how a mobile robot's
-  base pose is found when the start state lacks base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py).
+  base pose is found when the start state lacks base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py),
+  collision_object_topic [/collision_object], collision_object_type [vistamp_msgs/msg/CollisionObject] (or
+  moveit_msgs/msg/CollisionObject), scene_marker_topic [/vistamp/scene_markers]: runtime obstacles, see
+  vistamp_ros/ros/object_server.py (also the /vistamp/apply_collision_objects and /vistamp/get_collision_objects
+  services).
 
 Runtime changes (set_parameters): default_planner, default_alpha, default_time_limit, velocity_scale and
 acceleration_scale take effect for the next request, checked as at start (set_parameters_atomically: all or none);
@@ -93,6 +97,8 @@ class PlannerNode:
         from vistamp_ros.planning.session import PlanningSession, SessionOptions
         from vistamp_ros.robot.model import load_robot
         from vistamp_ros.robot.spec import RobotError
+        from vistamp_ros.ros.object_server import APPLY_SERVICE, ObjectServer
+        from vistamp_ros.ros.params import import_message_type
         from vistamp_ros.ros.requests import BASE_FALLBACKS, JointStateCache, config_for
         from vistamp_ros.ros.tf_buffer import TfListener
         from vistamp_ros.scene.loader import SceneError, load_scene
@@ -132,6 +138,12 @@ class PlannerNode:
         self.driver_prefix = str(fixed("driver_joint_prefix", "", "prefix of the driver's arm joint names"))
         full_plan_topic = str(fixed("full_plan_topic", "/vistamp/planned_trajectory", "every joint of each plan"))
         marker_topic = str(fixed("marker_topic", "/vistamp/markers", "target, goal cone and apex path markers"))
+        scene_marker_topic = str(fixed("scene_marker_topic", "/vistamp/scene_markers", "the scene's obstacles and "
+                                       "the runtime collision objects"))
+        object_topic = str(fixed("collision_object_topic", "/collision_object", "collision object changes (ADD, "
+                                 "REMOVE, APPEND, MOVE); empty: only the services"))
+        object_type = str(fixed("collision_object_type", "vistamp_msgs/msg/CollisionObject", "its message type: "
+                                "vistamp_msgs/msg/CollisionObject or moveit_msgs/msg/CollisionObject"))
         cache_dir = str(fixed("cache_dir", "", "VI-tree and roadmap files; empty: $ROS_HOME/vistamp/<scene>-<robot>"))
         self.autosave_period = _float_param(fixed("autosave_period", 300.0, "seconds between cache saves, >= 0; 0: "
                                                   "only on shutdown", True), "autosave_period")
@@ -170,6 +182,12 @@ class PlannerNode:
             problems.append(f"fov_aperture_deg must be in [0, 180) deg (0 = robot default), got {aperture}")
         if not (np.isfinite(fov_range) and fov_range >= 0.0):
             problems.append(f"fov_range must be >= 0 m (0 = robot default), got {fov_range}")
+        try:
+            object_msg_cls = import_message_type(
+                object_type, ("header", "id", "pose", "primitives", "primitive_poses", "meshes", "mesh_poses",
+                              "operation"), "a CollisionObject-like message", PlannerConfigError)
+        except PlannerConfigError as exc:
+            problems.append(f"collision_object_type: {exc}")
         if problems:
             raise PlannerConfigError("; ".join(problems))
 
@@ -247,6 +265,8 @@ class PlannerNode:
         self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
         self.service = node.create_service(PlanToIlluminate, SERVICE_NAME, self._on_plan,
                                            callback_group=self.service_group)
+        self.objects = ObjectServer(self, object_topic, object_msg_cls, scene_marker_topic, self.service_group,
+                                    self.state_group)
         self.autosave_timer = None
         if self.autosave_period > 0:
             self.autosave_timer = node.create_timer(self.autosave_period, self._on_autosave,
@@ -258,10 +278,16 @@ class PlannerNode:
         log.info(f"serving /{SERVICE_NAME} (default planner {default_planner}, alpha {default_alpha:g}, time limit "
                  f"{default_time_limit:g} s); start states from {joint_states_topic}; arm trajectories to "
                  f"{driver_topic} (joint prefix '{self.driver_prefix}'), full plans to {full_plan_topic}, markers to "
-                 f"{marker_topic}; autosave every {self.autosave_period:g} s"
+                 f"{marker_topic} and {scene_marker_topic}; collision objects from "
+                 f"{object_topic or '(no topic)'} ({object_type}) and the {APPLY_SERVICE} service; autosave every "
+                 f"{self.autosave_period:g} s"
                  + ("; building the VI-tree first" if prebuild else ""))
 
     # ------------------------------------------------------------------------------------------------------------
+    def session_lock(self) -> threading.Lock:
+        """Held around everything that reads or changes the session (plans, scene changes, saves)."""
+        return self._lock
+
     def lookup(self, target: str, source: str, stamp: float) -> np.ndarray:
         """The request parser's frame lookup: /tf_static and /tf, waiting up to tf_timeout for a late transform."""
         return self.tf.lookup(target, source, stamp, timeout=self.tf_timeout)
@@ -430,8 +456,10 @@ class PlannerNode:
                  f"{parsed.alpha:g}, time limit {parsed.time_limit:g} s, seed {parsed.seed}"
                  + (", execute" if parsed.execute else ""))
         with self._lock:
+            self.objects.apply_pending_locked()  # the scene as of this request: changes queued before it
             result = self.session.plan(parsed.start_q, parsed.target, planner=parsed.planner, alpha=parsed.alpha,
-                                       time_limit=parsed.time_limit, seed=parsed.seed)
+                                       time_limit=parsed.time_limit, seed=parsed.seed,
+                                       target_objects=parsed.target_objects)
             self._log_events()
             self._fill_roadmap_stats(response, parsed.planner)
         response.planning_time = float(result.planning_time)
@@ -554,7 +582,7 @@ def exit_watchdog(seconds: float, code: int = 0) -> None:
 
     def _watch():
         time.sleep(seconds)
-        sys.stderr.write(f"planner_node: shutdown still not finished after {seconds:g} s; stacks:\n")
+        sys.stderr.write(f"{os.path.basename(sys.argv[0])}: shutdown still not finished after {seconds:g} s; stacks:\n")
         faulthandler.dump_traceback(all_threads=True)
         sys.stderr.flush()
         os._exit(code)

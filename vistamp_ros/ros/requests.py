@@ -105,6 +105,7 @@ class ParsedRequest:
     target_source: str = "target"  # "target" or "cloud of N points"
     start_source: str = "request"  # "request" or "/joint_states", plus how the base was found
     notes: list[str] = field(default_factory=list)
+    target_objects: tuple[str, ...] = ()  # ids of runtime objects the target is part of
 
 
 @dataclass(frozen=True)
@@ -358,9 +359,12 @@ def _parse(request, config: RequestConfig, joint_states: JointStateCache | None,
         seed = int(request.seed)
     except (TypeError, ValueError, OverflowError):
         seed = 0
+    # the runtime objects the ball was made of (a cloud names none: objects containing its centre count anyway)
+    target_objects = () if conv.cloud_given(request.target_cloud) else tuple(
+        str(i) for i in getattr(request.target, "object_ids", ()) if str(i))
     return ParsedRequest(start_q=start_q, target=target, planner=planner, alpha=alpha, time_limit=time_limit,
-                         execute=bool(request.execute), seed=seed,
-                         target_source=source, start_source=start_source)
+                         execute=bool(request.execute), seed=seed, target_source=source, start_source=start_source,
+                         target_objects=target_objects)
 
 
 def scene_start_base(scene, robot_name: str, n_base: int) -> tuple[float, ...] | None:

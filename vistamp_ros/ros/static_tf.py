@@ -96,7 +96,6 @@ def parse_args(argv):
 
 def main(argv=None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rclpy.logging import get_logger
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from tf2_msgs.msg import TFMessage
@@ -119,7 +118,10 @@ def main(argv=None) -> int:
     except StaticTfError as exc:
         log.fatal(f"cannot start: {exc}")
         return 2
-    rclpy.init(args=["vistamp-static-tf", *ros_args])
+    from vistamp_ros.ros.planner_node import exit_watchdog, init_ros, run_nodes
+
+    # our SIGINT/SIGTERM handling (as planner_node's): rclpy.spin with rclpy's handlers could miss a SIGTERM
+    stop = init_ros(["vistamp-static-tf", *ros_args])
     try:
         node = rclpy.create_node(NODE_NAME)
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -128,10 +130,9 @@ def main(argv=None) -> int:
         node.get_logger().info("publishing on /tf_static: " + "; ".join(
             f"{p} <- {c} xyz {np.round(m[:3, 3], 4).tolist()}" for p, c, m in transforms))
         try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
+            run_nodes([node], stop, num_threads=1)
         finally:
+            exit_watchdog(5.0)  # nothing to save: a middleware teardown that hangs must not keep us alive
             node.destroy_node()
     finally:
         rclpy.try_shutdown()

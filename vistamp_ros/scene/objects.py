@@ -1,5 +1,9 @@
-"""Collision objects added to a scene at runtime (modelled on moveit_msgs/CollisionObject: an id, solid
-primitives and meshes, each with a pose in the planning frame).
+"""Collision objects added to a scene at runtime (modelled on moveit_msgs/CollisionObject: an id, an object pose
+in the planning frame, solid primitives and meshes, each with a pose relative to the object's).
+
+Changes follow MoveIt's operations (``apply_change``): ADD puts an object in (replacing one of the same id), REMOVE
+takes it out (an empty id: every object), APPEND adds shapes to an object (creating it when missing), MOVE gives an
+existing object a new pose and keeps its shapes.
 
 A ``CollisionObject`` becomes plain scene geometry (``with_objects``): a box whose pose keeps it axis-aligned is a
 scene box, a rotated box and a cylinder are closed triangle meshes (the cylinder's polygon circumscribes the circle,
@@ -23,7 +27,7 @@ CYLINDER_SECTIONS = 24  # sides of the polygon that replaces a cylinder's circle
 class Shape:
     """One solid of an object: ``kind`` "box" (dimensions = x, y, z sizes), "sphere" (radius), "cylinder"
     (height, radius; axis = the pose's z, as shape_msgs/SolidPrimitive) or "mesh" (``vertices`` in the shape's
-    frame, ``faces``); ``pose`` (4, 4) places it in the planning frame."""
+    frame, ``faces``); ``pose`` (4, 4) places it in its object's frame (``CollisionObject.pose``)."""
 
     kind: str
     dimensions: tuple[float, ...] = ()
@@ -32,15 +36,10 @@ class Shape:
     faces: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        pose = np.asarray(self.pose, dtype=np.float64)
         need = {"box": 3, "sphere": 1, "cylinder": 2, "mesh": 0}
         if self.kind not in need:
             raise ValueError(f"shape kind {self.kind!r} is not one of {', '.join(need)}")
-        if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-            raise ValueError(f"{self.kind} pose must be a finite 4x4 matrix")
-        r = pose[:3, :3]
-        if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
-            raise ValueError(f"{self.kind} pose rotation is not a rotation matrix")
+        pose = _checked_pose(self.pose, self.kind)
         dims = tuple(float(d) for d in self.dimensions)
         if len(dims) != need[self.kind] or not all(np.isfinite(d) and d > 0 for d in dims):
             raise ValueError(f"{self.kind} needs {need[self.kind]} finite dimensions > 0, got {dims}")
@@ -57,10 +56,29 @@ class Shape:
         object.__setattr__(self, "dimensions", dims)
 
 
+    def contains(self, points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """Which of ``points`` (N, 3) lie inside the shape placed at ``pose @ self.pose`` (a mesh: inside its
+        bounding box in its own frame, a superset of the mesh)."""
+        world = np.asarray(pose, dtype=np.float64) @ self.pose
+        local = (np.atleast_2d(points) - world[:3, 3]) @ world[:3, :3]
+        if self.kind == "sphere":
+            return np.linalg.norm(local, axis=1) <= self.dimensions[0]
+        if self.kind == "box":
+            return np.all(np.abs(local) <= 0.5 * np.asarray(self.dimensions), axis=1)
+        if self.kind == "cylinder":
+            height, radius = self.dimensions
+            return (np.abs(local[:, 2]) <= 0.5 * height) & (np.linalg.norm(local[:, :2], axis=1) <= radius)
+        return np.all((local >= self.vertices.min(axis=0)) & (local <= self.vertices.max(axis=0)), axis=1)
+
+
 @dataclass(frozen=True)
 class CollisionObject:
+    """``pose`` places the object in the planning frame; each shape's pose is relative to it (MoveIt's
+    ``CollisionObject.pose`` and ``primitive_poses``)."""
+
     id: str
     shapes: tuple[Shape, ...]
+    pose: np.ndarray = field(default_factory=lambda: np.eye(4))
 
     def __post_init__(self) -> None:
         if not self.id:
@@ -68,6 +86,72 @@ class CollisionObject:
         if not self.shapes:
             raise ValueError(f"collision object {self.id!r} has no shapes")
         object.__setattr__(self, "shapes", tuple(self.shapes))
+        object.__setattr__(self, "pose", _checked_pose(self.pose, f"object {self.id!r}"))
+
+    def placed_shapes(self) -> list[tuple[Shape, np.ndarray]]:
+        """(shape, its pose in the planning frame) for every shape."""
+        return [(shape, self.pose @ shape.pose) for shape in self.shapes]
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Which of ``points`` (N, 3) lie inside one of the object's shapes (``Shape.contains``)."""
+        inside = np.zeros(len(np.atleast_2d(points)), dtype=bool)
+        for shape in self.shapes:
+            inside |= shape.contains(points, self.pose)
+        return inside
+
+
+ADD, REMOVE, APPEND, MOVE = 0, 1, 2, 3  # moveit_msgs/CollisionObject operations
+OPERATION_NAMES = {ADD: "ADD", REMOVE: "REMOVE", APPEND: "APPEND", MOVE: "MOVE"}
+
+
+@dataclass(frozen=True)
+class ObjectChange:
+    """One operation on the runtime objects: ``shapes`` for ADD / APPEND, ``pose`` for ADD / APPEND (of a new
+    object) / MOVE."""
+
+    operation: int
+    id: str
+    shapes: tuple[Shape, ...] = ()
+    pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+
+def apply_change(objects: Mapping[str, CollisionObject], change: ObjectChange) -> dict[str, CollisionObject]:
+    """The objects after ``change`` (a new dict; ``objects`` is not modified). ValueError naming the problem when
+    the change cannot be applied (unknown operation, REMOVE / MOVE of an unknown id, MOVE with shapes, ADD without
+    shapes)."""
+    out = dict(objects)
+    op, oid = change.operation, change.id
+    if op not in OPERATION_NAMES:
+        raise ValueError(f"object {oid!r}: operation {op} is not ADD (0), REMOVE (1), APPEND (2) or MOVE (3)")
+    if op == REMOVE:
+        if not oid:
+            return {}
+        if oid not in out:
+            raise ValueError(f"REMOVE of object {oid!r}: no such object (have: {', '.join(sorted(out)) or 'none'})")
+        del out[oid]
+    elif op == MOVE:
+        if oid not in out:
+            raise ValueError(f"MOVE of object {oid!r}: no such object (have: {', '.join(sorted(out)) or 'none'})")
+        if change.shapes:
+            raise ValueError(f"MOVE of object {oid!r} must not carry shapes (MoveIt: geometry arrays empty)")
+        out[oid] = replace(out[oid], pose=change.pose)
+    elif op == APPEND and oid in out:
+        old = out[oid]
+        moved = np.linalg.inv(old.pose) @ _checked_pose(change.pose, f"object {oid!r}")
+        out[oid] = replace(old, shapes=old.shapes + tuple(replace(s, pose=moved @ s.pose) for s in change.shapes))
+    else:
+        out[oid] = CollisionObject(oid, change.shapes, change.pose)
+    return out
+
+
+def _checked_pose(pose, what: str) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"{what} pose must be a finite 4x4 matrix")
+    r = pose[:3, :3]
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+        raise ValueError(f"{what} pose rotation is not a rotation matrix")
+    return pose
 
 
 def box_corners(size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -112,8 +196,8 @@ def with_objects(scene: Scene, objects: Mapping[str, CollisionObject]) -> Scene:
     spheres, sphere_names = [np.asarray(scene.spheres).reshape(-1, 4)], list(scene.sphere_names)
     meshes = list(scene.meshes)
     for oid in sorted(objects):
-        for k, shape in enumerate(objects[oid].shapes):
-            name, pose = f"{oid}/{k}", shape.pose
+        for k, (shape, pose) in enumerate(objects[oid].placed_shapes()):
+            name = f"{oid}/{k}"
             if shape.kind == "sphere":
                 spheres.append(np.array([[*pose[:3, 3], shape.dimensions[0]]]))
                 sphere_names.append(name)
@@ -131,3 +215,18 @@ def with_objects(scene: Scene, objects: Mapping[str, CollisionObject]) -> Scene:
                 meshes.append(MeshObstacle(name, _place(v, pose), f))
     return replace(scene, boxes=np.concatenate(boxes), box_names=tuple(box_names), spheres=np.concatenate(spheres),
                    sphere_names=tuple(sphere_names), meshes=tuple(meshes))
+
+
+def same_object(a: CollisionObject, b: CollisionObject, atol: float = 1e-9) -> bool:
+    """The same geometry in the same place (to ``atol``: a pose sent through a quaternion comes back rounded)."""
+    if a.id != b.id or len(a.shapes) != len(b.shapes) or not np.allclose(a.pose, b.pose, atol=atol):
+        return False
+    for s, t in zip(a.shapes, b.shapes):
+        if s.kind != t.kind or not np.allclose(s.dimensions, t.dimensions, atol=atol):
+            return False
+        if not np.allclose(s.pose, t.pose, atol=atol):
+            return False
+        if s.kind == "mesh" and not (s.vertices.shape == t.vertices.shape and np.array_equal(s.faces, t.faces)
+                                     and np.allclose(s.vertices, t.vertices, atol=atol)):
+            return False
+    return True

@@ -50,6 +50,8 @@ OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
 OBJECTS_TYPE = "vistamp_msgs/msg/ObjectsStamped"
 JOINT_TOPIC = "/joint_states"
 JOINT_TYPE = "sensor_msgs/msg/JointState"
+TF_STATIC_TOPIC = "/tf_static"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
 UNKNOWN_TOPIC = "/vistamp/unknown_gizmo"
 UNKNOWN_TYPE = "acme_msgs/msg/Gizmo"
 UNKNOWN_MSGDEF = "uint32 id\nfloat64 value\n"
@@ -190,7 +192,17 @@ def _project_box(corners: np.ndarray, cam: np.ndarray, rot: np.ndarray) -> np.nd
     return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]).round().astype(np.uint32)
 
 
-def _object_msg(store, obj: PlacedObject, *, label_id, confidence, state, rng, cam, rot, zero_corners=False):
+def camera_pose(cam: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """world <- camera transform of a ZED ``*_left_camera_frame`` (ROS body axes: x forward, y left, z up) at
+    ``cam`` looking along the optical z of ``rot`` (rows: optical axes in world)."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.stack([rot[2], -rot[0], -rot[1]], axis=1)
+    pose[:3, 3] = cam
+    return pose
+
+
+def _object_msg(store, obj: PlacedObject, *, label_id, confidence, state, rng, cam, rot, zero_corners=False,
+                to_camera=None):
     T = store.types
     f32 = np.float32
     sigma = CENTER_SIGMA * (2.0 if state != TRACKING_OK else 1.0)
@@ -200,6 +212,10 @@ def _object_msg(store, obj: PlacedObject, *, label_id, confidence, state, rng, c
     dims = obj.whl + rng.normal(0.0, DIMENSION_SIGMA, 3)
     velocity = rng.normal(0.0, 0.002, 3)
     pix = _project_box(obj.corners, cam, rot)
+    if to_camera is not None:  # what a camera-frame detector reports (the draws above are the same either way)
+        corners = corners @ to_camera[:3, :3].T + to_camera[:3, 3]
+        position = to_camera[:3, :3] @ position + to_camera[:3, 3]
+        velocity = to_camera[:3, :3] @ velocity
     if zero_corners:
         corners = np.zeros((8, 3))
     kp3 = T["vistamp_msgs/msg/Keypoint3D"]
@@ -303,8 +319,13 @@ def generate_bag(
     frame_id: str = "world",
     malformed: bool = False,
     force: bool = False,
+    camera_frame: str = "",
 ) -> dict:
-    """Write one bag to the directory `out` (must not exist unless `force`); returns the ground-truth dict."""
+    """Write one bag to the directory `out` (must not exist unless `force`); returns the ground-truth dict.
+
+    ``camera_frame`` (e.g. zed_left_camera_frame): the detections are in that frame, as the ZED wrapper publishes
+    them, and the bag carries the camera's extrinsic (``frame_id`` <- camera) on /tf_static; the random draws, and so
+    the objects in ``frame_id``, are those of the same seed without it."""
     from vistamp_ros.scene.loader import load_scene
 
     out = Path(out)
@@ -327,6 +348,8 @@ def generate_bag(
     sphere = minimum_enclosing_sphere(np.concatenate([o.corners for o in placed]))
     home_q = _home_arm_q(scene_obj)
     cam, rot = _look_at_camera(sphere.center)
+    extrinsic = camera_pose(cam, rot) if camera_frame else None
+    to_camera = np.linalg.inv(extrinsic) if camera_frame else None
 
     store = make_typestore()
     T = store.types
@@ -365,11 +388,12 @@ def generate_bag(
                     cam=cam,
                     rot=rot,
                     zero_corners=(obj.label == "mug" and k in timeline["zero"]),
+                    to_camera=to_camera,
                 )
             )
         if k in timeline["dropped"]:
             continue  # the frame was computed (same random stream) but never published
-        msg = T[OBJECTS_TYPE](header=_header(store, capture_ns, frame_id), objects=objs)
+        msg = T[OBJECTS_TYPE](header=_header(store, capture_ns, camera_frame or frame_id), objects=objs)
         data = bytes(store.serialize_cdr(msg, OBJECTS_TYPE))
         if k == corrupt_frame:
             data = data[: len(data) // 2]  # truncated: deserialisation must fail
@@ -393,8 +417,22 @@ def generate_bag(
             data = b"\x00\x01\x00\x00" + int(k).to_bytes(4, "little") + np.float64(k * 0.5).tobytes()
             records.append((START_NS + k * 500_000_000 + 7_000_000, 2, UNKNOWN_TOPIC, data))
 
+    if camera_frame:
+        from vistamp_ros.ros.conversions import matrix_to_transform
+
+        tf = matrix_to_transform(extrinsic)
+        Vec, Quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+        stamped = T["geometry_msgs/msg/TransformStamped"](
+            header=_header(store, START_NS, frame_id), child_frame_id=camera_frame,
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=Vec(x=tf.translation.x, y=tf.translation.y, z=tf.translation.z),
+                rotation=Quat(x=tf.rotation.x, y=tf.rotation.y, z=tf.rotation.z, w=tf.rotation.w)))
+        data = bytes(store.serialize_cdr(T[TF_TYPE](transforms=[stamped]), TF_TYPE))
+        records.append((START_NS - 1_000_000, -1, TF_STATIC_TOPIC, data))
     records.sort(key=lambda r: (r[0], r[1]))
     gt = ground_truth_dict(scene_obj, placement, region, placed, sphere, frame_id, seed, duration, home_q)
+    if camera_frame:
+        gt["camera"] = {"frame_id": camera_frame, "extrinsic": extrinsic.round(12).tolist()}
     if malformed:
         gt["malformed"] = {
             "unknown_topic": UNKNOWN_TOPIC,
@@ -415,6 +453,9 @@ def generate_bag(
             OBJECTS_TOPIC: writer.add_connection(OBJECTS_TOPIC, OBJECTS_TYPE, typestore=store, offered_qos_profiles=qos),
             JOINT_TOPIC: writer.add_connection(JOINT_TOPIC, JOINT_TYPE, typestore=store, offered_qos_profiles=qos),
         }
+        if camera_frame:
+            conns[TF_STATIC_TOPIC] = writer.add_connection(TF_STATIC_TOPIC, TF_TYPE, typestore=store,
+                                                           offered_qos_profiles=[_latched_qos()])
         if malformed:
             conns[UNKNOWN_TOPIC] = writer.add_connection(
                 UNKNOWN_TOPIC, UNKNOWN_TYPE, msgdef=UNKNOWN_MSGDEF, rihs01="RIHS01_" + "0" * 64
@@ -425,20 +466,25 @@ def generate_bag(
     return gt
 
 
-def _offered_qos() -> Qos:
+def _offered_qos(durability=QosDurability.VOLATILE, depth: int = 10) -> Qos:
     """What the ZED wrapper and the UR driver offer (rclcpp defaults): reliable, volatile, keep last 10."""
     inf = QosTime(2147483647, 4294967295)
     return Qos(
         history=QosHistory.KEEP_LAST,
-        depth=10,
+        depth=depth,
         reliability=QosReliability.RELIABLE,
-        durability=QosDurability.VOLATILE,
+        durability=durability,
         deadline=inf,
         lifespan=inf,
         liveliness=QosLiveliness.AUTOMATIC,
         liveliness_lease_duration=inf,
         avoid_ros_namespace_conventions=False,
     )
+
+
+def _latched_qos() -> Qos:
+    """What a static_transform_publisher offers on /tf_static: reliable, transient local, keep last 1."""
+    return _offered_qos(QosDurability.TRANSIENT_LOCAL, depth=1)
 
 
 def load_ground_truth(bag_dir: str | Path) -> dict:
@@ -465,6 +511,8 @@ def main(argv=None) -> int:
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--frame-id", default="world", help="header.frame_id of the detections (planning frame)")
     parser.add_argument("--malformed", action="store_true", help="add an unknown-type topic and a corrupt message")
+    parser.add_argument("--camera-frame", default="", help="detections in this camera frame (e.g. "
+                        "zed_left_camera_frame), its extrinsic on /tf_static")
     parser.add_argument("--force", action="store_true", help="replace an existing bag directory")
     args = parser.parse_args(argv)
     try:
@@ -478,6 +526,7 @@ def main(argv=None) -> int:
             frame_id=args.frame_id,
             malformed=args.malformed,
             force=args.force,
+            camera_frame=args.camera_frame,
         )
     except Exception as exc:  # noqa: BLE001 - CLI: one clear line, non-zero exit
         print(f"vistamp-make-bag: error: {exc}", file=sys.stderr)
