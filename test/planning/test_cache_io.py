@@ -44,3 +44,74 @@ def test_keys_are_stable_and_depend_on_every_part():
     assert cache_key("a", {"x": 1, "y": 2}) == cache_key("a", {"y": 2, "x": 1})
     assert cache_key("a", 1) != cache_key("a", 2) and cache_key("a") != cache_key("b")
     assert len(cache_key("a")) == 24
+
+
+def _crafted(path, **changes):
+    """Rewrite the npz at ``path`` with some arrays replaced (a valid file with the right key, as an attacker or a
+    broken disk could leave it)."""
+    with np.load(path, allow_pickle=False) as f:
+        arrays = {k: f[k] for k in f.files}
+    for name, edit in changes.items():
+        arrays[name] = edit(arrays[name].copy())
+    np.savez(path, **arrays)
+
+
+def _nan_first(a):
+    a.reshape(-1)[0] = np.nan
+    return a
+
+
+def _negative_first(a):
+    a[0] = -1.0
+    return a
+
+
+def _beyond_limits(a):
+    a[0, 0] = 1e3
+    return a
+
+
+@pytest.mark.parametrize("name, edit, reason", [
+    ("q", _nan_first, "non-finite nodes"),
+    ("ew", _negative_first, "edge weights"),
+    ("q", _beyond_limits, "outside the robot's joint limits"),
+])
+def test_a_crafted_roadmap_is_discarded_not_crashed_on_nor_reused(tmp_path, name, edit, reason):
+    from vistamp_ros.planning.roadmap_search import grow
+    from vistamp_ros.planning.session import PlanningSession
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.scene.loader import load_scene
+
+    from .conftest import make_query
+
+    scene = load_scene("tiny")
+    robot = load_robot(scene.default_robot)
+    session = PlanningSession(robot, scene, cache_dir=tmp_path)
+    roadmap = session.roadmap("fov_prm")
+    grower = make_query(session.world, start=robot.clamp(np.zeros(robot.dof)), seed=1)
+    while roadmap.n_edges == 0:
+        grow(grower, roadmap, session.options.fov_prm.roadmap)
+    session.save()
+    _crafted(tmp_path / "roadmap_fov_prm.npz", **{name: edit})
+    again = PlanningSession(robot, scene, cache_dir=tmp_path)
+    assert again.roadmap("fov_prm").n_nodes == 0
+    assert any(e.startswith("discarded fov_prm roadmap cache") and reason in e for e in again.events), again.events
+
+
+def test_a_vi_tree_with_nan_boxes_is_discarded_and_rebuilt(tmp_path):
+    from vistamp_ros.planning.algorithms.vi_tree import VITreeOptions
+    from vistamp_ros.planning.session import PlanningSession, SessionOptions
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.scene.loader import load_scene
+
+    scene = load_scene("tiny")
+    robot = load_robot(scene.default_robot)
+    options = SessionOptions(vi_tree=VITreeOptions(n_samples=200, min_side=0.4))
+    built = PlanningSession(robot, scene, cache_dir=tmp_path, options=options)
+    built.vi_tree()
+    built.save()
+    _crafted(tmp_path / "vi_tree.npz", boxes=_nan_first)
+    again = PlanningSession(robot, scene, cache_dir=tmp_path, options=options)
+    tree = again.vi_tree()
+    assert np.all(np.isfinite(tree.boxes))
+    assert any("discarded VI-tree cache" in e and "not finite" in e for e in again.events), again.events

@@ -81,6 +81,17 @@ def test_same_seed_same_plan(planner):
     np.testing.assert_array_equal(paths[0], paths[1])
 
 
+def test_a_negative_seed_is_a_seed_like_any_other(tiny):
+    from vistamp_ros.planning.session import seed_key
+
+    target, start = _ahead_target(tiny, 1.2, lateral=0.9)
+    result = tiny.plan(start, target, "fov_rrt", 0.75, time_limit=30.0, seed=-3)
+    assert result.status == Status.SUCCESS, result.message
+    again = tiny.plan(start, target, "fov_rrt", 0.75, time_limit=30.0, seed=2**64 - 3)  # the same generator seed
+    np.testing.assert_array_equal(result.path, again.path)
+    assert len({seed_key(s) for s in (-1, 0, 1, -(2**63), 2**63 - 1)}) == 5
+
+
 def test_unseeable_target_fails_cleanly_at_the_time_limit():
     """A ball sealed inside a hollow box: the centre is free, but no ray reaches it. Never a false success."""
     scene = load_scene("tiny")

@@ -256,3 +256,24 @@ def test_vistamp_objects_adds_lists_refuses_and_removes(planner, ros):
     assert run("add", "bad", "--at", "0", "0", "1").returncode == 2  # no shape given
     assert run("remove", "--all").returncode == 0
     assert json.loads(run("list", "--json").stdout) == []
+
+
+def test_a_burst_of_concurrent_requests_is_answered_every_one(planner, ros):
+    """4 clients x 6 requests at once (each planned for up to 0.3 s): more than the default service queue of 10
+    waits at a time, and every request gets its answer."""
+    from vistamp_ros.planning.status import Status
+
+    proc, peer, _d = planner
+    clients = [H.Peer(ros.domain_id, f"burst_{k}") for k in range(4)]
+    try:
+        assert all(c.wait_for_service() for c in clients)
+        futures = [c.call_async(H.make_request(center=(0.55, 0.01 * k, 0.85), radius=0.1, start=HOME, names=H.UR,
+                                               planner="fov_rrt", seed=k, time_limit=0.3))
+                   for k in range(6) for c in clients]
+        H.wait_until(lambda: all(f.done() for f in futures), 60.0)
+        assert sum(f.done() for f in futures) == 24, proc.output()[-3000:]
+        codes = [f.result().result_code for f in futures]
+        assert all(c in (Status.SUCCESS, Status.TIMED_OUT) for c in codes), codes
+    finally:
+        for c in clients:
+            c.close()

@@ -111,7 +111,7 @@ def _row(setup, arm, k, trial, result, **extra) -> dict:
             **extra}
 
 
-def run_setup(setup: str, trials: int, time_limit: float, seed: int, out: Path) -> list[dict]:
+def run_setup(setup: str, trials: int, time_limit: float, seed: int, out: Path, cache: Path) -> list[dict]:
     from vistamp_ros.planning.query import Query
     from vistamp_ros.planning.roadmap_search import grow
     from vistamp_ros.planning.session import PlanningSession
@@ -120,7 +120,7 @@ def run_setup(setup: str, trials: int, time_limit: float, seed: int, out: Path) 
 
     robot_name, scene_name = SETUPS[setup]
     robot, scene = load_robot(robot_name), load_scene(scene_name)
-    cache = out / f"cache_{setup}"
+    cache = cache / setup  # the VI-tree, shared by the arms (not part of the results)
     static = PlanningSession(robot, scene, cache_dir=cache)
     problems = _problems(setup, robot, scene, static, trials, seed)
     static.vi_tree()
@@ -218,23 +218,32 @@ def write_markdown(summary: dict, meta: dict, path: Path) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def run(out: Path, trials: int, time_limit: float, seed: int, command: str) -> dict:
-    import platform
+def _provenance() -> str:
+    """The commit of the code being run (read before the run starts), and whether tracked files differed from it."""
     import subprocess
 
-    out.mkdir(parents=True, exist_ok=True)
-    with mp.get_context("spawn").Pool(len(SETUPS)) as pool:
-        parts = pool.starmap(run_setup, [(s, trials, time_limit, seed, out) for s in SETUPS])
-    rows = [r for part in parts for r in part]
-    summary = summarize(rows)
+    here = Path(__file__).resolve().parent
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=here,
                                 check=True).stdout.strip()
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True).stdout.strip()
-        commit += " (modified files)" if dirty else ""
+                               text=True, cwd=here).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
+        return "unknown"
+    return commit + (" (with modified files)" if dirty else " (clean tree)")
+
+
+def run(out: Path, trials: int, time_limit: float, seed: int, command: str) -> dict:
+    import platform
+    import tempfile
+
+    commit = _provenance()
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="vistamp_dynamic_") as cache:
+        with mp.get_context("spawn").Pool(len(SETUPS)) as pool:
+            parts = pool.starmap(run_setup, [(s, trials, time_limit, seed, out, Path(cache)) for s in SETUPS])
+    rows = [r for part in parts for r in part]
+    summary = summarize(rows)
     meta = {"trials": trials, "time_limit": time_limit, "seed": seed, "command": command, "commit": commit,
             "machine": f"{platform.processor() or platform.machine()}, {mp.cpu_count()} cores"}
     (out / "summary.json").write_text(json.dumps({"meta": meta, "summary": summary}, indent=1))

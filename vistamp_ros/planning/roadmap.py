@@ -566,13 +566,17 @@ class Roadmap:
                   and max(eu.max(), ev.max()) < n)))
             if not ok:
                 raise ValueError("inconsistent array shapes")
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(apex)) and np.all(np.isfinite(axis))):
+                raise ValueError("non-finite nodes or beams")
+            if not (np.all(np.isfinite(ew)) and np.all(ew >= 0) and np.all(eu != ev)):
+                raise ValueError("edge weights not finite and >= 0, or self-loops")
             rm = cls(dof, a["weights"], key=str(a["key"]), capacity=max(16, n))
+            rm.add_nodes(q)
+            rm._apex[:n], rm._axis[:n] = apex, axis
+            for i, j, w in zip(eu.tolist(), ev.tolist(), ew.tolist()):
+                rm.add_edge(i, j, w)
         except (KeyError, TypeError, ValueError) as exc:
             raise CorruptCacheError(f"{path}: malformed roadmap cache ({exc})") from exc
-        rm.add_nodes(q)
-        rm._apex[:n], rm._axis[:n] = apex, axis
-        for i, j, w in zip(eu.tolist(), ev.tolist(), ew.tolist()):
-            rm.add_edge(i, j, w)
         rm.scene_version = str(a["scene_version"])
         if not np.all(node_ok):
             rm.revalidate(node_ok, rm.scene_version)

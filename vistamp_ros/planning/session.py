@@ -68,6 +68,12 @@ class SessionOptions:
     vi_tree: VITreeOptions = field(default_factory=VITreeOptions)
 
 
+def seed_key(seed: int) -> int:
+    """A request's int64 seed as a generator seed: its 64-bit two's complement (negative seeds are valid requests;
+    numpy takes only non-negative ones), so distinct int64 seeds stay distinct and 0..2^63-1 are unchanged."""
+    return int(seed) & 0xFFFF_FFFF_FFFF_FFFF
+
+
 @dataclass(frozen=True)
 class Sight:
     """What a target is seen against (``PlanningSession.sight``): the scene the verifier ray-casts, the occluder
@@ -209,9 +215,11 @@ class PlanningSession:
             path = self._cache_path(f"roadmap_{planner}")
             if path is not None and path.exists():
                 try:
-                    self.roadmaps[planner] = Roadmap.load(path, key)
-                    self.events.append(f"loaded {planner} roadmap ({self.roadmaps[planner].n_nodes} nodes) "
-                                       f"from {path}")
+                    loaded = Roadmap.load(path, key)
+                    if loaded.n_nodes and not np.all(self.robot.within_limits(loaded.nodes, tol=1e-9)):
+                        raise CacheError(f"{path}: roadmap nodes outside the robot's joint limits")
+                    self.roadmaps[planner] = loaded
+                    self.events.append(f"loaded {planner} roadmap ({loaded.n_nodes} nodes) from {path}")
                 except CacheError as exc:
                     self.events.append(f"discarded {planner} roadmap cache: {exc}")
             if planner not in self.roadmaps:
@@ -284,7 +292,7 @@ class PlanningSession:
         build_time = time.perf_counter() - t_build
         # A share of the budget is kept for shortcutting and the exact verification.
         reserve = min(self.options.reserve_max, self.options.reserve_share * time_limit)
-        query = Query.make(self.world, start, problem.target, problem.alpha, np.random.default_rng(seed),
+        query = Query.make(self.world, start, problem.target, problem.alpha, np.random.default_rng(seed_key(seed)),
                            t0 + time_limit - reserve, occluder=sight.occluder)
         built = [k for k, v in self.build_times.items() if built_before.get(k) != v]
         if built and query.expired():

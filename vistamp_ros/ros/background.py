@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import threading
 
+from vistamp_ros.ros.dds import stay_on_machine
+
 
 class BackgroundNode:
     """`self.node` in its own context on `domain_id`, spun in a background thread once `setup()` has run.
@@ -23,6 +25,7 @@ class BackgroundNode:
 
         self.context = rclpy.Context()
         init_kw = {} if signal_handler_options is None else {"signal_handler_options": signal_handler_options}
+        stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
         rclpy.init(context=self.context, domain_id=domain_id, **init_kw)
         self.node = rclpy.create_node(name, context=self.context)
         self.setup()

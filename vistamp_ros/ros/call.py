@@ -22,6 +22,8 @@ import sys
 
 import numpy as np
 
+from vistamp_ros.ros.dds import stay_on_machine
+
 SERVICE = "/plan_to_illuminate"
 
 
@@ -96,6 +98,7 @@ def call_once(prog: str, srv_type, service: str, request, wait_timeout: float, a
     from rclpy.executors import SingleThreadedExecutor
 
     context = rclpy.Context()
+    stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
     rclpy.init(context=context)
     try:
         node = rclpy.create_node(prog.replace("-", "_"), context=context)

@@ -33,7 +33,7 @@ class ObjectServer:
 
     def __init__(self, planner, topic: str, msg_cls, marker_topic: str, service_group, topic_group,
                  apply_period: float = 0.25) -> None:
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from visualization_msgs.msg import MarkerArray
         from vistamp_msgs.msg import CollisionObject
         from vistamp_msgs.srv import ApplyCollisionObjects, GetCollisionObjects
@@ -50,9 +50,10 @@ class ObjectServer:
         self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
         self.sub = (node.create_subscription(msg_cls, topic, self._on_message, QoSProfile(depth=100),
                                              callback_group=topic_group) if topic else None)
+        keep_all = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         self.apply_srv = node.create_service(ApplyCollisionObjects, APPLY_SERVICE, self._on_apply,
-                                             callback_group=service_group)
-        self.get_srv = node.create_service(GetCollisionObjects, GET_SERVICE, self._on_get,
+                                             qos_profile=keep_all, callback_group=service_group)
+        self.get_srv = node.create_service(GetCollisionObjects, GET_SERVICE, self._on_get, qos_profile=keep_all,
                                            callback_group=service_group)
         self.timer = node.create_timer(apply_period, self._on_timer, callback_group=service_group)
         self.publish_markers()

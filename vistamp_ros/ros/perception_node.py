@@ -57,6 +57,7 @@ from vistamp_ros.ros.perception import (
     scan_objects,
     sphere_from_boxes,
 )
+from vistamp_ros.ros.dds import stay_on_machine
 from vistamp_ros.ros.detected_obstacles import ObstacleTracker, obstacle_id
 from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
 from vistamp_ros.ros.params import import_message_type as _import_type
@@ -430,6 +431,7 @@ def main(argv=None) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.logging import get_logger
 
+    stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
     rclpy.init(args=argv if argv is not None else sys.argv)
     try:
         try:

@@ -32,7 +32,7 @@ acceleration_scale take effect for the next request, checked as at start (set_pa
 every other parameter is read-only (the call is refused with the reason), and use_sim_time is refused.
 
 Concurrency: the service and the autosave/prebuild timers share one mutually exclusive callback group (one request
-at a time, never a save while planning); /joint_states has its own group; the node runs in a MultiThreadedExecutor.
+at a time, never a save while planning; waiting requests are kept, reliable and keep-all, never dropped); /joint_states has its own group; the node runs in a MultiThreadedExecutor.
 Persistence: roadmaps (and the VI-tree) are loaded at start when their cache keys match (stale or corrupt files are
 logged and rebuilt), saved atomically every autosave_period when they changed, and on SIGINT/SIGTERM.
 A bad robot/scene file or parameter is a fatal log line and exit code 2.
@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vistamp_ros.ros.dds import stay_on_machine
 from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
 
 NODE_NAME = "planner_node"
@@ -263,7 +264,10 @@ class PlannerNode:
         self.driver_pub = node.create_publisher(JointTrajectory, driver_topic, reliable)
         self.full_plan_pub = node.create_publisher(JointTrajectory, full_plan_topic, latched)
         self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
-        self.service = node.create_service(PlanToIlluminate, SERVICE_NAME, self._on_plan,
+        # Requests are served one at a time; the others wait in the service's reader. The default depth (10) drops
+        # the oldest waiting request of a burst without an answer: keep them all (reliable, keep all).
+        requests_qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        self.service = node.create_service(PlanToIlluminate, SERVICE_NAME, self._on_plan, qos_profile=requests_qos,
                                            callback_group=self.service_group)
         self.objects = ObjectServer(self, object_topic, object_msg_cls, scene_marker_topic, self.service_group,
                                     self.state_group)
@@ -595,6 +599,7 @@ def init_ros(args) -> StopSignal:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     return StopSignal().install()
 

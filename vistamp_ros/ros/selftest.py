@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from vistamp_ros.planning.registry import DEFAULT_PLANNER, PLANNERS
+from vistamp_ros.ros.dds import stay_on_machine
 
 SERVICE_NAME = "plan_to_illuminate"
 SERVICE_TYPE = "vistamp_msgs/srv/PlanToIlluminate"
@@ -188,6 +189,7 @@ def serve(lifetime: float = 0.0) -> int:
 
     parent = os.getppid()
     context = rclpy.Context()
+    stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
     rclpy.init(context=context)
     node = rclpy.create_node("vistamp_selftest_server", context=context)
     node.create_service(PlanToIlluminate, SERVICE_NAME, lambda req, resp: answer(req, resp))
@@ -224,8 +226,10 @@ class PlanClient:
         self._rclpy = rclpy
         self.context = rclpy.Context()
         if domain_id is None:
+            stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
             rclpy.init(context=self.context)
         else:
+            stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
             rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
         self.client = self.node.create_client(PlanToIlluminate, SERVICE_NAME)

@@ -529,3 +529,11 @@ def _check_consistent(tree: VITree, path) -> None:
           and m == int(tree.is_leaf.sum()) and np.all(tree.children[~tree.is_leaf] < n))
     if not ok:
         raise CorruptCacheError(f"{path}: inconsistent vi_tree arrays")
+    # the contents too: a crafted or damaged file must not steer the sampler silently
+    boxes, children, internal = tree.boxes, tree.children, ~tree.is_leaf
+    if not (np.all(np.isfinite(boxes)) and np.all(boxes[:, 0] <= boxes[:, 1])
+            and np.all(np.isfinite(tree.leaf_points))):
+        raise CorruptCacheError(f"{path}: vi_tree boxes or leaf points are not finite, ordered boxes")
+    if not (np.all(children[internal] > np.arange(n)[internal, None]) and np.all(children[tree.is_leaf] == -1)
+            and np.all(tree.leaf_lo <= tree.leaf_hi) and np.all(tree.leaf_hi <= m) and np.all(tree.leaf_lo >= 0)):
+        raise CorruptCacheError(f"{path}: vi_tree structure is not a DFS-ordered binary tree")

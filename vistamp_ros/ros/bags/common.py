@@ -9,6 +9,8 @@ import sys
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
+from vistamp_ros.ros.dds import stay_on_machine
+
 
 def parse_with_ros_args(parser: argparse.ArgumentParser, argv=None) -> tuple[argparse.Namespace, list[str]]:
     """(the tool's arguments parsed by `parser`, the ROS arguments from `--ros-args` on) of argv (default
@@ -30,6 +32,7 @@ def cli_node(node_name: str, ros_args: list[str]) -> Iterator[tuple[object, Call
     def _on_signal(signum, _frame):
         stop["flag"] = True
 
+    stay_on_machine()  # loopback-only sockets when discovery is LOCALHOST (ros/dds.py)
     rclpy.init(args=[sys.argv[0], *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
