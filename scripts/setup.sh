@@ -94,7 +94,35 @@ else
   log "requirements installed ($(since "$t"))"
 fi
 
-# 3. The interface packages: each ament_cmake package built with scikit-build-core and installed into the venv
+# 3. This package, editable (console scripts into $VENV/bin, config/ read from the checkout).
+h_pkg="$(hash_files "$ROOT/setup.py" "$ROOT/setup.cfg" "$ROOT/package.xml")-$ROOT"
+if stamp_ok vistamp_ros "$h_pkg" && "$PY" -c 'import sys, importlib.util as u; sys.exit(u.find_spec("vistamp_ros") is None)'; then
+  log "vistamp_ros (editable): up to date"
+else
+  t="$(now)"
+  log "installing vistamp_ros editable from $ROOT"
+  (cd "$ROOT" && "$PY" -m pip install -q --no-deps -e .)
+  stamp_set vistamp_ros "$h_pkg"
+  log "vistamp_ros installed ($(since "$t"))"
+fi
+
+# 4. Warm-up, in the background while the interface packages build (it needs only the planning core): compile the
+#    numba kernels (cached next to the sources) and fill the robot-model caches (sphere covers, pair and clearance
+#    tables), so the first query after an install does not pay for them.
+h_warm="$(hash_tree "$ROOT/vistamp_ros")-$(hash_tree "$ROOT/config")-$h_pkg"
+warm_pid=""
+warm_log="$VENV/.vistamp_setup_warmup.log"
+if stamp_ok warmup "$h_warm"; then
+  log "warm-up (numba kernels, robot-model caches): up to date"
+else
+  t_warm="$(now)"
+  log "warm-up in the background: compiling the numba kernels, filling the robot-model caches (~2-4 min cold)"
+  (cd "$ROOT" && exec "$PY" -m vistamp_ros.benchmark.warmup) >"$warm_log" 2>&1 &
+  warm_pid=$!
+  trap 'kill "$warm_pid" 2>/dev/null || true' EXIT
+fi
+
+# 5. The interface packages: each ament_cmake package built with scikit-build-core and installed into the venv
 #    prefix (tf2_msgs: upstream's Jazzy definitions, no wheel exists; vistamp_msgs: ours).
 build_msgs() {  # build_msgs NAME IMPORT_CHECK
   local name="$1" check="$2" dir="$MSG_DEFS/$1" h t buildlog
@@ -119,29 +147,15 @@ build_msgs() {  # build_msgs NAME IMPORT_CHECK
 build_msgs tf2_msgs 'from tf2_msgs.msg import TFMessage'
 build_msgs vistamp_msgs 'from vistamp_msgs.srv import PlanToIlluminate; from vistamp_msgs.msg import ObjectsStamped'
 
-# 4. This package, editable (console scripts into $VENV/bin, config/ read from the checkout).
-h_pkg="$(hash_files "$ROOT/setup.py" "$ROOT/setup.cfg" "$ROOT/package.xml")-$ROOT"
-if stamp_ok vistamp_ros "$h_pkg" && "$PY" -c 'import sys, importlib.util as u; sys.exit(u.find_spec("vistamp_ros") is None)'; then
-  log "vistamp_ros (editable): up to date"
-else
-  t="$(now)"
-  log "installing vistamp_ros editable from $ROOT"
-  (cd "$ROOT" && "$PY" -m pip install -q --no-deps -e .)
-  stamp_set vistamp_ros "$h_pkg"
-  log "vistamp_ros installed ($(since "$t"))"
-fi
-
-# 5. Warm-up: compile the numba kernels (cached next to the sources) and fill the robot-model caches (sphere
-#    covers, pair and clearance tables), so the first query after an install does not pay for them.
-h_warm="$(hash_tree "$ROOT/vistamp_ros")-$(hash_tree "$ROOT/config")-$h_pkg"
-if stamp_ok warmup "$h_warm"; then
-  log "warm-up (numba kernels, robot-model caches): up to date"
-else
-  t="$(now)"
-  log "warm-up: compiling the numba kernels and filling the robot-model caches (~2-4 min on a cold machine)"
-  (cd "$ROOT" && "$PY" -m vistamp_ros.benchmark.warmup) || die "warm-up failed: a planner crashed"
+if [[ -n "$warm_pid" ]]; then
+  if ! wait "$warm_pid"; then
+    cat "$warm_log" >&2
+    die "warm-up failed: a planner crashed (log: $warm_log)"
+  fi
+  trap - EXIT
+  cat "$warm_log"
   stamp_set warmup "$h_warm"
-  log "warm-up done ($(since "$t"))"
+  log "warm-up done ($(since "$t_warm"))"
 fi
 
 log "ready: $VENV ($(since "$T0"))"

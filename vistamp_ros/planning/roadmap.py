@@ -566,8 +566,9 @@ class Roadmap:
                   and max(eu.max(), ev.max()) < n)))
             if not ok:
                 raise ValueError("inconsistent array shapes")
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(apex)) and np.all(np.isfinite(axis))):
-                raise ValueError("non-finite nodes or beams")
+            # (a beam not computed yet is NaN; an infinite one, or a NaN node, is damage)
+            if not (np.all(np.isfinite(q)) and not np.isinf(apex).any() and not np.isinf(axis).any()):
+                raise ValueError("non-finite nodes or infinite beams")
             if not (np.all(np.isfinite(ew)) and np.all(ew >= 0) and np.all(eu != ev)):
                 raise ValueError("edge weights not finite and >= 0, or self-loops")
             rm = cls(dof, a["weights"], key=str(a["key"]), capacity=max(16, n))
