@@ -25,8 +25,12 @@ from vistamp_ros.scene.loader import load_scene
 PLANS = (("ur5_fixed", "ur5_cell", ("fov_prm", "fov_rrt")), ("ur5_mobile", "double_room", ("fov_rrt",)))
 
 
-def warm_up(plans=PLANS, time_limit: float = 60.0, log=print) -> dict:
-    """Plan one benchmark trial per (robot, scene, planner); returns {"robot/scene/planner": status name}."""
+def warm_up(plans=PLANS, time_limit: float = 600.0, log=print) -> dict:
+    """Plan one benchmark trial per (robot, scene, planner); returns {"robot/scene/planner": status name}.
+
+    The structures are prebuilt and the limit is generous: a query that timed out while compiling would leave
+    the kernels of its later phases (shortcut, verification) to be compiled by the first real query (on a cold
+    CI machine both cell queries timed out at 60 s); a query that succeeds stops at once."""
     out = {}
     for robot_name, scene_name, planners in plans:
         t0 = time.perf_counter()
@@ -39,6 +43,7 @@ def warm_up(plans=PLANS, time_limit: float = 60.0, log=print) -> dict:
                                           exact=session.world.exact).trials[0]
         done = []
         for planner in planners:
+            session.prebuild(planner)
             result = session.plan(trial.start_for(planner), trial.target, planner, 0.75, time_limit, seed=0)
             out[f"{robot_name}/{scene_name}/{planner}"] = result.status.name
             done.append(f"{planner} {result.status.name}")

@@ -97,29 +97,36 @@ def build_vir_clusters(scene: Scene, occluder, options: VIROptions, rng: np.rand
 
 
 def _link_clusters(points, labels, n_clusters, occluder, options, rng) -> np.ndarray:
-    members = [np.flatnonzero(labels == c) for c in range(n_clusters)]
-    centroids = np.array([points[m].mean(axis=0) for m in members])
-    # Only clusters within beam range of each other can matter to a query: skip the far pairs.
-    pairs = [tuple(p) for p in cKDTree(centroids).query_pairs(options.link_range, output_type="ndarray")]
-    a_idx, b_idx, pair_of = [], [], []
-    for p, (a, b) in enumerate(pairs):
-        a_idx.append(rng.choice(members[a], size=options.link_pairs))
-        b_idx.append(rng.choice(members[b], size=options.link_pairs))
-        pair_of.append(np.full(options.link_pairs, p))
+    """Clusters a and b are linked when at least ``link_fraction`` of ``link_pairs`` random (member of a, member
+    of b) segments are clear. The members are drawn uniformly with replacement, vectorised over chunks of pairs
+    (a Python loop of ``rng.choice`` per pair took most of a double-room build; same distribution)."""
+    counts = np.bincount(labels, minlength=n_clusters)
+    by_cluster = np.argsort(labels, kind="stable")  # members of cluster c: by_cluster[starts[c]:starts[c] + counts[c]]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    centroids = np.zeros((n_clusters, 3))
+    np.add.at(centroids, labels, points)
+    centroids /= np.maximum(counts, 1)[:, None]
+    # Only clusters within beam range of each other can matter to a query: skip the far pairs (and empty clusters).
+    pairs = cKDTree(centroids).query_pairs(options.link_range, output_type="ndarray").reshape(-1, 2)
+    pairs = pairs[(counts[pairs[:, 0]] > 0) & (counts[pairs[:, 1]] > 0)]
     links = np.eye(n_clusters, dtype=bool)
-    if not pairs:
+    if not len(pairs):
         return links
-    a_idx = np.concatenate(a_idx)
-    b_idx = np.concatenate(b_idx)
-    pair_of = np.concatenate(pair_of)
-    clear = np.empty(len(a_idx), dtype=bool)
-    for lo in range(0, len(a_idx), 1 << 18):
-        sl = slice(lo, lo + (1 << 18))
-        clear[sl] = occluder.segments_clear(points[a_idx[sl]], points[b_idx[sl]])
-    share = np.bincount(pair_of, weights=clear, minlength=len(pairs)) / options.link_pairs
-    for p in np.flatnonzero(share >= options.link_fraction):
-        a, b = pairs[p]
-        links[a, b] = links[b, a] = True
+    k = options.link_pairs
+    share = np.empty(len(pairs))
+    step = max(1, (1 << 21) // k)  # cluster pairs per chunk: ~2M segments, bounded memory
+    for lo in range(0, len(pairs), step):
+        chunk = pairs[lo:lo + step]
+
+        def draw(side, chunk=chunk):
+            c = chunk[:, side, None]
+            pick = np.minimum((rng.random((len(chunk), k)) * counts[c]).astype(np.int64), counts[c] - 1)
+            return by_cluster[starts[c] + pick].reshape(-1)
+
+        clear = occluder.segments_clear(points[draw(0)], points[draw(1)])
+        share[lo:lo + step] = np.asarray(clear, dtype=np.float64).reshape(len(chunk), k).mean(axis=1)
+    linked = pairs[share >= options.link_fraction]
+    links[linked[:, 0], linked[:, 1]] = links[linked[:, 1], linked[:, 0]] = True
     return links
 
 
