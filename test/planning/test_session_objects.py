@@ -15,15 +15,9 @@ from vistamp_ros.robot.kinematics import flashlight_ray
 from vistamp_ros.robot.model import load_robot
 from vistamp_ros.ros.perception import box_corners
 from vistamp_ros.scene.loader import load_scene
-from vistamp_ros.scene.objects import CollisionObject, Shape
+from vistamp_ros.scene.objects import box_object
 
 FAST_TREE = VITreeOptions(n_samples=300, min_side=0.3)
-
-
-def _box(oid: str, centre, size) -> CollisionObject:
-    pose = np.eye(4)
-    pose[:3, 3] = centre
-    return CollisionObject(oid, (Shape("box", tuple(size)),), pose)
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +34,8 @@ def test_the_target_object_collides_but_does_not_hide_its_own_target(cell):
     session, start, centre = cell
     tree_before = session.vi_tree()
     size = np.array([0.08, 0.08, 0.10])
-    mug = _box("mug", centre, size)
-    bottle = _box("bottle", centre + np.array([0.0, 0.16, 0.05]), (0.06, 0.06, 0.2))
+    mug = box_object("mug", size, centre)
+    bottle = box_object("bottle", (0.06, 0.06, 0.2), centre + np.array([0.0, 0.16, 0.05]))
     session.set_objects({"mug": mug, "bottle": bottle})
     assert session.vi_tree() is tree_before  # the tree is the loaded scene's: kept across the change
     target = minimum_enclosing_sphere(box_corners(centre, size / 2))
@@ -61,7 +55,7 @@ def test_the_target_object_collides_but_does_not_hide_its_own_target(cell):
 
 def test_named_target_objects_and_target_in_collision(cell):
     session, start, centre = cell
-    mug = _box("mug", centre, (0.08, 0.08, 0.10))
+    mug = box_object("mug", (0.08, 0.08, 0.10), centre)
     session.set_objects({"mug": mug})
     beside = minimum_enclosing_sphere(np.concatenate([box_corners(centre, np.array([0.04, 0.04, 0.05])),
                                                       box_corners(centre + [0.0, 0.2, 0.0], np.full(3, 0.03))]))

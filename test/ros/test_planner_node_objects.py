@@ -94,7 +94,7 @@ def _box_across(models, path, size: float, padding: float = 0.0):
     """The centre of a cube (size + 2 padding) around a wrist where ``path`` passes, clear of its ends (the
     robot's link frames from FK, the exact meshes decide)."""
     from vistamp_ros.robot.kinematics import link_poses
-    from vistamp_ros.ros.collision_objects import box_object
+    from vistamp_ros.scene.objects import box_object
 
     robot, _scene = models
     for seg in np.argsort(-np.linalg.norm(np.diff(path, axis=0), axis=1)):
@@ -111,7 +111,8 @@ def _box_across(models, path, size: float, padding: float = 0.0):
 def _crate_msg(oid, centre, size, frame="world", operation=0):
     from vistamp_msgs.msg import CollisionObject
 
-    from vistamp_ros.ros.collision_objects import box_object, object_to_msg
+    from vistamp_ros.ros.collision_objects import object_to_msg
+    from vistamp_ros.scene.objects import box_object
 
     return object_to_msg(box_object(oid, (size,) * 3, centre), CollisionObject, frame, operation=operation)
 

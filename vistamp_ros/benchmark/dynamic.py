@@ -43,14 +43,6 @@ def _problems(setup: str, robot, scene, session, trials: int, seed: int):
                                  exact=session.world.exact).trials
 
 
-def _box(oid: str, centre, size):
-    from vistamp_ros.scene.objects import CollisionObject, Shape
-
-    pose = np.eye(4)
-    pose[:3, 3] = centre
-    return CollisionObject(oid, (Shape("box", tuple(float(s) for s in size)),), pose)
-
-
 def _fits(robot, scene, objects: dict, obj, trial) -> bool:
     """``obj`` keeps ``trial`` well-posed: clear of its target ball and of its start (exact meshes)."""
     from vistamp_ros.collision.exact import ExactChecker
@@ -66,6 +58,7 @@ def _fits(robot, scene, objects: dict, obj, trial) -> bool:
 def obstacle_sequence(robot, scene, problems, paths, rng: np.random.Generator) -> list[tuple[dict, list[str]]]:
     """(objects present at query k, the changes made just before it) for every query."""
     from vistamp_ros.robot.kinematics import link_poses
+    from vistamp_ros.scene.objects import box_object
 
     objects: dict = {}
     out, counter = [], 0
@@ -85,7 +78,8 @@ def obstacle_sequence(robot, scene, problems, paths, rng: np.random.Generator) -
                 for _ in range(30):
                     if moving is not None:
                         old = objects[moving]
-                        cand = _box(moving, old.pose[:3, 3] + rng.uniform(-0.3, 0.3, 3), old.shapes[0].dimensions)
+                        shift = rng.uniform(-0.3, 0.3, 3)
+                        cand = box_object(moving, old.shapes[0].dimensions, old.pose[:3, 3] + shift)
                     else:
                         path = paths[k - 1]
                         if path is not None and len(path) > 1:
@@ -95,7 +89,7 @@ def obstacle_sequence(robot, scene, problems, paths, rng: np.random.Generator) -
                             centre = links[int(rng.integers(robot.n_base + 1, len(links))), :3, 3]
                         else:
                             centre = rng.uniform(scene.workspace_lo, scene.workspace_hi)
-                        cand = _box(f"box{counter}", centre, rng.uniform(0.08, 0.25, 3))
+                        cand = box_object(f"box{counter}", rng.uniform(0.08, 0.25, 3), centre)
                     if _fits(robot, scene, objects, cand, trial):
                         objects[cand.id] = cand
                         changes.append(f"{'MOVE' if moving else 'ADD'} {cand.id}")

@@ -110,14 +110,5 @@ def object_to_msg(obj: CollisionObject, msg_cls, frame_id: str, stamp=None, oper
     return msg
 
 
-def box_object(oid: str, size, centre, yaw: float = 0.0) -> CollisionObject:
-    """A one-box object: ``size`` (x, y, z) m, centred at ``centre``, turned by ``yaw`` about z."""
-    pose = np.eye(4)
-    c, s = np.cos(yaw), np.sin(yaw)
-    pose[:2, :2] = [[c, -s], [s, c]]
-    pose[:3, 3] = np.asarray(centre, dtype=np.float64)
-    return CollisionObject(oid, (Shape("box", tuple(float(v) for v in size)),), pose)
-
-
-__all__ = ["ADD", "APPEND", "MOVE", "REMOVE", "ObjectError", "box_object", "change_from_msg", "matrix_to_pose",
+__all__ = ["ADD", "APPEND", "MOVE", "REMOVE", "ObjectError", "change_from_msg", "matrix_to_pose",
            "object_to_msg", "operation_of", "pose_to_matrix"]

@@ -23,26 +23,18 @@ import numpy as np
 APPLY, GET = "/vistamp/apply_collision_objects", "/vistamp/get_collision_objects"
 
 
-def _pose(at, yaw: float) -> np.ndarray:
-    pose = np.eye(4)
-    c, s = np.cos(yaw), np.sin(yaw)
-    pose[:2, :2] = [[c, -s], [s, c]]
-    pose[:3, 3] = at
-    return pose
-
-
 def build_change(args):
     """The CollisionObject message of an add / move / remove command."""
     from vistamp_msgs.msg import CollisionObject
 
     from vistamp_ros.ros.collision_objects import matrix_to_pose, object_to_msg
-    from vistamp_ros.scene.objects import ADD, MOVE, REMOVE, CollisionObject as Obj, Shape
+    from vistamp_ros.scene.objects import ADD, MOVE, REMOVE, CollisionObject as Obj, Shape, pose_at
 
     if args.command == "remove":
         if bool(args.all) == bool(args.id):
             raise ValueError("remove needs an object id or --all")
         return CollisionObject(id="" if args.all else args.id, operation=bytes([REMOVE]))
-    pose = _pose(args.at, args.yaw)
+    pose = pose_at(args.at, args.yaw)
     if args.command == "move":
         msg = CollisionObject(id=args.id, operation=bytes([MOVE]))
         msg.header.frame_id = args.frame

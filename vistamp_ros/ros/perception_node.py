@@ -297,20 +297,17 @@ class PerceptionNode:
             self._send_obstacle(change, frame)
 
     def _send_obstacle(self, change, frame: str) -> None:
-        from shape_msgs.msg import SolidPrimitive
-
-        from vistamp_ros.ros.collision_objects import matrix_to_pose
+        from vistamp_ros.ros.collision_objects import object_to_msg
         from vistamp_ros.ros.conversions import to_time_msg
+        from vistamp_ros.scene.objects import CollisionObject, Shape
 
-        msg = self._CollisionObject()
-        msg.header.frame_id = frame
-        msg.header.stamp = to_time_msg(self.node.get_clock().now())
-        msg.id = change.id
-        msg.operation = bytes([change.operation])
-        if change.size is not None:
-            msg.pose = matrix_to_pose(change.pose)
-            msg.primitives = [SolidPrimitive(type=SolidPrimitive.BOX, dimensions=[float(v) for v in change.size])]
-            msg.primitive_poses = [matrix_to_pose(np.eye(4))]
+        now = self.node.get_clock().now()
+        if change.size is None:  # REMOVE: the id alone
+            msg = self._CollisionObject(id=change.id, operation=bytes([change.operation]))
+            msg.header.frame_id, msg.header.stamp = frame, to_time_msg(now)
+        else:
+            obj = CollisionObject(change.id, (Shape("box", tuple(float(v) for v in change.size)),), change.pose)
+            msg = object_to_msg(obj, self._CollisionObject, frame, now, change.operation)
         self.obstacle_pub.publish(msg)
         self.n_obstacle_changes += 1
 

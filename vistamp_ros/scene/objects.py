@@ -115,6 +115,20 @@ class ObjectChange:
     pose: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
+def pose_at(centre, yaw: float = 0.0) -> np.ndarray:
+    """The 4x4 pose at ``centre`` turned by ``yaw`` about z."""
+    pose = np.eye(4)
+    c, s = np.cos(yaw), np.sin(yaw)
+    pose[:2, :2] = [[c, -s], [s, c]]
+    pose[:3, 3] = np.asarray(centre, dtype=np.float64)
+    return pose
+
+
+def box_object(oid: str, size, centre, yaw: float = 0.0) -> CollisionObject:
+    """A one-box object: ``size`` (x, y, z) m, centred at ``centre``, turned by ``yaw`` about z."""
+    return CollisionObject(oid, (Shape("box", tuple(float(v) for v in size)),), pose_at(centre, yaw))
+
+
 def apply_change(objects: Mapping[str, CollisionObject], change: ObjectChange) -> dict[str, CollisionObject]:
     """The objects after ``change`` (a new dict; ``objects`` is not modified). ValueError naming the problem when
     the change cannot be applied (unknown operation, REMOVE / MOVE of an unknown id, MOVE with shapes, ADD without
