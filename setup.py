@@ -49,6 +49,7 @@ setup(
             "vistamp-objects = vistamp_ros.ros.objects_cli:main",
             "vistamp-demo = vistamp_ros.ros.demo:main",
             "vistamp-static-tf = vistamp_ros.ros.static_tf:main",
+            "vistamp-ur-sim = vistamp_ros.ros.ur_controller_sim:main",
         ],
     },
 )

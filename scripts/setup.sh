@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Sets up everything vistamp_ros needs on a fresh machine, unattended: a Python 3.11 venv with the ROS 2 Jazzy
 # PyPI wheels and the science stack (requirements/runtime.txt pinned by requirements/constraints.txt), the
-# interface packages of msg_defs/ (tf2_msgs, which has no wheel, and vistamp_msgs) built and installed into that
-# venv, and this package installed
-# editable. Idempotent: every step records a hash of its inputs and is skipped on a rerun whose inputs did not
-# change (a rerun with nothing to do takes well under a second).
+# interface packages of msg_defs/ (tf2_msgs and control_msgs' FollowJointTrajectory, which have no wheel, and
+# vistamp_msgs) built and installed into that venv, and this package installed editable. Idempotent: every step
+# records a hash of its inputs and is skipped on a rerun whose inputs did not change (a rerun with nothing to do
+# takes well under a second).
 #
 # Usage: scripts/setup.sh            (or: make setup)
 # Environment:
@@ -43,7 +43,7 @@ stamp_set() { mkdir -p "$STAMPS" && printf '%s\n' "$2" >"$STAMPS/$1"; }
 
 T0="$(now)"
 [[ -f "$REQ" && -f "$CON" ]] || die "missing $REQ or $CON"
-for pkg in tf2_msgs vistamp_msgs; do [[ -f "$MSG_DEFS/$pkg/pyproject.toml" ]] || die "missing $MSG_DEFS/$pkg/pyproject.toml"; done
+for pkg in tf2_msgs control_msgs vistamp_msgs; do [[ -f "$MSG_DEFS/$pkg/pyproject.toml" ]] || die "missing $MSG_DEFS/$pkg/pyproject.toml"; done
 
 # Several shells (make test in two terminals) must not install into one venv at the same time.
 LOCK="${TMPDIR:-/tmp}/vistamp-setup-$(printf '%s' "$VENV" | sha256sum | cut -c1-16).lock"
@@ -90,7 +90,8 @@ else
   "$PY" -m pip install -q --upgrade pip -c "$CON"
   "$PY" -m pip install -q -r "$REQ" -c "$CON"
   stamp_set requirements "$h_req"
-  rm -f "$STAMPS/tf2_msgs" "$STAMPS/vistamp_msgs"  # built against what was just installed: rebuild
+  # built against what was just installed: rebuild
+  rm -f "$STAMPS/tf2_msgs" "$STAMPS/control_msgs" "$STAMPS/vistamp_msgs"
   log "requirements installed ($(since "$t"))"
 fi
 
@@ -123,7 +124,8 @@ else
 fi
 
 # 5. The interface packages: each ament_cmake package built with scikit-build-core and installed into the venv
-#    prefix (tf2_msgs: upstream's Jazzy definitions, no wheel exists; vistamp_msgs: ours).
+#    prefix (tf2_msgs, control_msgs: upstream's Jazzy definitions, no wheel exists -- of control_msgs only the
+#    FollowJointTrajectory action and its two messages; vistamp_msgs: ours).
 build_msgs() {  # build_msgs NAME IMPORT_CHECK
   local name="$1" check="$2" dir="$MSG_DEFS/$1" h t buildlog
   h="$(hash_tree "$dir")-$(hash_tree "$MSG_DEFS/cmake")-$h_req"
@@ -145,6 +147,7 @@ build_msgs() {  # build_msgs NAME IMPORT_CHECK
   log "$name installed ($(since "$t"))"
 }
 build_msgs tf2_msgs 'from tf2_msgs.msg import TFMessage'
+build_msgs control_msgs 'from control_msgs.action import FollowJointTrajectory'
 build_msgs vistamp_msgs 'from vistamp_msgs.srv import PlanToIlluminate; from vistamp_msgs.msg import ObjectsStamped'
 
 if [[ -n "$warm_pid" ]]; then

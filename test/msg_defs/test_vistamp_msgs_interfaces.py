@@ -90,6 +90,8 @@ def test_plan_to_illuminate_fields():
         "roadmap_edges": "uint32",
         "roadmap_components": "uint32",
         "planned_target": "vistamp_msgs/TargetSphere",
+        "trajectory_method": "string",
+        "execution_time": "double",
     }
 
 

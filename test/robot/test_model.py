@@ -14,7 +14,7 @@ def test_mobile_contract(mobile):
     assert mobile.arm_joint_names == UR
     assert np.allclose(mobile.lower[:3], [-5, -5, -np.pi]) and np.allclose(mobile.upper[:3], [5, 5, np.pi])
     assert np.allclose(mobile.lower[3:], [-2 * np.pi, -2 * np.pi, -np.pi, -2 * np.pi, -2 * np.pi, -2 * np.pi])
-    assert np.allclose(mobile.velocity_limits, [1, 1, 1] + [3.15] * 6)
+    assert np.allclose(mobile.velocity_limits, [1, 1, 1] + [np.pi] * 6)
     assert np.allclose(mobile.acceleration_limits, [1, 1, 1] + [3.14] * 6)
     assert np.isclose(mobile.fov.half_angle, np.deg2rad(15)) and mobile.fov.range == 3.0
     assert np.allclose(mobile.flashlight_offset[:3, 3], [0, 0, 0.12]) and np.allclose(mobile.flashlight_offset[:3, :3], np.eye(3))

@@ -17,7 +17,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 BAG = REPO / "test" / "fixtures" / "bags" / "table_s1"
 UR = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-DRIVER_TOPIC = "/scaled_joint_trajectory_controller/joint_trajectory"
+JOINT_STATES = "/joint_states"
 FULL_PLAN_TOPIC = "/vistamp/planned_trajectory"
 
 
@@ -73,29 +73,32 @@ def check_png(path: Path) -> None:
 
 
 def check_bag(bag: Path, summary: dict) -> None:
+    """The plan and the simulated controller's /joint_states: the execution ends at the plan's goal."""
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import Reader
+    from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
     from vistamp_ros.ros import conversions as conv
     from vistamp_ros.ros.bags.generate import load_ground_truth
 
     msgs: dict[str, list] = {}
+    types = {FULL_PLAN_TOPIC: JointTrajectory, JOINT_STATES: JointState}
     with Reader(bag) as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == {
-            DRIVER_TOPIC: "trajectory_msgs/msg/JointTrajectory", FULL_PLAN_TOPIC: "trajectory_msgs/msg/JointTrajectory"}
+            JOINT_STATES: "sensor_msgs/msg/JointState", FULL_PLAN_TOPIC: "trajectory_msgs/msg/JointTrajectory"}
         for conn, _t, raw in reader.messages():
-            msgs.setdefault(conn.topic, []).append(deserialize_message(bytes(raw), JointTrajectory))
-    assert {t: len(v) for t, v in msgs.items()} == {DRIVER_TOPIC: 1, FULL_PLAN_TOPIC: 1}
-    driver = msgs[DRIVER_TOPIC][0]
-    assert tuple(driver.joint_names) == UR
-    times, pos, _ = conv.trajectory_from_msg(driver, joint_names=UR)
+            msgs.setdefault(conn.topic, []).append(deserialize_message(bytes(raw), types[conn.topic]))
+    assert len(msgs[FULL_PLAN_TOPIC]) == 1 and len(msgs[JOINT_STATES]) > 20
+    times, pos, _ = conv.trajectory_from_msg(msgs[FULL_PLAN_TOPIC][0], joint_names=UR)
     assert len(times) == summary["trajectory_points"] >= 2
     assert times[0] == 0.0 and np.all(np.diff(times) > 0)
     home = np.array(load_ground_truth(BAG)["start_state"]["position"])
     assert np.max(np.abs(pos[0] - home)) < 1e-3, "the start is not the bag's joint state"  # the bag adds ~1e-4 noise
     np.testing.assert_allclose(pos[0], summary["start"], atol=1e-12)
     np.testing.assert_allclose(pos[-1], summary["goal"], atol=1e-12)
+    final = conv.joint_state_to_config(msgs[JOINT_STATES][-1], UR)
+    assert np.abs(final - pos[-1]).max() <= 1e-3, "the recorded execution does not end at the goal"
 
 
 @pytest.mark.ros
@@ -117,8 +120,11 @@ def test_vistamp_demo_end_to_end_then_from_the_cache(tmp_path):
     assert int(line["points"]) == summary["trajectory_points"]
     assert float(line["visible_fraction"]) == pytest.approx(summary["visible_fraction"], abs=1e-4)
     assert summary["visible_fraction"] >= summary["alpha"] == 0.75
-    assert summary["visible_fraction_recorded"] == pytest.approx(summary["visible_fraction"], abs=1e-9)
-    assert summary["recorded"] == {DRIVER_TOPIC: 1, FULL_PLAN_TOPIC: 1}
+    # recomputed from the robot's last recorded state (within 1 mrad of the goal)
+    assert summary["visible_fraction_recorded"] >= 0.75
+    assert summary["visible_fraction_recorded"] == pytest.approx(summary["visible_fraction"], abs=0.02)
+    assert summary["recorded"][FULL_PLAN_TOPIC] == 1 and summary["recorded"][JOINT_STATES] > 20
+    assert re.search(r"executed: goal reached in \d+\.\d+ s, final beam lights 0\.\d+ of the target", r.stdout), report
     for text in ("target ", "radius", "planning time", "path length", "visible fraction", "points", "plan.png",
                  "trajectory_bag"):
         assert text in r.stdout, f"{text!r} missing from the summary\n{report}"

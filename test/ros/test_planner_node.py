@@ -29,6 +29,7 @@ from ros.helpers import (
 )
 
 pytestmark = pytest.mark.ros
+BASE_TOPIC = "/base_controller/joint_trajectory"
 
 
 # --------------------------------------------------------------------------------------------------- fixtures
@@ -46,7 +47,8 @@ def planner(ros, tmp_path_factory):
     """ONE planner_node for the whole module (double_room), and this process's peer node."""
     d = tmp_path_factory.mktemp("planner_double_room")
     params = {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(d / "cache"), "autosave_period": 0.0,
-              "prebuild": False, "driver_joint_prefix": "ur_", "default_time_limit": 30.0}
+              "prebuild": False, "driver_joint_prefix": "ur_", "default_time_limit": 30.0,
+              "execution_interface": "topic", "base_controller": BASE_TOPIC}
     proc, peer = start_and_connect(ros, d / "planner.log", params, "test_planner_double_room")
     try:
         yield proc, peer
@@ -66,46 +68,6 @@ def test_verified_plan_double_room(planner, models):
     assert resp.planner == "fov_rrt"
     assert "start from request" in resp.message
     assert proc.alive()
-
-
-def test_execute_sends_six_prefixed_arm_joints_to_the_driver(planner, models):
-    from trajectory_msgs.msg import JointTrajectory
-    from visualization_msgs.msg import Marker, MarkerArray
-
-    from vistamp_ros.ros import conversions as conv
-
-    proc, peer = planner
-    robot, scene = models
-    driver = peer.collector(JointTrajectory, DRIVER_TOPIC)
-    full = peer.collector(JointTrajectory, FULL_PLAN_TOPIC, latched=True)
-    markers = peer.collector(MarkerArray, MARKER_TOPIC, latched=True)
-    assert wait_until(lambda: driver.sub.get_publisher_count() >= 1 and full.sub.get_publisher_count() >= 1,
-                      DISCOVERY), "the node's trajectory publishers were not discovered"
-    # a shuffled start state with an extra joint: read by name
-    order = [4, 0, 8, 2, 6, 1, 3, 7, 5]
-    req = make_request(start=[START[i] for i in order] + [0.3], names=[MOBILE[i] for i in order] + ["gripper"],
-                       planner="fov_rrt", seed=2, time_limit=30.0, execute=True)
-    resp = peer.call(req)
-    times, pos, goal = check_trajectory(resp, robot, scene, START, SIDE_TARGET, 0.1)
-    assert "sent to the driver" in resp.message
-    assert wait_until(lambda: driver.count() >= 1 and full.count() >= 1, 10.0), "no trajectory received"
-    msg = driver.snapshot()[-1]
-    assert list(msg.joint_names) == ["ur_" + n for n in UR]
-    d_times, d_pos, _ = conv.trajectory_from_msg(msg, joint_names=UR, prefix="ur_")
-    assert np.all(np.diff(d_times) > 0) and d_times[0] == 0.0
-    np.testing.assert_allclose(d_times, times, atol=1e-9)
-    np.testing.assert_allclose(d_pos, pos[:, 3:], atol=1e-12)  # the arm part of the full plan, base dropped
-    np.testing.assert_allclose(d_pos[-1], goal[3:], atol=1e-12)
-    f_times, f_pos, _ = conv.trajectory_from_msg(full.snapshot()[-1], joint_names=MOBILE)
-    np.testing.assert_allclose(f_pos, pos, atol=1e-12)
-    assert wait_until(lambda: markers.count() >= 1, 10.0)
-    kinds = {m.type for m in markers.snapshot()[-1].markers if m.action == Marker.ADD}
-    assert {Marker.SPHERE, Marker.TRIANGLE_LIST, Marker.LINE_STRIP} <= kinds
-    # without execute nothing more goes to the driver
-    n = driver.count()
-    assert peer.call(make_request(start=START, planner="fov_rrt", seed=3, time_limit=30.0)).result_code == 1
-    time.sleep(0.5)
-    assert driver.count() == n
 
 
 def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, models):
@@ -213,3 +175,103 @@ def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, model
     assert proc.alive()
     out = proc.output()
     assert "Traceback" not in out, out
+
+
+def test_execute_sends_the_arm_and_the_base_to_their_topics_with_one_start_stamp(planner, models):
+    """The topic interface (controllers without an action server): the six prefixed arm joints to the arm's topic,
+    the base joints to base_controller, one header stamp (they start together), after the start check against
+    /joint_states (published here, fresh)."""
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from vistamp_ros.planning.status import Status
+    from vistamp_ros.ros import conversions as conv
+
+    proc, peer = planner
+    robot, scene = models
+    driver = peer.collector(JointTrajectory, DRIVER_TOPIC)
+    base = peer.collector(JointTrajectory, BASE_TOPIC)
+    full = peer.collector(JointTrajectory, FULL_PLAN_TOPIC, latched=True)
+    markers = peer.collector(MarkerArray, MARKER_TOPIC, latched=True)
+    assert wait_until(lambda: driver.sub.get_publisher_count() >= 1 and full.sub.get_publisher_count() >= 1
+                      and base.sub.get_publisher_count() >= 1, DISCOVERY), "trajectory publishers not discovered"
+    states = peer.publisher(JointState, "/joint_states")
+    ros_names = [*("base_x", "base_y", "base_yaw"), *("ur_" + n for n in UR)]
+    timer = peer.node.create_timer(0.02, lambda: states.publish(JointState(name=ros_names,
+                                                                           position=[float(v) for v in START])))
+    try:
+        # a shuffled start state with an extra joint: read by name
+        order = [4, 0, 8, 2, 6, 1, 3, 7, 5]
+        req = make_request(start=[START[i] for i in order] + [0.3], names=[MOBILE[i] for i in order] + ["gripper"],
+                           planner="fov_rrt", seed=2, time_limit=30.0, execute=True)
+        resp = peer.call(req)
+    finally:
+        timer.cancel()
+    times, pos, goal = check_trajectory(resp, robot, scene, START, SIDE_TARGET, 0.1)
+    assert "executed: sent to" in resp.message, resp.message
+    assert wait_until(lambda: driver.count() >= 1 and full.count() >= 1 and base.count() >= 1, 10.0)
+    msg, base_msg = driver.snapshot()[-1], base.snapshot()[-1]
+    assert list(msg.joint_names) == ["ur_" + n for n in UR]
+    assert list(base_msg.joint_names) == ["base_x", "base_y", "base_yaw"]
+    assert msg.header.stamp == base_msg.header.stamp and msg.header.stamp.sec > 0
+    d_times, d_pos, _ = conv.trajectory_from_msg(msg, joint_names=UR, prefix="ur_")
+    b_times, b_pos, _ = conv.trajectory_from_msg(base_msg, joint_names=("base_x", "base_y", "base_yaw"))
+    assert np.all(np.diff(d_times) > 0) and d_times[0] == 0.0
+    np.testing.assert_allclose(d_times, times, atol=1e-9)
+    np.testing.assert_allclose(b_times, times, atol=1e-9)
+    np.testing.assert_allclose(d_pos, pos[:, 3:], atol=1e-12)
+    np.testing.assert_allclose(b_pos, pos[:, :3], atol=1e-12)
+    np.testing.assert_allclose(d_pos[-1], goal[3:], atol=1e-12)
+    f_times, f_pos, _ = conv.trajectory_from_msg(full.snapshot()[-1], joint_names=MOBILE)
+    np.testing.assert_allclose(f_pos, pos, atol=1e-12)
+    assert wait_until(lambda: markers.count() >= 1, 10.0)
+    kinds = {m.type for m in markers.snapshot()[-1].markers if m.action == Marker.ADD}
+    assert {Marker.SPHERE, Marker.TRIANGLE_LIST, Marker.LINE_STRIP} <= kinds
+    # without execute nothing more goes to the controllers; with execute but no fresh /joint_states: refused
+    n = driver.count()
+    assert peer.call(make_request(start=START, planner="fov_rrt", seed=3, time_limit=30.0)).result_code == 1
+    time.sleep(0.6)
+    stale = peer.call(make_request(start=START, planner="fov_rrt", seed=3, time_limit=30.0, execute=True))
+    assert stale.result_code == Status.ROBOT_STATE_STALE, stale.message
+    assert driver.count() == n and base.count() == 1
+
+
+def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(ros, tmp_path, models):
+    """A second node, without base_controller: the arm must not move alone (nothing on the arm's topic)."""
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+
+    from vistamp_ros.planning.status import Status
+
+    robot, scene = models
+    params = {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(tmp_path / "cache"),
+              "autosave_period": 0.0, "execution_interface": "topic", "default_time_limit": 30.0}
+    proc, peer = start_and_connect(ros, tmp_path / "planner.log", params, "test_no_base_controller")
+    try:
+        driver = peer.collector(JointTrajectory, DRIVER_TOPIC)
+        states = peer.publisher(JointState, "/joint_states")
+        timer = peer.node.create_timer(0.02, lambda: states.publish(JointState(name=list(MOBILE),
+                                                                               position=[float(v) for v in START])))
+        try:
+            resp = peer.call(make_request(start=START, planner="fov_rrt", seed=2, time_limit=30.0, execute=True))
+        finally:
+            timer.cancel()
+        times, pos, _goal = check_trajectory_or_refusal(resp)
+        assert resp.result_code == Status.BASE_NOT_CONFIGURED, resp.message
+        assert np.ptp(pos[:, :3], axis=0).max() > 1e-6, "this plan was expected to move the base"
+        assert "base_controller" in resp.message and "nothing was sent" in resp.message
+        time.sleep(0.5)
+        assert driver.count() == 0
+    finally:
+        peer.close()
+        assert proc.terminate() == 0, proc.output()
+
+
+def check_trajectory_or_refusal(resp):
+    """The planned trajectory a refused execution still carries."""
+    from vistamp_ros.ros import conversions as conv
+
+    times, pos, _ = conv.trajectory_from_msg(resp.trajectory, joint_names=MOBILE)
+    assert len(times) >= 2
+    return times, pos, pos[-1]

@@ -1,5 +1,5 @@
-"""planner_node in ur5_cell (fixed UR5): a verified plan over DDS, execute to the driver's topic (no prefix), and the
-`vistamp-call` command line against the same running node."""
+"""planner_node in ur5_cell (fixed UR5): a verified plan over DDS and the `vistamp-call` command line against the same
+running node."""
 
 from __future__ import annotations
 
@@ -41,27 +41,18 @@ def planner(ros, tmp_path_factory):
         assert proc.terminate() == 0, proc.output()
 
 
-def test_verified_plan_and_execute_ur5_cell(planner, models):
-    from trajectory_msgs.msg import JointTrajectory
-
-    from vistamp_ros.ros import conversions as conv
-
+def test_verified_plan_ur5_cell(planner, models):
+    """Planning only (execution against the simulated controller: test_planner_node_execution.py)."""
     proc, peer = planner
     robot, scene = models
-    driver = peer.collector(JointTrajectory, H.DRIVER_TOPIC)
-    assert H.wait_until(lambda: driver.sub.get_publisher_count() >= 1, H.DISCOVERY)
-    req = H.make_request(center=TABLE_TARGET, start=HOME, names=H.UR, planner="fov_rrt", seed=1, time_limit=30.0,
-                         execute=True)
+    req = H.make_request(center=TABLE_TARGET, start=HOME, names=H.UR, planner="fov_rrt", seed=1, time_limit=30.0)
     resp = peer.call(req)
-    times, pos, goal = H.check_trajectory(resp, robot, scene, HOME, TABLE_TARGET, 0.1, vel_scale=0.3)
+    H.check_trajectory(resp, robot, scene, HOME, TABLE_TARGET, 0.1, vel_scale=0.3)
     assert len(resp.goal_state.name) == 6
-    assert H.wait_until(lambda: driver.count() >= 1, 10.0), "the driver stand-in received nothing"
-    msg = driver.snapshot()[-1]
-    assert list(msg.joint_names) == list(H.UR)
-    d_times, d_pos, _ = conv.trajectory_from_msg(msg, joint_names=H.UR)
-    assert d_times[0] == 0.0 and np.all(np.diff(d_times) > 0)
-    np.testing.assert_allclose(d_pos, pos, atol=1e-12)
-    np.testing.assert_allclose(d_pos[0], HOME, atol=1e-12)
+    assert resp.trajectory_method in ("blended", "stop_at_waypoints") and resp.execution_time == 0.0
+    for point in resp.trajectory.points:
+        assert len(point.velocities) == len(point.accelerations) == 6
+    assert max(np.abs(point.velocities).max() for point in resp.trajectory.points) <= np.pi * 0.3 + 1e-9
 
 
 def _call(ros, *args, timeout=120):

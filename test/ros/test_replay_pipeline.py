@@ -1,10 +1,13 @@
-"""Replay pipeline over real DDS: fixture bag -> perception_node -> planner_node -> vistamp-record -> rosbags.
+"""Replay pipeline over real DDS: fixture bag -> perception_node -> planner_node -> simulated UR controller ->
+vistamp-record -> rosbags.
 
 Every piece is its own process (the venv python, loopback discovery, a ROS_DOMAIN_ID leased per test):
 
     vistamp-replay BAG ──/zed/.../objects──> perception_node ──/vistamp/target_sphere──> this test
-                       ──/joint_states────> planner_node <──plan_to_illuminate (execute, fixed seed)── this test
-    planner_node ──driver topic + /vistamp/planned_trajectory──> vistamp-record ──> output bag (read back here)
+    vistamp-ur-sim (starts at the bag's last joint state) ──/joint_states──> planner_node
+    planner_node <──plan_to_illuminate (execute, fixed seed)── this test
+    planner_node ──follow_joint_trajectory──> vistamp-ur-sim
+    planner_node /vistamp/planned_trajectory + vistamp-ur-sim /joint_states ──> vistamp-record ──> output bag
 
 Route chosen for the plan request: the TEST calls the service, not perception_node's auto_plan. auto_plan fires on
 the first sphere that arrives once the service is ready (a timing-dependent message of the bag, possibly a second
@@ -42,7 +45,6 @@ REPO = Path(__file__).resolve().parents[2]
 FIXTURES = REPO / "test" / "fixtures" / "bags"
 CELL_PARAMS = REPO / "config" / "planner_ur5_cell.yaml"
 UR = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-DRIVER_TOPIC = "/scaled_joint_trajectory_controller/joint_trajectory"
 FULL_PLAN_TOPIC = "/vistamp/planned_trajectory"
 TARGET_TOPIC = "/vistamp/target_sphere"
 OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
@@ -138,30 +140,32 @@ class Pipeline:
         from vistamp_msgs.srv import PlanToIlluminate
         from trajectory_msgs.msg import JointTrajectory
 
+        start, _detections = bag_facts(self.bag)  # the controller stands where the bag's robot stood
+        self.start("controller", "vistamp_ros.ros.ur_controller_sim", params={"initial_positions": list(start)})
         self.start("planner", "vistamp_ros.ros.planner_node", args=["--ros-args", "--params-file", str(CELL_PARAMS)],
                    params=planner_overrides(self.dir / "cache"))
         self.start("perception", "vistamp_ros.ros.perception_node", params={"detections_qos": "reliable"})
         self.peer = peer = H.Peer(self.ros.domain_id, "replay_pipeline_test")
         targets = peer.collector(TargetSphere, TARGET_TOPIC, latched=True)
-        witness = peer.collector(JointTrajectory, DRIVER_TOPIC)  # what the planner sent, seen by a second reader
+        witness = peer.collector(JointTrajectory, FULL_PLAN_TOPIC)  # what the planner sent, seen by a second reader
         if not peer.wait_for_service(DISCOVERY + 45.0):  # + start-up (imports, numba caches) on a loaded machine
             self.fail("/plan_to_illuminate did not appear")
         if not H.wait_until(lambda: peer.node.count_publishers(TARGET_TOPIC) >= 1, DISCOVERY + 30.0):
             self.fail("perception_node did not come up")
 
         self.start("record", "vistamp_ros.ros.bags.record",
-                   args=["--topics", DRIVER_TOPIC, FULL_PLAN_TOPIC, "-o", str(self.out_bag), "--max-messages", "2",
-                         "--duration", "600", "--wait-timeout", str(DISCOVERY + 30.0)])
+                   args=["--topics", FULL_PLAN_TOPIC, JOINT_TOPIC, "-o", str(self.out_bag), "--duration", "600",
+                         "--wait-timeout", str(DISCOVERY + 30.0)])
 
         def recorder_subscribed():
             return all(any(i.node_name == "vistamp_record" for i in peer.node.get_subscriptions_info_by_topic(t))
-                       for t in (DRIVER_TOPIC, FULL_PLAN_TOPIC))
+                       for t in (FULL_PLAN_TOPIC, JOINT_TOPIC))
 
         if not H.wait_until(lambda: "recording [" in self.procs["record"].output() and recorder_subscribed(),
                             DISCOVERY + 45.0):
             self.fail("vistamp-record did not subscribe to the trajectory topics")
         if not H.wait_until(lambda: witness.sub.get_publisher_count() >= 1, DISCOVERY):
-            self.fail("the test's witness subscription never matched the planner's driver publisher")
+            self.fail("the test's witness subscription never matched the planner's full-plan publisher")
 
         replay = self.start("replay", "vistamp_ros.ros.bags.replay",
                             args=[str(self.bag), "--wait-for-subscribers", str(DISCOVERY)])
@@ -191,11 +195,9 @@ class Pipeline:
         resp = peer.call(req, timeout=400.0)  # fov_prm: the VI-tree is built first (seconds to minutes)
 
         rec = self.procs["record"]
-        try:
-            rec.proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            rec.proc.send_signal(signal.SIGINT)  # closes the bag properly; the counts below then say what is missing
-            rec.proc.wait(timeout=20)
+        time.sleep(0.5)  # the controller's /joint_states after its result
+        rec.proc.send_signal(signal.SIGINT)  # closes the bag properly
+        rec.proc.wait(timeout=20)
         self.record_log = rec.output()
         time.sleep(0.5)  # the witness shares the recorder's discovery: let its callback run
         self.witnessed = witness.snapshot()
@@ -205,7 +207,7 @@ class Pipeline:
         if self.peer is not None:
             self.peer.close()
         codes = {}
-        for name in ("perception", "planner", "record", "replay"):
+        for name in ("perception", "planner", "record", "replay", "controller"):
             p = self.procs.get(name)
             if p is not None:
                 codes[name] = p.terminate(signal.SIGINT, timeout=60.0)
@@ -216,7 +218,7 @@ def read_recording(path: Path) -> dict[str, list[bytes]]:
     out: dict[str, list[bytes]] = {}
     with Reader(path) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
-        assert types == {DRIVER_TOPIC: "trajectory_msgs/msg/JointTrajectory",
+        assert types == {JOINT_TOPIC: "sensor_msgs/msg/JointState",
                          FULL_PLAN_TOPIC: "trajectory_msgs/msg/JointTrajectory"}, types
         for conn, _t, raw in reader.messages():
             out.setdefault(conn.topic, []).append(bytes(raw))
@@ -226,6 +228,7 @@ def read_recording(path: Path) -> dict[str, list[bytes]]:
 def run_and_check(ros, workdir: Path, bag: Path, planner: str, seed: int = SEED):
     """One pipeline run and every per-run check; returns ({topic: [decoded messages]}, replay log)."""
     from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
     from vistamp_ros.geometry.primitives import FieldOfView, Sphere
@@ -241,35 +244,34 @@ def run_and_check(ros, workdir: Path, bag: Path, planner: str, seed: int = SEED)
     try:
         resp, target_msg, bag_start, detections = pipe.run(planner, seed)
         assert resp.result_code == Status.SUCCESS, f"{resp.result_code}: {resp.message}\n{pipe.logs()}"
-        assert "sent to the driver" in resp.message, resp.message
+        assert "executed: goal reached" in resp.message, resp.message
     finally:
         codes = pipe.close()
     assert all(c == 0 for c in codes.values()), f"exit codes {codes}\n{pipe.logs()}"
 
-    # --- nothing dropped: the planner published one driver and one full-plan message; the recorder has both, and
-    # the test's own witness subscription saw the same driver message
-    assert "stopped: 2 messages" in pipe.record_log, pipe.logs()
+    # --- nothing dropped: the planner published one full-plan message; the recorder has it, and the test's own
+    # witness subscription saw the same; the controller's /joint_states were recorded during the execution
     rec = read_recording(pipe.out_bag)
-    assert {t: len(v) for t, v in rec.items()} == {DRIVER_TOPIC: 1, FULL_PLAN_TOPIC: 1}
-    assert len(pipe.witnessed) == 1
+    assert len(rec[FULL_PLAN_TOPIC]) == 1 and len(pipe.witnessed) == 1
     # (compared decoded: CDR padding bytes are not zeroed by the middleware, so raw bytes may differ in padding)
-    driver = deserialize_message(rec[DRIVER_TOPIC][0], JointTrajectory)
     full = deserialize_message(rec[FULL_PLAN_TOPIC][0], JointTrajectory)
-    assert driver == pipe.witnessed[0], "the recorder and the witness got different driver messages"
+    assert full == pipe.witnessed[0], "the recorder and the witness got different full-plan messages"
     assert full == resp.trajectory, "recorded full plan != the service's answer"
+    states = [deserialize_message(raw, JointState) for raw in rec[JOINT_TOPIC]]
+    executed = np.array([[m.position[list(m.name).index(n)] for n in UR] for m in states])
+    assert len(executed) > 20, f"only {len(executed)} /joint_states recorded"
 
     # --- the trajectories
     params = effective_planner_params(workdir / "cache")
     robot, scene = load_robot(params["robot"]), load_scene(params["scene"])
-    assert tuple(driver.joint_names) == UR  # the six UR driver names (driver_joint_prefix "" in the cell params)
     assert tuple(full.joint_names) == tuple(robot.joint_names)
-    d_times, d_pos, _ = conv.trajectory_from_msg(driver)
     times, pos, _ = conv.trajectory_from_msg(full, joint_names=robot.joint_names)
     assert len(times) >= 2, "expected a real motion"
     assert times[0] == 0.0 and np.all(np.diff(times) > 0), times
-    np.testing.assert_array_equal(d_times, times)
-    np.testing.assert_array_equal(d_pos, pos[:, [robot.joint_names.index(n) for n in UR]])
     np.testing.assert_allclose(pos[0], bag_start, rtol=0, atol=1e-12, err_msg="first point != bag's last joint state")
+    # the recorded execution ends at the plan's goal (the simulated controller tracks exactly; goal tolerance 0.1)
+    final = executed[-1]
+    assert np.abs(final - pos[-1, [robot.joint_names.index(n) for n in UR]]).max() <= 1e-3, (final, pos[-1])
 
     # --- the target: what the bag's detections imply
     gt = load_ground_truth(bag)["target_sphere"]
@@ -280,17 +282,18 @@ def run_and_check(ros, workdir: Path, bag: Path, planner: str, seed: int = SEED)
     assert perceived.radius == pytest.approx(implied.radius, abs=1e-9)
     assert np.linalg.norm(perceived.center - truth.center) < 0.02 and abs(perceived.radius - truth.radius) < 0.02
 
-    # --- the last state sees it: FK of the recorded full plan's last point, the node's beam and alpha
+    # --- the last recorded state sees it: FK of the robot's last /joint_states, the node's beam and alpha
     fov = FieldOfView(half_angle=np.deg2rad(params["fov_aperture_deg"]) / 2, range=robot.fov.range)
     alpha = float(params["default_alpha"])
-    apex, axis = flashlight_ray(robot, pos[-1])
+    assert tuple(robot.joint_names) == UR
+    apex, axis = flashlight_ray(robot, final)
     seen = reference_visible_fraction(apex, axis, fov, perceived, scene)
     assert seen >= alpha, f"the last state sees {seen:.3f} < alpha {alpha} of the perceived target"
-    assert resp.visible_fraction == pytest.approx(seen, abs=1e-9)
+    assert resp.visible_fraction == pytest.approx(seen, abs=0.02)  # the final state is within 1 mrad of the goal
     seen_truth = reference_visible_fraction(apex, axis, fov, truth, scene)
     # the perceived ball is within 2 cm of the truth; the lit share of the true ball may differ by a few percent
     assert seen_truth >= alpha - 0.1, f"the last state sees only {seen_truth:.3f} of the ground-truth sphere"
-    return {DRIVER_TOPIC: [driver], FULL_PLAN_TOPIC: [full]}, pipe.replay_log
+    return {FULL_PLAN_TOPIC: [full]}, pipe.replay_log
 
 
 @pytest.mark.parametrize("planner", ["fov_rrt", "fov_prm"])

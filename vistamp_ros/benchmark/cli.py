@@ -8,6 +8,7 @@ Examples::
     vistamp-bench --experiment sim --planners fov_rrt,ompl_rrtconnect --trials 10 --time-limit 5
     vistamp-bench --report --out out/bench/<dir>  # rebuild summary.md and the plots from trials.jsonl
     vistamp-bench --experiment dynamic --trials 30 --out docs/results/dynamic   # scene changes between queries
+    vistamp-bench --experiment trajectory --trials 20 --out docs/results/trajectory  # executed motion duration
 
 Defaults: 200 sim trials at 12 s, 20 cell trials at 60 s. ``--paper``: 200 sim trials at the paper's 120 s, 20
 cell trials at 60 s. ``--quick``: 20 sim trials (10 per room, the first of each room in the 200-trial set) at
@@ -34,9 +35,11 @@ PLANNERS = ",".join((*planner_names(), OMPL))  # every registered planner and th
 def parse_args(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="vistamp-bench", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    p.add_argument("--experiment", default="all", choices=["sim", "cell", "kernels", "all", "dynamic"],
+    p.add_argument("--experiment", default="all", choices=["sim", "cell", "kernels", "all", "dynamic", "trajectory"],
                    help="dynamic: obstacles added/moved/removed between FOV-PRM queries, repaired vs rebuilt "
-                        "roadmap (vistamp_ros/benchmark/dynamic.py; --trials default 30, --time-limit default 10)")
+                        "roadmap (vistamp_ros/benchmark/dynamic.py; --trials default 30, --time-limit default 10); "
+                        "trajectory: blended vs stop-at-waypoint durations (benchmark/trajectory_timing.py; --trials "
+                        "default 20, --time-limit default 10)")
     p.add_argument("--planners", default=PLANNERS, help="comma list; name@deg overrides the beam aperture")
     p.add_argument("--cell-planners", default=None, help="default: --planners plus prm@30 when prm is listed")
     p.add_argument("--trials", type=int, default=None)
@@ -115,6 +118,15 @@ def main(argv: list[str] | None = None) -> int:
         out = args.out or Path("out/bench") / time.strftime("dynamic-%Y%m%d-%H%M%S")
         t0 = time.time()
         run_dynamic(out, args.trials or 30, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
+        print((out / "summary.md").read_text())
+        print(f"wrote {out} in {time.time() - t0:.0f} s")
+        return 0
+    if args.experiment == "trajectory":
+        from vistamp_ros.benchmark.trajectory_timing import run as run_timing
+
+        out = args.out or Path("out/bench") / time.strftime("trajectory-%Y%m%d-%H%M%S")
+        t0 = time.time()
+        run_timing(out, args.trials or 20, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
         print((out / "summary.md").read_text())
         print(f"wrote {out} in {time.time() - t0:.0f} s")
         return 0

@@ -31,18 +31,25 @@ def _segment_profile(delta: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> tup
     return 2.0 * t_acc + t_cruise, v_max, a_max
 
 
-def _profile_position(t: np.ndarray, duration: float, v_peak: float, acc: float) -> np.ndarray:
-    """Normalised position s(t) of the trapezoid (rest to rest over [0, duration])."""
+def _profile(t: np.ndarray, duration: float, v_peak: float, acc: float) -> tuple[np.ndarray, np.ndarray,
+                                                                                  np.ndarray]:
+    """Normalised position s(t), speed s'(t) and acceleration s''(t) of the trapezoid (rest to rest over
+    [0, duration]). At a phase boundary the acceleration is the one of the phase that starts there."""
     t_acc = v_peak / acc
-    s = np.empty_like(t)
-    rising = t <= t_acc
+    s, sd, sdd = np.empty_like(t), np.empty_like(t), np.zeros_like(t)
+    rising = t < t_acc
     falling = t >= duration - t_acc
     cruise = ~(rising | falling)
     s[rising] = 0.5 * acc * t[rising] ** 2
+    sd[rising] = acc * t[rising]
+    sdd[rising] = acc
     s[cruise] = 0.5 * acc * t_acc**2 + v_peak * (t[cruise] - t_acc)
-    tr = duration - t[falling]
+    sd[cruise] = v_peak
+    tr = np.maximum(duration - t[falling], 0.0)
     s[falling] = 1.0 - 0.5 * acc * tr**2
-    return np.clip(s, 0.0, 1.0)
+    sd[falling] = acc * tr
+    sdd[falling] = -acc
+    return np.clip(s, 0.0, 1.0), sd, sdd
 
 
 def time_parameterize(
@@ -56,21 +63,41 @@ def time_parameterize(
     """Sample the path in time: returns (times (K,), positions (K, dof)), times strictly increasing from 0.
 
     The first sample is the path's first waypoint (the start state) and every waypoint appears exactly; extra
-    samples are placed about every ``sample_dt`` seconds inside segments so that a driver interpolating linearly
-    between points follows the profile closely. Zero-length segments are dropped.
+    samples are placed about every ``sample_dt`` seconds inside segments. Zero-length segments are dropped.
     """
-    path = np.asarray(path, dtype=np.float64)
-    if path.ndim != 2 or len(path) < 1:
-        raise ValueError("path must be a (K, dof) array with K >= 1")
+    times, positions, _v, _a = stop_at_waypoints(path, velocity_limits, acceleration_limits, velocity_scale,
+                                                 acceleration_scale, sample_dt)
+    return times, positions
+
+
+def scaled_limits(velocity_limits, acceleration_limits, velocity_scale: float, acceleration_scale: float):
+    """The limits times their scales, checked: scales in (0, 1], limits positive."""
     if not (0.0 < velocity_scale <= 1.0 and 0.0 < acceleration_scale <= 1.0):
         raise ValueError("velocity and acceleration scales must be in (0, 1]")
     vel = np.asarray(velocity_limits, dtype=np.float64) * velocity_scale
     acc = np.asarray(acceleration_limits, dtype=np.float64) * acceleration_scale
     if np.any(vel <= 0) or np.any(acc <= 0):
         raise ValueError("velocity and acceleration limits must be positive")
+    return vel, acc
 
-    times = [0.0]
-    points = [path[0]]
+
+def stop_at_waypoints(
+    path: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
+    sample_dt: float = 0.1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(times, positions, velocities, accelerations) of the synchronised trapezoids, one per segment, rest to
+    rest: every state is on a verified segment. Velocities are continuous (zero at each waypoint); accelerations
+    jump where a phase changes."""
+    path = np.asarray(path, dtype=np.float64)
+    if path.ndim != 2 or len(path) < 1:
+        raise ValueError("path must be a (K, dof) array with K >= 1")
+    vel, acc = scaled_limits(velocity_limits, acceleration_limits, velocity_scale, acceleration_scale)
+    dof = path.shape[1]
+    times, points, speeds, accels = [0.0], [path[0]], [np.zeros(dof)], [np.zeros(dof)]
     t0 = 0.0
     for q0, q1 in zip(path[:-1], path[1:]):
         delta = q1 - q0
@@ -79,11 +106,15 @@ def time_parameterize(
             continue
         n = max(1, int(np.ceil(duration / sample_dt)))
         local = np.linspace(0.0, duration, n + 1)[1:]
-        s = _profile_position(local, duration, v_peak, a)
-        s[-1] = 1.0
-        for tl, sl in zip(local, s):
+        s, sd, sdd = _profile(local, duration, v_peak, a)
+        s[-1], sd[-1], sdd[-1] = 1.0, 0.0, 0.0
+        accels[-1] = a * delta  # the previous point (a waypoint at rest) starts this segment's acceleration
+        for tl, sl, sdl, sddl in zip(local, s, sd, sdd):
             times.append(t0 + tl)
             points.append(q0 + sl * delta)
+            speeds.append(sdl * delta)
+            accels.append(sddl * delta)
         points[-1] = q1.copy()
         t0 += duration
-    return np.asarray(times), np.asarray(points)
+    accels[-1] = np.zeros(dof)
+    return np.asarray(times), np.asarray(points), np.asarray(speeds), np.asarray(accels)

@@ -336,11 +336,12 @@ def trajectory_to_msg(
     prefix: str = "",
     velocities=None,
     stamp=None,
+    accelerations=None,
 ) -> JointTrajectory:
     """trajectory_msgs/JointTrajectory of K waypoints.
 
     `times` (K,) seconds from the start (finite, >= 0, non-decreasing), `positions` (K, dof) in the order of
-    `joint_names`, optional `velocities` (K, dof). `select_names` keeps only those joints, in that order (e.g. the
+    `joint_names`, optional `velocities` and `accelerations` (K, dof; accelerations only with velocities). `select_names` keeps only those joints, in that order (e.g. the
     six UR arm joints for the driver, dropping a mobile base); ROS names are `prefix + name`. Header stamp zero
     (= start now, for joint_trajectory_controller) unless `stamp` is given.
     """
@@ -362,6 +363,13 @@ def trajectory_to_msg(
             raise TrajectoryError(f"velocities must have the shape of positions {p.shape}, got {v.shape}")
         if not np.isfinite(v).all():
             raise TrajectoryError("velocities contain non-finite values")
+    a = None
+    if accelerations is not None:
+        if v is None:
+            raise TrajectoryError("accelerations need velocities too (joint_trajectory_controller ignores them alone)")
+        a = np.asarray(accelerations, dtype=np.float64)
+        if a.shape != p.shape or not np.isfinite(a).all():
+            raise TrajectoryError(f"accelerations must be finite with the shape of positions {p.shape}, got {a.shape}")
     cols = _select(joint_names, select_names)
     msg = JointTrajectory(header=Header(stamp=to_time_msg(stamp)), joint_names=[prefix + joint_names[c] for c in cols])
     points = []
@@ -369,6 +377,8 @@ def trajectory_to_msg(
         point = JointTrajectoryPoint(positions=[float(x) for x in p[k, cols]], time_from_start=duration_from_sec(t[k]))
         if v is not None:
             point.velocities = [float(x) for x in v[k, cols]]
+        if a is not None:
+            point.accelerations = [float(x) for x in a[k, cols]]
         points.append(point)
     msg.points = points
     return msg

@@ -11,13 +11,16 @@ ROS_DOMAIN_ID leased for the run, ROS_HOME=<checkout>/out/ros_home):
    is loaded from $ROS_HOME/vistamp/ur5_cell-ur5_fixed, or built on the first run and cached there, with the
    fov_prm roadmap, which grows from run to run) and perception_node (detections -> the minimum enclosing sphere
    of the boxes on /vistamp/target_sphere);
-2. starts vistamp-record on the UR driver topic and /vistamp/planned_trajectory (-> <out>/trajectory_bag);
-3. replays the bag (vistamp-replay): its ZED detections reach perception_node, its /joint_states planner_node;
+   and vistamp-ur-sim, the simulated UR controller (FollowJointTrajectory, /joint_states), standing where the bag's
+   robot stood (its last /joint_states);
+2. starts vistamp-record on /vistamp/planned_trajectory and /joint_states (-> <out>/trajectory_bag);
+3. replays the bag (vistamp-replay): its ZED detections reach perception_node;
 4. takes the last target sphere perception_node published and calls plan_to_illuminate with it (start: the latest
-   /joint_states, `--planner`, fixed `--seed`, execute=true: the trajectory goes to the driver topic); a sampling
+   /joint_states, `--planner`, fixed `--seed`, execute=true: the simulated controller runs it); a sampling
    failure (TIMED_OUT, INVALID_MOTION_PLAN, PLANNING_FAILED) is retried with seed + 1 (`--attempts`, default 3),
    then once with `--fallback` (default fov_rrt); the summary says which planner and seed produced the plan;
-5. reads the recorded bag back (rosbags), recomputes what the last trajectory point's beam sees, prints a summary,
+5. reads the recorded bag back (rosbags), recomputes what the robot's last recorded state's beam sees ("executed:
+   goal reached in X s, final beam lights Y of the target"), prints a summary,
    writes <out>/plan.png (scene, robot at start and goal, the cone on the target) and <out>/summary.json;
 6. stops every process (SIGINT; the planner saves its caches), also on Ctrl-C, SIGTERM and errors.
 
@@ -25,7 +28,7 @@ The beam: the cell's robot model carries a 10 deg beam, which cannot light 75 % 
 ball of a mug and a pen holder, r ~0.15 m, partly inside the table) from anywhere the arm reaches; the demo runs the
 planner with a 30 deg flashlight (`--aperture`, `-P fov_aperture_deg:=...`).
 
-Exit code 0 on success; 1 when planning fails or the recorded plan does not see the target; 2 for bad arguments;
+Exit code 0 on success; 1 when planning or execution fails or the last recorded state does not see the target; 2 for bad arguments;
 3 when a process does not start, a topic or service does not appear, or something times out; 130 on Ctrl-C.
 """
 
@@ -47,9 +50,9 @@ import numpy as np
 from vistamp_ros.ros.background import BackgroundNode
 from vistamp_ros.ros.processes import LoggedProcess
 
-DRIVER_TOPIC_DEFAULT = "/scaled_joint_trajectory_controller/joint_trajectory"
 FULL_PLAN_TOPIC_DEFAULT = "/vistamp/planned_trajectory"
 TARGET_TOPIC = "/vistamp/target_sphere"
+JOINT_STATES_TOPIC = "/joint_states"
 SERVICE = "/plan_to_illuminate"
 DEFAULT_APERTURE_DEG = 30.0
 DISCOVERY = 15.0
@@ -212,16 +215,38 @@ def parse_overrides(items) -> dict:
 
 
 def read_trajectory_bag(path: Path, topics: list[str]):
-    """{topic: [JointTrajectory]} read back with rosbags (the bag written by vistamp-record)."""
+    """{topic: [JointTrajectory or JointState]} read back with rosbags (the bag written by vistamp-record)."""
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import Reader
+    from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
+    types = {"trajectory_msgs/msg/JointTrajectory": JointTrajectory, "sensor_msgs/msg/JointState": JointState}
     out = {t: [] for t in topics}
     with Reader(path) as reader:
         for conn, _t, raw in reader.messages():
-            out.setdefault(conn.topic, []).append(deserialize_message(bytes(raw), JointTrajectory))
+            out.setdefault(conn.topic, []).append(deserialize_message(bytes(raw), types[conn.msgtype]))
     return out
+
+
+def last_joint_state(bag: Path, names: tuple[str, ...], prefix: str = "") -> list[float] | None:
+    """The bag's last /joint_states positions of ``names`` (prefixed), None when it has none."""
+    from rosbags.rosbag2 import Reader
+
+    from vistamp_ros.ros.bags.types import make_typestore
+
+    store, last = make_typestore(), None
+    with Reader(bag) as reader:
+        for conn, _t, raw in reader.messages():
+            if conn.topic == JOINT_STATES_TOPIC:
+                last = store.deserialize_cdr(raw, conn.msgtype)
+    if last is None:
+        return None
+    index = {n: i for i, n in enumerate(last.name)}
+    try:
+        return [float(last.position[index[prefix + n]]) for n in names]
+    except KeyError:
+        return None
 
 
 def render_plan(scene, robot, start_q, goal_q, fov, target, png: Path, title: str) -> Path:
@@ -278,7 +303,7 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
     fov = FieldOfView(half_angle=np.deg2rad(aperture) / 2 if aperture > 0 else robot.fov.half_angle,
                       range=fov_range if fov_range > 0 else robot.fov.range)
     alpha = float(args.alpha) if args.alpha > 0 else float(params.get("default_alpha", 0.75))
-    driver_topic = str(params.get("driver_topic", DRIVER_TOPIC_DEFAULT))
+    states_topic = JOINT_STATES_TOPIC
     full_topic = str(params.get("full_plan_topic", FULL_PLAN_TOPIC_DEFAULT))
     cache_dir = Path(params["cache_dir"]) if params.get("cache_dir") else (
         ros_home / "vistamp" / f"{scene.name}-{robot.name}")
@@ -303,7 +328,17 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
             out += ["-p", f"{k}:={_ros_value(v)}"]
         return out
 
-    say(f"starting planner_node ({params_file.name}: scene {scene.name}, robot {robot.name}, beam "
+    prefix = str(params.get("driver_joint_prefix", ""))
+    initial = last_joint_state(bag, tuple(robot.arm_joint_names), prefix)
+    if initial is None:
+        raise DemoError(f"{bag} has no {JOINT_STATES_TOPIC} with the arm's joints: the simulated controller cannot "
+                        "stand where the bag's robot stood", EXIT_USAGE)
+    children["controller"] = Child("ur_controller_sim", "vistamp_ros.ros.ur_controller_sim",
+                                   ["--ros-args", *p_args({"initial_positions": initial,
+                                                                   **({"joint_prefix": prefix} if prefix else {})})],
+                                   env, log_dir)
+    say(f"starting vistamp-ur-sim (the simulated UR controller) at the bag's last joint state, planner_node "
+        f"({params_file.name}: scene {scene.name}, robot {robot.name}, beam "
         f"{np.rad2deg(2 * fov.half_angle):.0f} deg / {fov.range:g} m, alpha {alpha:g}) and perception_node")
     children["planner"] = Child("planner_node", "vistamp_ros.ros.planner_node",
                                 ["--ros-args", "--params-file", str(params_file), *p_args(planner_over)], env, log_dir)
@@ -311,7 +346,7 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
                                    ["--ros-args", *p_args(perception_over)], env, log_dir)
     graph = Graph(lease.domain_id)
     graph_box.append(graph)
-    nodes = [children["planner"], children["perception"]]
+    nodes = [children["planner"], children["perception"], children["controller"]]
     wait_for(lambda: graph.client.service_is_ready(), args.startup_timeout, nodes, f"the service {SERVICE}")
     wait_for(lambda: graph.node.count_publishers(TARGET_TOPIC) >= 1, args.startup_timeout, nodes,
              f"perception_node's {TARGET_TOPIC}")
@@ -319,13 +354,13 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
 
     bag_out = out_dir / "trajectory_bag"
     children["record"] = Child("vistamp_record", "vistamp_ros.ros.bags.record",
-                               ["--topics", driver_topic, full_topic, "-o", str(bag_out), "--max-messages", "2",
+                               ["--topics", full_topic, states_topic, "-o", str(bag_out),
                                 "--wait-timeout", str(args.startup_timeout)], env, log_dir)
     rec = children["record"]
-    wait_for(lambda: "recording [" in rec.output() and graph.subscribed(driver_topic, "vistamp_record")
+    wait_for(lambda: "recording [" in rec.output() and graph.subscribed(states_topic, "vistamp_record")
              and graph.subscribed(full_topic, "vistamp_record"), args.startup_timeout, [*nodes, rec],
              "vistamp-record to subscribe")
-    say(f"recording {driver_topic} and {full_topic} to {_rel(bag_out)}")
+    say(f"recording {full_topic} and {states_topic} to {_rel(bag_out)}")
 
     say(f"replaying {_rel(bag)} (rate {args.rate:g})")
     n_before = graph.n_targets()
@@ -389,27 +424,34 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
             + (" (the fallback planner)" if nxt_planner != planner else ""))
     points = len(resp.trajectory.points)
 
-    sent = "sent to the driver" in resp.message
-    if sent:
-        if rec.wait(30.0) is None:
-            say("vistamp-record did not get both trajectory messages within 30 s: stopping it")
+    sent = "executed: goal reached" in resp.message
+    time.sleep(0.5)  # the controller's last /joint_states reach the recorder
     code = rec.stop()
     if code != 0:
         raise DemoError(f"vistamp-record exited with code {code}:\n{rec.tail()}")
-    recorded = read_trajectory_bag(bag_out, [driver_topic, full_topic])
+    recorded = read_trajectory_bag(bag_out, [full_topic, states_topic])
     counts = {t: len(v) for t, v in recorded.items()}
     expected = 1 if sent else 0
-    if counts.get(driver_topic, 0) != expected or counts.get(full_topic, 0) != expected:
-        raise DemoError(f"the planner published {expected} message(s) per topic, the bag holds {counts}")
+    if counts.get(full_topic, 0) != expected or not recorded.get(states_topic):
+        raise DemoError(f"expected {expected} plan message(s) and the controller's /joint_states; the bag holds "
+                        f"{counts}")
 
     names = tuple(robot.joint_names)
     if sent:
         times, pos, _ = conv.trajectory_from_msg(recorded[full_topic][0], joint_names=names)
     else:  # the start already sees the target: a one-point trajectory, nothing executed
         times, pos, _ = conv.trajectory_from_msg(resp.trajectory, joint_names=names)
-    apex, axis = flashlight_ray(robot, pos[-1])
+    last = recorded[states_topic][-1]
+    index = {n: i for i, n in enumerate(last.name)}
+    final = np.array([last.position[index[prefix + n]] for n in robot.arm_joint_names])
+    final = np.concatenate([pos[-1][:robot.n_base], final])  # a fixed arm: no base joints
+    apex, axis = flashlight_ray(robot, final)
     seen = reference_visible_fraction(apex, axis, fov, target, scene)
-    say(f"recorded plan read back: {counts}; its last point's beam lights {seen:.3f} of the target")
+    if sent:
+        say(f"executed: goal reached in {resp.execution_time:.2f} s, final beam lights {seen:.3f} of the target "
+            f"(recomputed from the last recorded {states_topic}: {counts[states_topic]} recorded)")
+    else:
+        say(f"the start already sees the target: nothing executed; its beam lights {seen:.3f} of the target")
 
     png = out_dir / "plan.png"
     title = (f"vistamp-demo: {bag.name} -> {resp.planner} {status}: target r = {target.radius:.3f} m, "
@@ -430,7 +472,7 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
         "logs": str(log_dir), "domain_id": lease.domain_id,
     }
     if seen < alpha - 1e-9:
-        raise DemoError(f"the recorded plan's last point lights only {seen:.3f} < alpha {alpha:g} of the target",
+        raise DemoError(f"the robot's last recorded state lights only {seen:.3f} < alpha {alpha:g} of the target",
                         EXIT_PLAN_FAILED)
     return summary
 
@@ -448,7 +490,7 @@ def print_summary(s: dict, out_dir: Path) -> None:
     print(f"  planner           {s['planner']} (seed {s['seed']}{retried}): {s['status']} ({s['result_code']}), "
           f"planning time {s['planning_time']:.2f} s, path length {s['path_length']:.3f}")
     print(f"  visible fraction  {s['visible_fraction']:.3f} (alpha {s['alpha']:g}, beam {s['beam_aperture_deg']:.0f} "
-          f"deg); recomputed from the recorded plan: {s['visible_fraction_recorded']:.3f}")
+          f"deg); recomputed from the last recorded state: {s['visible_fraction_recorded']:.3f}")
     print(f"  trajectory        {s['trajectory_points']} points over {s['duration']:.2f} s; recorded "
           + ", ".join(f"{n} on {t}" for t, n in s["recorded"].items()))
     print(f"  files             {_rel(Path(s['plan_png']))}, {_rel(Path(s['trajectory_bag']))}, "
@@ -532,7 +574,7 @@ def main(argv=None) -> int:
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
         codes = {}
-        for key in ("replay", "record", "perception", "planner"):
+        for key in ("replay", "record", "perception", "planner", "controller"):
             child = children.get(key)
             if child is not None:
                 codes[child.name] = child.stop(timeout=60.0 if key == "planner" else 15.0)

@@ -88,6 +88,7 @@ class PlannerNode:
         from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
+        from std_srvs.srv import Trigger
         from trajectory_msgs.msg import JointTrajectory
         from visualization_msgs.msg import MarkerArray
         from vistamp_msgs.srv import PlanToIlluminate
@@ -98,6 +99,7 @@ class PlannerNode:
         from vistamp_ros.planning.session import PlanningSession, SessionOptions
         from vistamp_ros.robot.model import load_robot
         from vistamp_ros.robot.spec import RobotError
+        from vistamp_ros.ros.execution import ControllerConfig, TrajectoryExecutor
         from vistamp_ros.ros.object_server import APPLY_SERVICE, ObjectServer
         from vistamp_ros.ros.params import import_message_type
         from vistamp_ros.ros.requests import BASE_FALLBACKS, JointStateCache, config_for
@@ -135,7 +137,24 @@ class PlannerNode:
                                             True), "max_time_limit")
         joint_states_topic = str(fixed("joint_states_topic", "/joint_states", "where start states come from"))
         driver_topic = str(fixed("driver_topic", "/scaled_joint_trajectory_controller/joint_trajectory",
-                                 "the UR driver's trajectory topic (execute: true)"))
+                                 "the arm controller's trajectory topic (execution_interface: topic)"))
+        interface = str(fixed("execution_interface", "action", "how execute: true reaches the controllers: action "
+                              "(FollowJointTrajectory) or topic (JointTrajectory, no result)"))
+        arm_action = str(fixed("arm_controller_action", "/scaled_joint_trajectory_controller/follow_joint_trajectory",
+                               "the arm's FollowJointTrajectory action (the UR driver's)"))
+        base_controller = str(fixed("base_controller", "", "a mobile base's FollowJointTrajectory action (or topic, "
+                                    "with execution_interface: topic) for base_x, base_y, base_yaw; empty: plans "
+                                    "that move the base are not executed"))
+        controller_timeout = _float_param(fixed("controller_timeout", 2.0, "seconds to wait for a controller's "
+                                                "server or answer, > 0", True), "controller_timeout")
+        self.start_tolerance = _float_param(fixed("start_tolerance", 0.01, "largest distance (rad, m) of the plan's "
+                                                  "start from /joint_states for execution, > 0", True),
+                                            "start_tolerance")
+        self.state_max_age = _float_param(fixed("joint_states_max_age", 0.5, "oldest /joint_states (s) execution "
+                                                "trusts, > 0", True), "joint_states_max_age")
+        self.max_deviation = _float_param(fixed("trajectory_max_deviation", 0.05, "corner blend size (rad) of "
+                                                "executed trajectories (re-verified), >= 0; 0: stop at every "
+                                                "waypoint", True), "trajectory_max_deviation")
         self.driver_prefix = str(fixed("driver_joint_prefix", "", "prefix of the driver's arm joint names"))
         full_plan_topic = str(fixed("full_plan_topic", "/vistamp/planned_trajectory", "every joint of each plan"))
         marker_topic = str(fixed("marker_topic", "/vistamp/markers", "target, goal cone and apex path markers"))
@@ -177,6 +196,14 @@ class PlannerNode:
             problems.append(f"tf_timeout must be >= 0 s, got {self.tf_timeout}")
         if not (np.isfinite(self.autosave_period) and self.autosave_period >= 0):
             problems.append(f"autosave_period must be >= 0 s, got {self.autosave_period}")
+        if interface not in ("action", "topic"):
+            problems.append(f"execution_interface must be action or topic, got {interface!r}")
+        for name, value in (("controller_timeout", controller_timeout), ("start_tolerance", self.start_tolerance),
+                            ("joint_states_max_age", self.state_max_age)):
+            if not (np.isfinite(value) and value > 0):
+                problems.append(f"{name} must be > 0, got {value}")
+        if not (np.isfinite(self.max_deviation) and self.max_deviation >= 0):
+            problems.append(f"trajectory_max_deviation must be >= 0 rad, got {self.max_deviation}")
         if base_fallback not in BASE_FALLBACKS:
             problems.append(f"base_fallback must be one of {', '.join(BASE_FALLBACKS)}, got {base_fallback!r}")
         if not (np.isfinite(aperture) and 0.0 <= aperture < 180.0):
@@ -258,10 +285,18 @@ class PlannerNode:
                                                   callback_group=self.state_group)
         # /tf_static and /tf in the reentrant group: a request waiting for a transform does not block them
         self.tf = TfListener(node, callback_group=self.state_group)
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.driver_pub = node.create_publisher(JointTrajectory, driver_topic, reliable)
+
+        arm = tuple(robot.arm_joint_names)
+        base = tuple(robot.joint_names[:robot.n_base])
+        controllers = [ControllerConfig(interface, arm_action if interface == "action" else driver_topic, arm,
+                                        tuple(self.driver_prefix + j for j in arm))]
+        if base:
+            controllers.append(ControllerConfig(interface, base_controller, base, base))
+        self.executor = TrajectoryExecutor(node, controllers, controller_timeout, self.state_group)
+        self.cancel_service = node.create_service(Trigger, "/vistamp/cancel_execution", self._on_cancel,
+                                                  callback_group=self.state_group)
         self.full_plan_pub = node.create_publisher(JointTrajectory, full_plan_topic, latched)
         self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
         # Requests are served one at a time; the others wait in the service's reader. The default depth (10) drops
@@ -280,8 +315,9 @@ class PlannerNode:
             self.prebuild_timer = node.create_timer(0.01, self._on_prebuild, callback_group=self.service_group)
         node.add_on_set_parameters_callback(self._on_set_parameters)  # after every declaration
         log.info(f"serving /{SERVICE_NAME} (default planner {default_planner}, alpha {default_alpha:g}, time limit "
-                 f"{default_time_limit:g} s); start states from {joint_states_topic}; arm trajectories to "
-                 f"{driver_topic} (joint prefix '{self.driver_prefix}'), full plans to {full_plan_topic}, markers to "
+                 f"{default_time_limit:g} s); start states from {joint_states_topic}; execution through "
+                 f"{', '.join(c.name for c in self.executor.controllers)} ({interface}; arm joint prefix "
+                 f"'{self.driver_prefix}'), full plans to {full_plan_topic}, markers to "
                  f"{marker_topic} and {scene_marker_topic}; collision objects from "
                  f"{object_topic or '(no topic)'} ({object_type}) and the {APPLY_SERVICE} service; autosave every "
                  f"{self.autosave_period:g} s"
@@ -409,7 +445,7 @@ class PlannerNode:
             log.error(f"prebuild failed (fov_prm will retry on demand): {type(exc).__name__}: {exc}")
 
     def _on_joint_state(self, msg) -> None:
-        error = self.joint_cache.update(msg)
+        error = self.joint_cache.update(msg, received=self.node.get_clock().now().nanoseconds * 1e-9)
         if error is not None:
             self.node.get_logger().warning(f"ignoring malformed {error}", throttle_duration_sec=5.0)
 
@@ -433,7 +469,8 @@ class PlannerNode:
 
     def _serve(self, request, response, t0: float):
         from vistamp_ros.planning.status import Status
-        from vistamp_ros.planning.trajectory import time_parameterize
+        from vistamp_ros.planning.executable import executable_trajectory
+        from vistamp_ros.planning.smooth_trajectory import BlendOptions
         from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays
         from vistamp_ros.ros import conversions as conv
         from vistamp_ros.ros.markers import plan_markers
@@ -475,25 +512,37 @@ class PlannerNode:
             self.marker_pub.publish(plan_markers(parsed.target, self.planning_frame, now, ok=False))
             return response
 
-        times, positions = time_parameterize(result.path, robot.velocity_limits, robot.acceleration_limits,
-                                             self.velocity_scale, self.acceleration_scale)
+        with self._lock:  # the world the trajectory is re-verified in must not change meanwhile
+            traj = executable_trajectory(robot, self.session.world.exact, result.path, self.velocity_scale,
+                                         self.acceleration_scale, self.session.options.verify_resolution,
+                                         BlendOptions(max_deviation=self.max_deviation))
+        times, positions = traj.times, traj.positions
         names = tuple(robot.joint_names)
-        response.trajectory = conv.trajectory_to_msg(times, positions, names)
+        response.trajectory = conv.trajectory_to_msg(times, positions, names, velocities=traj.velocities,
+                                                     accelerations=traj.accelerations)
+        response.trajectory_method = traj.method
         response.goal_state = conv.config_to_joint_state(result.goal, names, stamp=now)
         response.visible_fraction = float(result.visible_fraction)
         response.path_length = float(result.stats.get("path_length", 0.0))
         response.result_code = int(Status.SUCCESS)
+        timing = (f"{traj.method}" + (f", within {traj.deviation:.3f} rad of the verified path, re-verified"
+                                      if traj.method == "blended" else "") + "".join(f"; {n}" for n in traj.notes))
         summary = (f"{result.message}; {len(result.path)} waypoints, {len(times)} trajectory points over "
-                   f"{times[-1]:.2f} s; target from {parsed.target_source}; start from {parsed.start_source}")
+                   f"{times[-1]:.2f} s ({timing}); target from {parsed.target_source}; start from "
+                   f"{parsed.start_source}")
         if parsed.execute:
             if len(times) < 2:
                 summary += "; execute: the start already sees the target, nothing sent"
             else:
-                self.driver_pub.publish(conv.trajectory_to_msg(times, positions, names,
-                                                               select_names=robot.arm_joint_names,
-                                                               prefix=self.driver_prefix))
                 self.full_plan_pub.publish(response.trajectory)
-                summary += f"; sent to the driver ({len(robot.arm_joint_names)} arm joints) and the full plan topic"
+                outcome = self._execute(traj, result.goal)
+                response.execution_time = float(outcome.duration)
+                if outcome.status != Status.SUCCESS:
+                    response.result_code = int(outcome.status)
+                    response.message = f"planned, but not executed to the end: {outcome.message} ({summary})"
+                    log.error(f"request {self.n_requests}: {outcome.status.name}: {outcome.message}")
+                    return response
+                summary += f"; executed: {outcome.message}"
         response.message = summary
         apexes, _axes = flashlight_rays(robot, positions)
         self.marker_pub.publish(plan_markers(parsed.target, self.planning_frame, now,
@@ -502,6 +551,52 @@ class PlannerNode:
         log.info(f"request {self.n_requests}: SUCCESS in {result.planning_time:.2f} s, visible fraction "
                  f"{result.visible_fraction:.3f}, path length {response.path_length:.3f}, {len(times)} points, "
                  f"roadmap {response.roadmap_nodes} nodes")
+        return response
+
+    def _execute(self, traj, goal):
+        """Check the start against /joint_states, then run ``traj`` on the controllers (ros/execution.py)."""
+        from vistamp_ros.planning.status import Status
+        from vistamp_ros.ros.execution import ExecutionOutcome, check_start
+
+        robot = self.robot
+        names = tuple(robot.joint_names)
+        moving = np.abs(traj.positions[-1] - traj.positions[0]) > 1e-9
+        moving |= np.ptp(traj.positions, axis=0) > 1e-9
+        unserved = [j for j, m in zip(names, moving) if m and self.executor.controller_for(j) is None]
+        if unserved:
+            return ExecutionOutcome(Status.BASE_NOT_CONFIGURED, f"the plan moves {', '.join(unserved)} and no "
+                                    "controller is configured for them (parameter base_controller): nothing was "
+                                    "sent, the arm does not move alone")
+        served = [c for c in self.executor.controllers]
+        joints = tuple(j for c in served for j in c.joints)
+        ros_joints = tuple(r for c in served for r in c.ros_joints)
+        cols = [names.index(j) for j in joints]
+        values, error, _n = self.joint_cache.snapshot()
+        if error is not None:
+            return ExecutionOutcome(Status.ROBOT_STATE_STALE, f"the newest /joint_states is malformed ({error}): "
+                                    "nothing was sent")
+        now = self.node.get_clock().now().nanoseconds * 1e-9
+        refused = check_start(traj.positions[0, cols], joints, ros_joints, values, self.joint_cache.stamps(), now,
+                              self.start_tolerance, self.state_max_age)
+        if refused is not None:
+            return refused
+        outcome = self.executor.execute(traj.times, traj.positions, traj.velocities, traj.accelerations, names)
+        if outcome.status == Status.SUCCESS and all(c.interface == "action" for c in served):
+            done = self.node.get_clock().now().nanoseconds * 1e-9
+            deadline = time.monotonic() + 0.5  # the controller's first /joint_states after its result
+            while time.monotonic() < deadline and min(self.joint_cache.stamps().get(r, 0.0) for r in ros_joints) < done:
+                time.sleep(0.005)
+            values, _e, _n = self.joint_cache.snapshot()
+            if all(r in values for r in ros_joints):
+                off = np.abs(np.array([values[r] for r in ros_joints]) - np.asarray(goal)[cols]).max()
+                outcome = ExecutionOutcome(outcome.status, f"goal reached in {outcome.duration:.2f} s; /joint_states "
+                                           f"within {off:.4f} rad of the planned goal", outcome.duration)
+        return outcome
+
+    def _on_cancel(self, _request, response):
+        response.success = self.executor.cancel()
+        response.message = "canceling the running execution" if response.success else "nothing is being executed"
+        self.node.get_logger().warning(f"cancel_execution: {response.message}")
         return response
 
     def _fill_roadmap_stats(self, response, planner: str) -> None:

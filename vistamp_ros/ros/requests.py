@@ -152,11 +152,13 @@ class JointStateCache:
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._values: dict[str, float] = {}
+        self._stamps: dict[str, float] = {}
         self._error: str | None = None
         self.n_messages = 0
 
-    def update(self, msg) -> str | None:
-        """Merge one message; returns the error text of a malformed message (None when it was merged)."""
+    def update(self, msg, received: float | None = None) -> str | None:
+        """Merge one message; returns the error text of a malformed message (None when it was merged).
+        ``received``: the receiver's clock (s), the stamp of a message whose header stamp is zero."""
         try:
             values = _read_joint_state(msg, "/joint_states message")
         except _Invalid as exc:
@@ -164,11 +166,20 @@ class JointStateCache:
                 self.n_messages += 1
                 self._error = exc.message
             return exc.message
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if stamp <= 0 and received is not None:
+            stamp = received
         with self._lock:
             self.n_messages += 1
             self._values.update(values)
+            self._stamps.update(dict.fromkeys(values, stamp))
             self._error = None
         return None
+
+    def stamps(self) -> dict[str, float]:
+        """name -> stamp (s) of the message that last gave the joint its position."""
+        with self._lock:
+            return dict(self._stamps)
 
     def snapshot(self) -> tuple[dict[str, float], str | None, int]:
         with self._lock:

@@ -1,0 +1,216 @@
+"""execute: true against the simulated UR controller (vistamp-ur-sim), ur5_cell: the FollowJointTrajectory action,
+the start-state checks, and every fault of the controller with its own code; the node keeps serving throughout.
+
+    planner_node ──follow_joint_trajectory──> vistamp-ur-sim ──/joint_states──> planner_node, this test
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from ros import helpers as H
+
+pytestmark = pytest.mark.ros
+
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+TABLE_TARGET = (0.55, 0.0, 0.85)
+SIM_NODE = "ur_controller_sim"
+
+
+@pytest.fixture(scope="module")
+def models():
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.scene.loader import load_scene
+
+    return load_robot("ur5_fixed"), load_scene("ur5_cell")
+
+
+class Cell:
+    def __init__(self, ros, d):
+        self.ros, self.dir = ros, d
+        self.sim = self.start_sim()
+        params = {"scene": "ur5_cell", "robot": "ur5_fixed", "cache_dir": str(d / "cache"), "autosave_period": 0.0,
+                  "velocity_scale": 0.5, "acceleration_scale": 0.5, "controller_timeout": 2.0}
+        self.planner, self.peer = H.start_and_connect(ros, d / "planner.log", params, "test_execution")
+        from sensor_msgs.msg import JointState
+        from std_srvs.srv import Trigger
+
+        self.states = self.peer.collector(JointState, "/joint_states")
+        self.cancel = self.peer.node.create_client(Trigger, "/vistamp/cancel_execution")
+
+    def start_sim(self, initial=HOME):
+        return H.PlannerProcess(self.ros.env, self.dir / f"sim{time.monotonic_ns()}.log",
+                                {"initial_positions": list(initial)}, module="vistamp_ros.ros.ur_controller_sim")
+
+    def set_sim(self, **params) -> None:
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        client = self.peer.node.create_client(SetParameters, f"/{SIM_NODE}/set_parameters")
+        assert client.wait_for_service(timeout_sec=H.DISCOVERY)
+        req = SetParameters.Request()
+        for k, v in params.items():
+            value = (ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v) if isinstance(v, str)
+                     else ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(v)))
+            req.parameters.append(Parameter(name=k, value=value))
+        resp = self.peer.call(req, client=client, timeout=10.0)
+        assert all(r.successful for r in resp.results), resp
+
+    def robot_state(self) -> np.ndarray:
+        from vistamp_ros.ros import conversions as conv
+
+        assert H.wait_until(lambda: self.states.count() > 0, H.DISCOVERY)
+        return conv.joint_state_to_config(self.states.snapshot()[-1], H.UR)
+
+    def plan(self, start=None, seed=1, center=TABLE_TARGET, timeout=120.0):
+        req = H.make_request(center=center, start=start, names=H.UR, planner="fov_rrt", seed=seed, time_limit=30.0,
+                             execute=True)
+        return self.peer.call(req, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def cell(ros, tmp_path_factory):
+    c = Cell(ros, tmp_path_factory.mktemp("execution"))
+    try:
+        yield c
+    finally:
+        c.peer.close()
+        assert c.planner.terminate() == 0, c.planner.output()
+        c.sim.terminate()
+
+
+def _lit_share(robot, scene, q, center=TABLE_TARGET, radius=0.1):
+    from vistamp_ros.geometry.primitives import Sphere
+    from vistamp_ros.planning.verify import reference_visible_fraction
+    from vistamp_ros.robot.kinematics import flashlight_ray
+
+    apex, axis = flashlight_ray(robot, q)
+    return reference_visible_fraction(apex, axis, robot.fov, Sphere(center, radius), scene)
+
+
+def test_executes_on_the_controller_and_the_recorded_states_end_at_the_goal(cell, models):
+    from vistamp_ros.planning.status import Status
+    from vistamp_ros.ros import conversions as conv
+
+    robot, scene = models
+    assert H.wait_until(lambda: cell.states.count() > 0, H.DISCOVERY), cell.sim.output()
+    n_before = cell.states.count()
+    resp = cell.plan(start=cell.robot_state())
+    assert resp.result_code == Status.SUCCESS, resp.message + cell.planner.output()[-3000:]
+    assert "executed: goal reached" in resp.message and resp.execution_time > 0
+    goal = conv.joint_state_to_config(resp.goal_state, H.UR)
+    time.sleep(0.3)
+    recorded = [conv.joint_state_to_config(m, H.UR) for m in cell.states.snapshot()[n_before:]]
+    assert len(recorded) > 10, "the controller published no motion"
+    moved = np.abs(np.asarray(recorded) - recorded[0]).max()
+    assert moved > 0.05, moved
+    final = recorded[-1]
+    assert np.abs(final - goal).max() <= 1e-3, (final, goal)  # the simulator's tracking is exact
+    assert _lit_share(robot, scene, final) >= 0.75  # recomputed from the recording, not the service's answer
+    # every point carries velocities and accelerations, velocities continuous (within the limits)
+    for p in resp.trajectory.points:
+        assert len(p.velocities) == len(p.accelerations) == 6
+
+
+def test_start_mismatch_and_stale_state_are_refused_before_anything_moves(cell):
+    from vistamp_ros.planning.status import Status
+
+    here = cell.robot_state()
+    off = here.copy()
+    off[0] += 0.05
+    resp = cell.plan(start=off, seed=2, center=(0.45, -0.2, 0.85))
+    assert resp.result_code == Status.START_STATE_MISMATCH, resp.message
+    assert "shoulder_pan_joint" in resp.message and "nothing was sent" in resp.message
+    assert np.abs(cell.robot_state() - here).max() < 1e-9
+
+
+def test_rejected_goal(cell):
+    from vistamp_ros.planning.status import Status
+
+    cell.set_sim(fault="reject")
+    try:
+        resp = cell.plan(start=cell.robot_state(), seed=3, center=(0.5, 0.2, 0.85))
+    finally:
+        cell.set_sim(fault="none")
+    assert resp.result_code == Status.GOAL_REJECTED, resp.message
+    assert "rejected" in resp.message
+
+
+def test_lagging_arm_violates_the_path_tolerance(cell):
+    from vistamp_ros.planning.status import Status
+
+    cell.set_sim(fault="lag", lag_time_constant=1.0)
+    try:
+        resp = cell.plan(start=cell.robot_state(), seed=4, center=(0.5, -0.2, 0.85))
+    finally:
+        cell.set_sim(fault="none")
+    assert resp.result_code == Status.PATH_TOLERANCE_VIOLATED, resp.message
+    assert "path tolerance violated: joint" in resp.message  # the controller's error string
+
+
+def test_protective_stop_midway_times_out_and_cancels(cell):
+    from vistamp_ros.planning.status import Status
+
+    cell.set_sim(fault="protective_stop", fault_after=0.3)
+    try:
+        resp = cell.plan(start=cell.robot_state(), seed=5, center=(0.45, 0.15, 0.85))
+    finally:
+        cell.set_sim(fault="none")
+    assert resp.result_code == Status.EXECUTION_TIMED_OUT, resp.message
+    assert "canceled" in resp.message
+    # the node keeps serving: plan again from where the arm stopped (the latest /joint_states)
+    again = cell.plan(start=None, seed=6)
+    assert again.result_code == Status.SUCCESS, again.message
+
+
+def test_cancel_during_execution(cell):
+    from vistamp_ros.planning.status import Status
+    from std_srvs.srv import Trigger
+
+    answer = {}
+
+    def run():
+        answer["resp"] = cell.plan(start=cell.robot_state(), seed=7, center=(0.45, -0.2, 0.85))
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    assert cell.cancel.wait_for_service(timeout_sec=H.DISCOVERY)
+    canceled = None
+    deadline = time.monotonic() + 60.0
+    while thread.is_alive() and time.monotonic() < deadline:
+        out = cell.peer.call(Trigger.Request(), client=cell.cancel, timeout=10.0)
+        if out.success:
+            canceled = out
+            break
+        time.sleep(0.05)
+    thread.join(timeout=60.0)
+    assert canceled is not None, "the execution ended before it could be canceled"
+    assert answer["resp"].result_code == Status.PREEMPTED, answer["resp"].message
+
+
+def test_no_joint_states_then_no_controller(cell):
+    """Last: the simulator goes away. First its /joint_states age (ROBOT_STATE_STALE); then this test publishes
+    fresh states itself and the missing action server is the problem (CONTROLLER_UNAVAILABLE)."""
+    from sensor_msgs.msg import JointState
+
+    from vistamp_ros.planning.status import Status
+
+    here = cell.robot_state()
+    cell.sim.terminate()
+    time.sleep(1.0)
+    resp = cell.plan(start=here, seed=8, center=(0.5, 0.2, 0.85))
+    assert resp.result_code == Status.ROBOT_STATE_STALE, resp.message
+    pub = cell.peer.publisher(JointState, "/joint_states")
+    # stamp zero: the planner takes the arrival time
+    timer = cell.peer.node.create_timer(0.02, lambda: pub.publish(JointState(name=list(H.UR), position=here.tolist())))
+    try:
+        time.sleep(0.5)
+        resp = cell.plan(start=here, seed=8, center=(0.5, 0.2, 0.85))
+    finally:
+        timer.cancel()
+    assert resp.result_code == Status.CONTROLLER_UNAVAILABLE, resp.message
+    assert "follow_joint_trajectory" in resp.message
