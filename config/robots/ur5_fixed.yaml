@@ -11,7 +11,9 @@ arm:
   # Elbow limited to [-pi, pi] as in the official UR ROS 2 description (see ur5_mobile.yaml); others keep +-2 pi.
   position_limits:
     elbow_joint: [-3.141592653589793, 3.141592653589793]
-  velocity_limit: 3.141592653589793  # rad/s, every joint: 180 deg/s, ur_description config/ur5/joint_limits.yaml
+  # Velocity (180 deg/s) and position limits from ur_description's config/ur5/joint_limits.yaml (vendored,
+  # unchanged); it has no acceleration limits (has_acceleration_limits: false), so acceleration_limit applies.
+  joint_limits: ur_description/ur5_joint_limits.yaml
   acceleration_limit: 3.14   # rad/s^2 (180 deg/s^2; UR publishes none)
   # Retract pose: UR home (upper arm up, forearm level, wrist down). Goals retract to it (planning/context.py).
   stow_pose: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

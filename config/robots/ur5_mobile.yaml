@@ -15,10 +15,11 @@ arm:
   # narrowing explicit should the URDF change. The other five joints keep the URDF's +-2 pi.
   position_limits:
     elbow_joint: [-3.141592653589793, 3.141592653589793]
-  # 180 deg/s on every joint: ur_description's config/ur5/joint_limits.yaml (Universal_Robots_ROS2_Description) and
-  # the UR5 datasheet (this URDF says 3.15 and 3.2, above both). UR publishes no acceleration limit (that file has
-  # has_acceleration_limits: false); 180 deg/s^2 (3.14 rad/s^2) is the usual time-parameterisation value.
-  velocity_limit: 3.141592653589793
+  # Velocity (180 deg/s on every joint; this URDF says 3.15 and 3.2) and position limits from ur_description's
+  # config/ur5/joint_limits.yaml (Universal_Robots_ROS2_Description, vendored unchanged). UR publishes no
+  # acceleration limit (that file has has_acceleration_limits: false); 180 deg/s^2 (3.14 rad/s^2) is the usual
+  # time-parameterisation value.
+  joint_limits: ur_description/ur5_joint_limits.yaml
   acceleration_limit: 3.14
   # Travel / retract pose of the roadmap planners: upper arm and forearm vertical, wrists at 0 (the flashlight
   # 1.3 m up, 0.31 m to the side of the mount). Base motions are sampled with it and goals and starts retract to

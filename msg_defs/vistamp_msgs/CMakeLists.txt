@@ -17,6 +17,7 @@ find_package(geometry_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
 find_package(shape_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TargetSphere.msg"
@@ -34,7 +35,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PlanToIlluminate.srv"
   "srv/ApplyCollisionObjects.srv"
   "srv/GetCollisionObjects.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs
+  "action/Illuminate.action"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

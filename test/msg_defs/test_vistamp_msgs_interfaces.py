@@ -196,3 +196,18 @@ def test_collision_object_services_use_the_status_values():
     assert got and all(STATUS[name] == value for name, value in got.items()), got
     assert GetCollisionObjects.Response.get_fields_and_field_types() == {
         "objects": "sequence<vistamp_msgs/CollisionObject>"}
+
+
+def test_illuminate_action_mirrors_the_service():
+    """The action's goal is the service request without `execute` (implied); its result the response's main
+    fields, with the same types."""
+    from vistamp_msgs.action import Illuminate
+
+    request = PlanToIlluminate.Request.get_fields_and_field_types()
+    del request["execute"]
+    assert Illuminate.Goal.get_fields_and_field_types() == request
+    response = PlanToIlluminate.Response.get_fields_and_field_types()
+    result = Illuminate.Result.get_fields_and_field_types()
+    assert all(response[k] == v for k, v in result.items()), result
+    assert Illuminate.Feedback.get_fields_and_field_types() == {"phase": "string", "progress": "double",
+                                                               "tracking_error": "double"}

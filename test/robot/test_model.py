@@ -159,3 +159,34 @@ def test_relative_urdf_path(tmp_path):
     # package:// mesh URIs inside a copied URDF still resolve through the installed wheel
     robot = load_robot(_write(tmp_path, _set(("arm", "urdf"), "sub/ur5.urdf"), base="ur5_fixed"))
     assert robot.dof == 6 and robot.urdf_path == tmp_path / "sub" / "ur5.urdf"
+
+
+def test_the_ur5_limits_come_from_ur_descriptions_joint_limits_file(tmp_path):
+    """Velocities and positions from config/robots/ur_description/ur5_joint_limits.yaml (`!degrees`, has_* flags);
+    its missing acceleration limits leave arm.acceleration_limit; a limit in the file narrows the URDF."""
+    from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.joint_limits import read_joint_limits
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.robot.spec import RobotError
+
+    limits = read_joint_limits(config_dir() / "robots" / "ur_description" / "ur5_joint_limits.yaml")
+    assert limits["elbow_joint"].upper == pytest.approx(np.pi) and limits["wrist_3_joint"].velocity == np.pi
+    assert all(v.acceleration is None for v in limits.values())
+    robot = load_robot("ur5_fixed")
+    np.testing.assert_allclose(robot.velocity_limits, np.pi)  # the URDF says 3.15 and 3.2
+    np.testing.assert_allclose(robot.acceleration_limits, 3.14)
+    # a narrower file limit wins; a bad entry is named
+    text = (config_dir() / "robots" / "ur_description" / "ur5_joint_limits.yaml").read_text()
+    narrow = tmp_path / "limits.yaml"
+    narrow.write_text(text.replace("max_velocity: !degrees  180.0", "max_velocity: !degrees  90.0", 1)
+                      .replace("has_acceleration_limits: false", "has_acceleration_limits: true\n    "
+                               "max_acceleration: 2.0", 1))
+    robot_file = tmp_path / "ur5_narrow.yaml"
+    robot_file.write_text((config_dir() / "robots" / "ur5_fixed.yaml").read_text()
+                          .replace("joint_limits: ur_description/ur5_joint_limits.yaml", f"joint_limits: {narrow}"))
+    narrowed = load_robot(str(robot_file))
+    assert narrowed.velocity_limits[0] == pytest.approx(np.pi / 2) and narrowed.velocity_limits[1] == np.pi
+    assert narrowed.acceleration_limits[0] == 2.0 and narrowed.acceleration_limits[1] == 3.14
+    narrow.write_text(text.replace("max_velocity: !degrees  180.0", "max_velocity: fast", 1))
+    with pytest.raises(RobotError, match="shoulder_pan_joint.max_velocity"):
+        load_robot(str(robot_file))

@@ -83,6 +83,18 @@ def cell(ros, tmp_path_factory):
         c.sim.terminate()
 
 
+CANDIDATES = (TABLE_TARGET, (0.5, 0.2, 0.85), (0.45, -0.2, 0.85), (0.5, 0.25, 0.85), (0.5, -0.2, 0.85))
+
+
+def unseen_targets(cell, models, n=1):
+    """Targets of CANDIDATES the arm's current beam does not light (each request must be a real motion)."""
+    robot, scene = models
+    here = cell.robot_state()
+    out = [c for c in CANDIDATES if _lit_share(robot, scene, here, c) < 0.5]
+    assert len(out) >= n, "every candidate target is lit from here"
+    return out[:n]
+
+
 def _lit_share(robot, scene, q, center=TABLE_TARGET, radius=0.1):
     from vistamp_ros.geometry.primitives import Sphere
     from vistamp_ros.planning.verify import reference_visible_fraction
@@ -116,65 +128,67 @@ def test_executes_on_the_controller_and_the_recorded_states_end_at_the_goal(cell
         assert len(p.velocities) == len(p.accelerations) == 6
 
 
-def test_start_mismatch_and_stale_state_are_refused_before_anything_moves(cell):
+def test_start_mismatch_and_stale_state_are_refused_before_anything_moves(cell, models):
     from vistamp_ros.planning.status import Status
 
     here = cell.robot_state()
     off = here.copy()
     off[0] += 0.05
-    resp = cell.plan(start=off, seed=2, center=(0.45, -0.2, 0.85))
+    resp = cell.plan(start=off, seed=2, center=unseen_targets(cell, models)[0])
     assert resp.result_code == Status.START_STATE_MISMATCH, resp.message
     assert "shoulder_pan_joint" in resp.message and "nothing was sent" in resp.message
     assert np.abs(cell.robot_state() - here).max() < 1e-9
 
 
-def test_rejected_goal(cell):
+def test_rejected_goal(cell, models):
     from vistamp_ros.planning.status import Status
 
     cell.set_sim(fault="reject")
     try:
-        resp = cell.plan(start=cell.robot_state(), seed=3, center=(0.5, 0.2, 0.85))
+        resp = cell.plan(start=cell.robot_state(), seed=3, center=unseen_targets(cell, models)[0])
     finally:
         cell.set_sim(fault="none")
     assert resp.result_code == Status.GOAL_REJECTED, resp.message
     assert "rejected" in resp.message
 
 
-def test_lagging_arm_violates_the_path_tolerance(cell):
+def test_lagging_arm_violates_the_path_tolerance(cell, models):
     from vistamp_ros.planning.status import Status
 
     cell.set_sim(fault="lag", lag_time_constant=1.0)
     try:
-        resp = cell.plan(start=cell.robot_state(), seed=4, center=(0.5, -0.2, 0.85))
+        resp = cell.plan(start=cell.robot_state(), seed=4, center=unseen_targets(cell, models)[0])
     finally:
         cell.set_sim(fault="none")
     assert resp.result_code == Status.PATH_TOLERANCE_VIOLATED, resp.message
     assert "path tolerance violated: joint" in resp.message  # the controller's error string
 
 
-def test_protective_stop_midway_times_out_and_cancels(cell):
+def test_protective_stop_midway_times_out_and_cancels(cell, models):
     from vistamp_ros.planning.status import Status
 
     cell.set_sim(fault="protective_stop", fault_after=0.3)
     try:
-        resp = cell.plan(start=cell.robot_state(), seed=5, center=(0.45, 0.15, 0.85))
+        resp = cell.plan(start=cell.robot_state(), seed=5, center=unseen_targets(cell, models)[0])
     finally:
         cell.set_sim(fault="none")
     assert resp.result_code == Status.EXECUTION_TIMED_OUT, resp.message
     assert "canceled" in resp.message
     # the node keeps serving: plan again from where the arm stopped (the latest /joint_states)
-    again = cell.plan(start=None, seed=6)
+    again = cell.plan(start=None, seed=6, center=unseen_targets(cell, models)[0])
     assert again.result_code == Status.SUCCESS, again.message
 
 
-def test_cancel_during_execution(cell):
+def test_cancel_during_execution(cell, models):
     from vistamp_ros.planning.status import Status
     from std_srvs.srv import Trigger
 
     answer = {}
 
+    target = unseen_targets(cell, models)[0]
+
     def run():
-        answer["resp"] = cell.plan(start=cell.robot_state(), seed=7, center=(0.45, -0.2, 0.85))
+        answer["resp"] = cell.plan(start=cell.robot_state(), seed=7, center=target)
 
     thread = threading.Thread(target=run)
     thread.start()
@@ -192,7 +206,64 @@ def test_cancel_during_execution(cell):
     assert answer["resp"].result_code == Status.PREEMPTED, answer["resp"].message
 
 
-def test_no_joint_states_then_no_controller(cell):
+def test_the_illuminate_action_reports_phase_and_progress_and_can_be_canceled(cell, models):
+    """vistamp_msgs/action/Illuminate: plan and execute with feedback; a second goal canceled while it executes."""
+    from rclpy.action import ActionClient
+    from vistamp_msgs.action import Illuminate
+
+    from vistamp_ros.geometry.primitives import Sphere
+    from vistamp_ros.planning.status import Status
+    from vistamp_ros.ros import conversions as conv
+    from vistamp_ros.ros.execution import _wait
+
+    from vistamp_ros.ros.background import BackgroundNode
+
+    # a single-threaded node of its own, every request made from its thread (rclpy's ActionClient race: see
+    # vistamp_ros/ros/execution.py)
+    side = BackgroundNode(cell.ros.domain_id, "illuminate_client")
+    client = ActionClient(side.node, Illuminate, "/vistamp/illuminate")
+
+    def on_thread(make_future, timeout):
+        future = _wait(side.executor.create_task(make_future), timeout)
+        return None if future is None else _wait(future, timeout)
+
+    try:
+        assert client.wait_for_server(timeout_sec=H.DISCOVERY)
+        feedback = []
+
+        def goal(center, seed):
+            return Illuminate.Goal(target=conv.sphere_to_msg(Sphere(center, 0.1), frame_id="world"),
+                                   planner="fov_rrt", time_limit=30.0, seed=seed)
+
+        def send(center, seed):
+            return on_thread(lambda: client.send_goal_async(goal(center, seed), feedback_callback=lambda m:
+                                                            feedback.append(m.feedback)), 10.0)
+
+        first = unseen_targets(cell, models)[0]
+        handle = send(first, 9)
+        assert handle is not None and handle.accepted
+        done = on_thread(handle.get_result_async, 120.0)
+        assert done is not None and done.status == 4, done  # SUCCEEDED
+        assert done.result.result_code == Status.SUCCESS and "executed: goal reached" in done.result.message
+        phases = [f.phase for f in feedback]
+        assert phases[0] == "planning" and "executing" in phases
+        progress = [f.progress for f in feedback if f.phase == "executing"]
+        assert progress == sorted(progress) and progress[-1] > 0.8 and progress[0] < 0.2, progress
+
+        n = len(feedback)
+        handle = send(unseen_targets(cell, models)[0], 10)
+        assert handle is not None and handle.accepted
+        assert H.wait_until(lambda: any(f.phase == "executing" and f.progress > 0.05 for f in feedback[n:]), 60.0)
+        on_thread(handle.cancel_goal_async, 10.0)
+        done = on_thread(handle.get_result_async, 60.0)
+        assert done is not None and done.status == 5, done  # CANCELED
+        assert done.result.result_code == Status.PREEMPTED, done.result.message
+    finally:
+        client.destroy()
+        side.close()
+
+
+def test_no_joint_states_then_no_controller(cell, models):
     """Last: the simulator goes away. First its /joint_states age (ROBOT_STATE_STALE); then this test publishes
     fresh states itself and the missing action server is the problem (CONTROLLER_UNAVAILABLE)."""
     from sensor_msgs.msg import JointState
@@ -200,16 +271,17 @@ def test_no_joint_states_then_no_controller(cell):
     from vistamp_ros.planning.status import Status
 
     here = cell.robot_state()
+    target = unseen_targets(cell, models)[0]
     cell.sim.terminate()
     time.sleep(1.0)
-    resp = cell.plan(start=here, seed=8, center=(0.5, 0.2, 0.85))
+    resp = cell.plan(start=here, seed=8, center=target)
     assert resp.result_code == Status.ROBOT_STATE_STALE, resp.message
     pub = cell.peer.publisher(JointState, "/joint_states")
     # stamp zero: the planner takes the arrival time
     timer = cell.peer.node.create_timer(0.02, lambda: pub.publish(JointState(name=list(H.UR), position=here.tolist())))
     try:
         time.sleep(0.5)
-        resp = cell.plan(start=here, seed=8, center=(0.5, 0.2, 0.85))
+        resp = cell.plan(start=here, seed=8, center=target)
     finally:
         timer.cancel()
     assert resp.result_code == Status.CONTROLLER_UNAVAILABLE, resp.message

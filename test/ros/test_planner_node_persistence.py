@@ -115,11 +115,11 @@ def test_bad_robot_or_scene_file_is_fatal_with_exit_code_2(ros, tmp_path):
     bad = tmp_path / "broken_scene.yaml"
     bad.write_text("name: broken\nworkspace: {lo: [0, 0, 0]}\nboxes: [{name: b, lo: [1, 1, 1]}]\n")
     robot_text = (config_dir() / "robots" / "ur5_fixed.yaml").read_text()
-    assert "velocity_limit: 3.141592653589793" in robot_text
+    assert "acceleration_limit: 3.14 " in robot_text
     bad_robot = tmp_path / "broken_robot.yaml"
-    bad_robot.write_text(robot_text.replace("velocity_limit: 3.141592653589793", "velocity_limit: fast"))
+    bad_robot.write_text(robot_text.replace("acceleration_limit: 3.14 ", "acceleration_limit: fast "))
     for params, fragment in ((dict(scene=str(bad)), "cannot load scene"),
-                             (dict(scene="ur5_cell", robot=str(bad_robot)), "arm.velocity_limit"),
+                             (dict(scene="ur5_cell", robot=str(bad_robot)), "arm.acceleration_limit"),
                              (dict(scene="ur5_cell", robot=str(tmp_path / "missing_robot.yaml")),
                               "robot file not found"),
                              (dict(scene="ur5_cell", velocity_scale=1.5), "velocity_scale")):

@@ -18,6 +18,8 @@ motion applied after the joint's origin: ``T_child = T_parent @ origin @ M(q)``.
 
 from __future__ import annotations
 
+import math
+
 import functools
 from pathlib import Path
 
@@ -67,6 +69,8 @@ class RobotModel:
 
     def __init__(self, spec: RobotSpec):
         self.spec = spec
+        limits_file = spec.joint_limits_file
+        self.limits_mtime_ns = limits_file.stat().st_mtime_ns if limits_file is not None else None
         self.name = spec.name
         self.source = spec.source
         src = str(spec.source)
@@ -99,8 +103,14 @@ class RobotModel:
         unknown = set(spec.position_limits) - set(self.arm_joint_names)
         if unknown:
             raise RobotError(f"{src}: arm.position_limits: unknown arm joints {sorted(unknown)}")
+        unknown = set(spec.joint_limits) - set(self.arm_joint_names)
+        if unknown:
+            raise RobotError(f"{src}: arm.joint_limits: unknown arm joints {sorted(unknown)}")
         for j in arm_joints:
             lo, hi = j.lower, j.upper
+            file = spec.joint_limits.get(j.name)
+            if file is not None and file.lower is not None:  # the joint_limits file narrows the URDF's
+                lo, hi = max(lo, file.lower), min(hi, file.upper)
             if j.name in spec.position_limits:
                 nlo, nhi = spec.position_limits[j.name]
                 if nlo < lo - 1e-9 or nhi > hi + 1e-9:
@@ -113,7 +123,12 @@ class RobotModel:
             if lo > hi:
                 raise RobotError(f"{src}: arm.position_limits.{j.name}: lower limit {lo} > upper limit {hi}")
             lower.append(lo), upper.append(hi)
-            vel.append(min(spec.arm_velocity, j.velocity)), acc.append(spec.arm_acceleration)
+            file_vel = file.velocity if file is not None and file.velocity is not None else math.inf
+            file_acc = file.acceleration if file is not None else None
+            vel.append(min(spec.arm_velocity, file_vel, j.velocity))
+            if not (math.isfinite(vel[-1]) and vel[-1] > 0):
+                raise RobotError(f"{src}: {j.name} has no velocity limit (URDF, arm.joint_limits, arm.velocity_limit)")
+            acc.append(file_acc if file_acc is not None else spec.arm_acceleration)
         self.lower = _readonly(np.array(lower, dtype=np.float64))
         self.upper = _readonly(np.array(upper, dtype=np.float64))
         # The arm's travel / retract pose (arm.stow_pose): planners sample base motions with it and retract goals to it.
@@ -296,4 +311,9 @@ def load_robot(name_or_path) -> RobotModel:
     path = robot_path(name_or_path)
     if not path.is_file():
         raise RobotError(f"{path}: robot file not found")
-    return _load_cached(str(path), path.stat().st_mtime_ns)
+    model = _load_cached(str(path), path.stat().st_mtime_ns)
+    limits = model.spec.joint_limits_file
+    if limits is not None and (not limits.is_file() or limits.stat().st_mtime_ns != model.limits_mtime_ns):
+        _load_cached.cache_clear()  # the joint_limits file it read has changed since
+        model = _load_cached(str(path), path.stat().st_mtime_ns)
+    return model

@@ -56,6 +56,8 @@ class RobotSpec:
     sphere_counts: dict[str, int]
     base_box_cells: tuple[int, int, int] = (3, 3, 2)
     stow_pose: np.ndarray | None = None  # arm joints of the travel / retract pose (None: not given)
+    joint_limits: dict = field(default_factory=dict)  # arm joint -> JointLimits from arm.joint_limits (a file)
+    joint_limits_file: Path | None = None
     extra: dict = field(default_factory=dict)
 
 
@@ -141,7 +143,25 @@ def read_spec(path: Path) -> RobotSpec:
         lo, hi = r.vector({jname: val}, jname, entry, 2)
         r.interval(lo, hi, entry)
         limits[str(jname)] = (float(lo), float(hi))
-    arm_vel = r.number(arm, "velocity_limit", "arm.velocity_limit", positive=True)
+    joint_limits, file = {}, None
+    if "joint_limits" in arm:
+        from vistamp_ros.robot.joint_limits import read_joint_limits
+        from vistamp_ros.robot.urdf import resolve_uri
+
+        ref = r.string(arm, "joint_limits", "arm.joint_limits")
+        try:
+            file = resolve_uri(ref, relative_to=Path(path))
+        except Exception as exc:  # noqa: BLE001 - UrdfError, OSError: a reference that cannot be resolved
+            r.fail("arm.joint_limits", f"cannot resolve {ref!r}: {exc}")
+        if not file.is_file():  # a relative path beside a copied robot file: the shipped ones
+            from vistamp_ros.paths import config_dir
+
+            shipped = config_dir() / "robots" / ref
+            file = shipped if not Path(ref).is_absolute() and shipped.is_file() else file
+        joint_limits = read_joint_limits(file, RobotError)
+    # with a joint_limits file the velocity limit may come from it alone (inf: the file's and the URDF's)
+    arm_vel = r.number(arm, "velocity_limit", "arm.velocity_limit", positive=True,
+                       default=math.inf if joint_limits else None)
     arm_acc = r.number(arm, "acceleration_limit", "arm.acceleration_limit", positive=True)
     stow = arm.get("stow_pose")
     if stow is not None:
@@ -237,4 +257,6 @@ def read_spec(path: Path) -> RobotSpec:
         sphere_counts=counts,
         base_box_cells=cells,
         stow_pose=stow,
+        joint_limits=joint_limits,
+        joint_limits_file=file,
     )

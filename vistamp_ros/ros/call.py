@@ -133,7 +133,8 @@ def main(argv=None) -> int:
     ap.add_argument("--alpha", type=float, default=0.0, help="min visible fraction in (0, 1] (0 = node default)")
     ap.add_argument("--time-limit", type=float, default=0.0, help="planning budget [s] (0 = node default)")
     ap.add_argument("--start-json", help="start state as JSON (default: the node's latest /joint_states)")
-    ap.add_argument("--execute", action="store_true", help="also send the trajectory to the driver")
+    ap.add_argument("--execute", action="store_true", help="also execute the trajectory on the controller (the "
+                    "answer comes when it has finished)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--service", default=SERVICE, help=f"service name (default {SERVICE})")
     ap.add_argument("--timeout", type=float, default=30.0,

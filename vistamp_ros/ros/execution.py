@@ -79,18 +79,29 @@ class TrajectoryExecutor:
     """Sends trajectories to one or two controllers (arm, base) and waits for their results. Thread-safe; one
     execution at a time (a second one gets EXECUTION_BUSY); ``cancel()`` from any thread."""
 
-    def __init__(self, node, controllers: list[ControllerConfig], timeout: float, callback_group,
+    def __init__(self, node, controllers: list[ControllerConfig], timeout: float,
                  feedback_topic: str = "/vistamp/execution_feedback"):
         from rclpy.action import ActionClient
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from trajectory_msgs.msg import JointTrajectory
 
         self.node = node
+        # rclpy's ActionClient registers a request only after sending it: an executor thread that takes the answer
+        # in between drops it ("Ignoring unexpected goal response") and the goal runs unknown to us. So the action
+        # clients live on their own node, spun by one thread, and every request is made from that thread.
+        self._client_node = Node(f"{node.get_name()}_execution", namespace=node.get_namespace(),
+                                 context=node.context)
+        self._spinner = SingleThreadedExecutor(context=node.context)
+        self._spinner.add_node(self._client_node)
+        threading.Thread(target=self._spin, name="execution_clients", daemon=True).start()
         self.timeout = timeout
         self.controllers = [c for c in controllers if c.name]
         self._busy = threading.Lock()
         self._goals: list = []
         self._cancel = threading.Event()
+        self._listener, self._should_cancel = None, (lambda: False)
         self._clients, self._publishers = {}, {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._feedback_pub = None
@@ -99,12 +110,27 @@ class TrajectoryExecutor:
                 from control_msgs.action import FollowJointTrajectory
 
                 self._FJT = FollowJointTrajectory
-                self._clients[c.name] = ActionClient(node, FollowJointTrajectory, c.name, callback_group=callback_group)
+                self._clients[c.name] = ActionClient(self._client_node, FollowJointTrajectory, c.name)
                 if self._feedback_pub is None:
                     self._feedback_pub = node.create_publisher(FollowJointTrajectory.Feedback, feedback_topic,
                                                                reliable)
             else:
                 self._publishers[c.name] = node.create_publisher(JointTrajectory, c.name, reliable)
+
+    def _spin(self) -> None:
+        try:
+            self._spinner.spin()
+        except Exception:  # noqa: BLE001 - shutdown races
+            pass
+
+    def _request(self, make_future, timeout: float):
+        """Call ``make_future()`` (an rclpy client request) on the clients' thread; its result within ``timeout``."""
+        future = _wait(self._spinner.create_task(make_future), timeout)  # the task's result: the request's future
+        return None if future is None else _wait(future, timeout)
+
+    def close(self) -> None:
+        self._spinner.shutdown(timeout_sec=1.0)
+        self._client_node.destroy_node()
 
     def controller_for(self, joint: str) -> ControllerConfig | None:
         return next((c for c in self.controllers if joint in c.joints), None)
@@ -114,22 +140,25 @@ class TrajectoryExecutor:
         if not self._busy.locked():
             return False
         self._cancel.set()
-        for handle in list(self._goals):
-            handle.cancel_goal_async()
         return True
 
     # --------------------------------------------------------------------------------------------------------------
-    def execute(self, times, positions, velocities, accelerations, names: tuple[str, ...]) -> ExecutionOutcome:
+    def execute(self, times, positions, velocities, accelerations, names: tuple[str, ...], on_feedback=None,
+                should_cancel=None) -> ExecutionOutcome:
         """Run the trajectory (columns in ``names`` order) on the configured controllers; every joint that moves
-        must belong to one of them (the caller checks BASE_NOT_CONFIGURED first)."""
+        must belong to one of them (the caller checks BASE_NOT_CONFIGURED first). ``on_feedback(t, error)``: each
+        controller feedback (seconds into the trajectory, largest tracking error); ``should_cancel()``: polled, True
+        cancels as ``cancel()`` does."""
         if not self._busy.acquire(blocking=False):
             return ExecutionOutcome(Status.EXECUTION_BUSY, "another trajectory is being executed; wait for its "
                                     "result or cancel it (/vistamp/cancel_execution)")
         try:
             self._cancel.clear()
+            self._listener, self._should_cancel = on_feedback, should_cancel or (lambda: False)
             return self._execute_locked(times, positions, velocities, accelerations, names)
         finally:
             self._goals = []
+            self._listener = None
             self._busy.release()
 
     def _messages(self, times, positions, velocities, accelerations, names, stamp):
@@ -167,8 +196,9 @@ class TrajectoryExecutor:
                 self._publishers[c.name].publish(msg)
                 continue
             goal = self._FJT.Goal(trajectory=msg)
-            future = self._clients[c.name].send_goal_async(goal, feedback_callback=self._on_feedback)
-            handle = _wait(future, self.timeout)
+            client = self._clients[c.name]
+            handle = self._request(lambda: client.send_goal_async(goal, feedback_callback=self._on_feedback),
+                                   self.timeout)
             if handle is None or not handle.accepted:
                 self.cancel_sent(sent)
                 if handle is None:
@@ -177,14 +207,19 @@ class TrajectoryExecutor:
                 return ExecutionOutcome(Status.GOAL_REJECTED, f"{c.name} rejected the trajectory (the controller's "
                                         "log says why: joint names, timing, robot not ready)", time.monotonic() - t0)
             self._goals.append(handle)
-            sent.append((c, handle, handle.get_result_async()))
+            result_future = _wait(self._spinner.create_task(handle.get_result_async), self.timeout)
+            if result_future is None:
+                self.cancel_sent([*sent, (c, handle, _DONE_NEVER)])
+                return ExecutionOutcome(Status.CONTROL_FAILED, f"could not ask {c.name} for its result: canceled",
+                                        time.monotonic() - t0)
+            sent.append((c, handle, result_future))
         allowed = DURATION_SCALING * float(times[-1]) + GOAL_MARGIN + START_DELAY
         deadline = time.monotonic() + allowed
         log.info(f"executing {float(times[-1]):.2f} s on {', '.join(c.name for c, _h, _f in sent)}")
         for c, handle, future in sent:
             while not future.done():
-                if self._cancel.is_set():
-                    _wait(handle.cancel_goal_async(), 2.0)
+                if self._cancel.is_set() or self._should_cancel():
+                    self._request(handle.cancel_goal_async, 2.0)
                     _wait(future, 2.0)
                     self.cancel_sent(sent)
                     return ExecutionOutcome(Status.PREEMPTED, "execution canceled on request; the arm stopped where "
@@ -210,16 +245,19 @@ class TrajectoryExecutor:
     def cancel_sent(self, sent) -> None:
         for _c, handle, future in sent:
             if not future.done():
-                handle.cancel_goal_async()
+                self._request(handle.cancel_goal_async, 2.0)
 
     def _on_feedback(self, feedback_msg) -> None:
         fb = feedback_msg.feedback
         if self._feedback_pub is not None:
             self._feedback_pub.publish(fb)
         err = np.abs(np.asarray(fb.error.positions)) if len(fb.error.positions) else np.zeros(1)
-        t = fb.desired.time_from_start
-        self.node.get_logger().info(f"execution feedback: t = {t.sec + 1e-9 * t.nanosec:.2f} s, largest tracking "
-                                    f"error {err.max():.4f} rad", throttle_duration_sec=1.0)
+        t = fb.desired.time_from_start.sec + 1e-9 * fb.desired.time_from_start.nanosec
+        self.node.get_logger().info(f"execution feedback: t = {t:.2f} s, largest tracking error {err.max():.4f} rad",
+                                    throttle_duration_sec=1.0)
+        listener = self._listener
+        if listener is not None:
+            listener(t, float(err.max()))
 
     def _wait_for_subscriber(self, publisher) -> bool:
         deadline = time.monotonic() + self.timeout
@@ -234,6 +272,15 @@ def _duration(seconds: float):
     from rclpy.duration import Duration
 
     return Duration(nanoseconds=int(seconds * 1e9))
+
+
+class _NeverDone:
+    @staticmethod
+    def done() -> bool:
+        return False
+
+
+_DONE_NEVER = _NeverDone()
 
 
 def _wait(future, timeout: float):

@@ -91,6 +91,8 @@ class PlannerNode:
         from std_srvs.srv import Trigger
         from trajectory_msgs.msg import JointTrajectory
         from visualization_msgs.msg import MarkerArray
+        from rclpy.action import ActionServer, CancelResponse
+        from vistamp_msgs.action import Illuminate
         from vistamp_msgs.srv import PlanToIlluminate
 
         from vistamp_ros.geometry.primitives import FieldOfView
@@ -294,9 +296,15 @@ class PlannerNode:
                                         tuple(self.driver_prefix + j for j in arm))]
         if base:
             controllers.append(ControllerConfig(interface, base_controller, base, base))
-        self.executor = TrajectoryExecutor(node, controllers, controller_timeout, self.state_group)
+        self.executor = TrajectoryExecutor(node, controllers, controller_timeout)
         self.cancel_service = node.create_service(Trigger, "/vistamp/cancel_execution", self._on_cancel,
                                                   callback_group=self.state_group)
+        # the action in the reentrant group: its cancel requests are served while a goal plans or executes
+        self._illuminate_lock = threading.Lock()
+        self.illuminate_server = ActionServer(node, Illuminate, "/vistamp/illuminate",
+                                              execute_callback=self._on_illuminate,
+                                              cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+                                              callback_group=self.state_group)
         self.full_plan_pub = node.create_publisher(JointTrajectory, full_plan_topic, latched)
         self.marker_pub = node.create_publisher(MarkerArray, marker_topic, latched)
         # Requests are served one at a time; the others wait in the service's reader. The default depth (10) drops
@@ -450,11 +458,12 @@ class PlannerNode:
             self.node.get_logger().warning(f"ignoring malformed {error}", throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------------------------------------------------------
-    def _on_plan(self, request, response):
+    def _on_plan(self, request, response, progress=None, canceled=None):
+        """The service (and the Illuminate action, with ``progress(phase, fraction, error)`` and ``canceled()``)."""
         self.n_requests += 1
         t0 = time.perf_counter()
         try:
-            return self._serve(request, response, t0)
+            return self._serve(request, response, t0, progress, canceled)
         except Exception as exc:  # noqa: BLE001 - nothing may escape the callback
             from vistamp_ros.planning.status import Status
 
@@ -467,7 +476,7 @@ class PlannerNode:
             fresh.planning_time = time.perf_counter() - t0
             return fresh
 
-    def _serve(self, request, response, t0: float):
+    def _serve(self, request, response, t0: float, progress=None, canceled=None):
         from vistamp_ros.planning.status import Status
         from vistamp_ros.planning.executable import executable_trajectory
         from vistamp_ros.planning.smooth_trajectory import BlendOptions
@@ -535,7 +544,7 @@ class PlannerNode:
                 summary += "; execute: the start already sees the target, nothing sent"
             else:
                 self.full_plan_pub.publish(response.trajectory)
-                outcome = self._execute(traj, result.goal)
+                outcome = self._execute(traj, result.goal, progress, canceled)
                 response.execution_time = float(outcome.duration)
                 if outcome.status != Status.SUCCESS:
                     response.result_code = int(outcome.status)
@@ -553,7 +562,7 @@ class PlannerNode:
                  f"roadmap {response.roadmap_nodes} nodes")
         return response
 
-    def _execute(self, traj, goal):
+    def _execute(self, traj, goal, progress=None, canceled=None):
         """Check the start against /joint_states, then run ``traj`` on the controllers (ros/execution.py)."""
         from vistamp_ros.planning.status import Status
         from vistamp_ros.ros.execution import ExecutionOutcome, check_start
@@ -580,7 +589,15 @@ class PlannerNode:
                               self.start_tolerance, self.state_max_age)
         if refused is not None:
             return refused
-        outcome = self.executor.execute(traj.times, traj.positions, traj.velocities, traj.accelerations, names)
+        if canceled is not None and canceled():
+            return ExecutionOutcome(Status.PREEMPTED, "canceled before the execution started: nothing was sent")
+        def on_feedback(t, error):
+            if progress is not None:
+                progress("executing", min(1.0, t / max(traj.duration, 1e-9)), error)
+
+        on_feedback(0.0, 0.0)
+        outcome = self.executor.execute(traj.times, traj.positions, traj.velocities, traj.accelerations, names,
+                                        on_feedback=on_feedback, should_cancel=canceled)
         if outcome.status == Status.SUCCESS and all(c.interface == "action" for c in served):
             done = self.node.get_clock().now().nanoseconds * 1e-9
             deadline = time.monotonic() + 0.5  # the controller's first /joint_states after its result
@@ -592,6 +609,41 @@ class PlannerNode:
                 outcome = ExecutionOutcome(outcome.status, f"goal reached in {outcome.duration:.2f} s; /joint_states "
                                            f"within {off:.4f} rad of the planned goal", outcome.duration)
         return outcome
+
+    def _on_illuminate(self, goal_handle):
+        """The Illuminate action: plan_to_illuminate with execute, feedback of the phase and progress, cancel."""
+        from vistamp_msgs.action import Illuminate
+
+        from vistamp_ros.planning.status import Status
+
+        g = goal_handle.request
+        request = self._PlanToIlluminate.Request(target=g.target, target_cloud=g.target_cloud,
+                                                 start_state=g.start_state, planner=g.planner,
+                                                 min_visible_fraction=g.min_visible_fraction, time_limit=g.time_limit,
+                                                 execute=True, seed=g.seed)
+
+        def progress(phase, fraction, error):
+            goal_handle.publish_feedback(Illuminate.Feedback(phase=phase, progress=float(fraction),
+                                                             tracking_error=float(error)))
+
+        progress("planning", 0.0, 0.0)
+        with self._illuminate_lock:  # one action goal at a time; the service waits on the session lock as before
+            resp = self._on_plan(request, self._PlanToIlluminate.Response(), progress,
+                                 lambda: goal_handle.is_cancel_requested)
+        result = Illuminate.Result(result_code=resp.result_code, message=resp.message, trajectory=resp.trajectory,
+                                   goal_state=resp.goal_state, visible_fraction=resp.visible_fraction,
+                                   planning_time=resp.planning_time, execution_time=resp.execution_time,
+                                   planner=resp.planner, planned_target=resp.planned_target)
+        if goal_handle.is_cancel_requested:
+            if resp.result_code == Status.SUCCESS:  # the cancel came after the controller's result
+                goal_handle.succeed()
+            else:
+                goal_handle.canceled()
+        elif resp.result_code == Status.SUCCESS:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result
 
     def _on_cancel(self, _request, response):
         response.success = self.executor.cancel()
@@ -718,6 +770,7 @@ def main(argv=None) -> int:
             pn.close(abort=stop.force)
             pn._shutdown_logger().info("planner_node stopped")
             exit_watchdog(15.0)
+            pn.executor.close()
             pn.node.destroy_node()
     finally:
         rclpy.try_shutdown()
