@@ -1,7 +1,12 @@
 import numpy as np
 import pytest
 
-from vistamp_ros.planning.trajectory import time_parameterize
+from vistamp_ros.planning.trajectory import stop_at_waypoints
+
+
+def time_parameterize(*args, **kwargs):
+    """(times, positions) of the stop-at-every-waypoint trajectory."""
+    return stop_at_waypoints(*args, **kwargs)[:2]
 
 
 def _finite_differences(times, points):

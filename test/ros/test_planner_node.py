@@ -237,16 +237,19 @@ def test_execute_sends_the_arm_and_the_base_to_their_topics_with_one_start_stamp
     assert driver.count() == n and base.count() == 1
 
 
-def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(ros, tmp_path, models):
-    """A second node, without base_controller: the arm must not move alone (nothing on the arm's topic)."""
+def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(tmp_path, models):
+    """A second node, without base_controller, on a domain of its own (the module's node serves the same service
+    name): the arm must not move alone (nothing on the arm's topic)."""
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
+    from ros.helpers import ModuleRos
     from vistamp_ros.planning.status import Status
 
     robot, scene = models
     params = {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(tmp_path / "cache"),
               "autosave_period": 0.0, "execution_interface": "topic", "default_time_limit": 30.0}
+    ros = ModuleRos()
     proc, peer = start_and_connect(ros, tmp_path / "planner.log", params, "test_no_base_controller")
     try:
         driver = peer.collector(JointTrajectory, DRIVER_TOPIC)
@@ -265,7 +268,9 @@ def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(ros, t
         assert driver.count() == 0
     finally:
         peer.close()
-        assert proc.terminate() == 0, proc.output()
+        code = proc.terminate()
+        ros.close()
+        assert code == 0, proc.output()
 
 
 def check_trajectory_or_refusal(resp):

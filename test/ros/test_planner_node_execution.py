@@ -60,6 +60,14 @@ class Cell:
         resp = self.peer.call(req, client=client, timeout=10.0)
         assert all(r.successful for r in resp.results), resp
 
+    def plan_with_fault(self, models, seed: int, **fault):
+        """One execute request from the current state to an unlit target while the simulator has ``fault``."""
+        self.set_sim(**fault)
+        try:
+            return self.plan(start=self.robot_state(), seed=seed, center=unseen_targets(self, models)[0])
+        finally:
+            self.set_sim(fault="none")
+
     def robot_state(self) -> np.ndarray:
         from vistamp_ros.ros import conversions as conv
 
@@ -143,11 +151,7 @@ def test_start_mismatch_and_stale_state_are_refused_before_anything_moves(cell, 
 def test_rejected_goal(cell, models):
     from vistamp_ros.planning.status import Status
 
-    cell.set_sim(fault="reject")
-    try:
-        resp = cell.plan(start=cell.robot_state(), seed=3, center=unseen_targets(cell, models)[0])
-    finally:
-        cell.set_sim(fault="none")
+    resp = cell.plan_with_fault(models, 3, fault="reject")
     assert resp.result_code == Status.GOAL_REJECTED, resp.message
     assert "rejected" in resp.message
 
@@ -155,11 +159,7 @@ def test_rejected_goal(cell, models):
 def test_lagging_arm_violates_the_path_tolerance(cell, models):
     from vistamp_ros.planning.status import Status
 
-    cell.set_sim(fault="lag", lag_time_constant=1.0)
-    try:
-        resp = cell.plan(start=cell.robot_state(), seed=4, center=unseen_targets(cell, models)[0])
-    finally:
-        cell.set_sim(fault="none")
+    resp = cell.plan_with_fault(models, 4, fault="lag", lag_time_constant=1.0)
     assert resp.result_code == Status.PATH_TOLERANCE_VIOLATED, resp.message
     assert "path tolerance violated: joint" in resp.message  # the controller's error string
 
@@ -167,11 +167,7 @@ def test_lagging_arm_violates_the_path_tolerance(cell, models):
 def test_protective_stop_midway_times_out_and_cancels(cell, models):
     from vistamp_ros.planning.status import Status
 
-    cell.set_sim(fault="protective_stop", fault_after=0.3)
-    try:
-        resp = cell.plan(start=cell.robot_state(), seed=5, center=unseen_targets(cell, models)[0])
-    finally:
-        cell.set_sim(fault="none")
+    resp = cell.plan_with_fault(models, 5, fault="protective_stop", fault_after=0.3)
     assert resp.result_code == Status.EXECUTION_TIMED_OUT, resp.message
     assert "canceled" in resp.message
     # the node keeps serving: plan again from where the arm stopped (the latest /joint_states)

@@ -112,21 +112,13 @@ def main(argv: list[str] | None = None) -> int:
         for path in write_reports(args.out):
             print(path)
         return 0
-    if args.experiment == "dynamic":
-        from vistamp_ros.benchmark.dynamic import run as run_dynamic
+    if args.experiment in ("dynamic", "trajectory"):
+        from vistamp_ros.benchmark import dynamic, trajectory_timing
 
-        out = args.out or Path("out/bench") / time.strftime("dynamic-%Y%m%d-%H%M%S")
+        module, trials = {"dynamic": (dynamic, 30), "trajectory": (trajectory_timing, 20)}[args.experiment]
+        out = args.out or Path("out/bench") / time.strftime(f"{args.experiment}-%Y%m%d-%H%M%S")
         t0 = time.time()
-        run_dynamic(out, args.trials or 30, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
-        print((out / "summary.md").read_text())
-        print(f"wrote {out} in {time.time() - t0:.0f} s")
-        return 0
-    if args.experiment == "trajectory":
-        from vistamp_ros.benchmark.trajectory_timing import run as run_timing
-
-        out = args.out or Path("out/bench") / time.strftime("trajectory-%Y%m%d-%H%M%S")
-        t0 = time.time()
-        run_timing(out, args.trials or 20, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
+        module.run(out, args.trials or trials, args.time_limit or 10.0, args.seed, " ".join(["vistamp-bench", *argv]))
         print((out / "summary.md").read_text())
         print(f"wrote {out} in {time.time() - t0:.0f} s")
         return 0

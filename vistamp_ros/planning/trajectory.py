@@ -52,24 +52,6 @@ def _profile(t: np.ndarray, duration: float, v_peak: float, acc: float) -> tuple
     return np.clip(s, 0.0, 1.0), sd, sdd
 
 
-def time_parameterize(
-    path: np.ndarray,
-    velocity_limits: np.ndarray,
-    acceleration_limits: np.ndarray,
-    velocity_scale: float = 1.0,
-    acceleration_scale: float = 1.0,
-    sample_dt: float = 0.1,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Sample the path in time: returns (times (K,), positions (K, dof)), times strictly increasing from 0.
-
-    The first sample is the path's first waypoint (the start state) and every waypoint appears exactly; extra
-    samples are placed about every ``sample_dt`` seconds inside segments. Zero-length segments are dropped.
-    """
-    times, positions, _v, _a = stop_at_waypoints(path, velocity_limits, acceleration_limits, velocity_scale,
-                                                 acceleration_scale, sample_dt)
-    return times, positions
-
-
 def scaled_limits(velocity_limits, acceleration_limits, velocity_scale: float, acceleration_scale: float):
     """The limits times their scales, checked: scales in (0, 1], limits positive."""
     if not (0.0 < velocity_scale <= 1.0 and 0.0 < acceleration_scale <= 1.0):

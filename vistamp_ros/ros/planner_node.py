@@ -569,14 +569,13 @@ class PlannerNode:
 
         robot = self.robot
         names = tuple(robot.joint_names)
-        moving = np.abs(traj.positions[-1] - traj.positions[0]) > 1e-9
-        moving |= np.ptp(traj.positions, axis=0) > 1e-9
+        moving = np.ptp(traj.positions, axis=0) > 1e-9
         unserved = [j for j, m in zip(names, moving) if m and self.executor.controller_for(j) is None]
         if unserved:
             return ExecutionOutcome(Status.BASE_NOT_CONFIGURED, f"the plan moves {', '.join(unserved)} and no "
                                     "controller is configured for them (parameter base_controller): nothing was "
                                     "sent, the arm does not move alone")
-        served = [c for c in self.executor.controllers]
+        served = list(self.executor.controllers)
         joints = tuple(j for c in served for j in c.joints)
         ros_joints = tuple(r for c in served for r in c.ros_joints)
         cols = [names.index(j) for j in joints]
