@@ -48,7 +48,7 @@ def planner(ros, tmp_path_factory):
     d = tmp_path_factory.mktemp("planner_double_room")
     params = {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(d / "cache"), "autosave_period": 0.0,
               "prebuild": False, "driver_joint_prefix": "ur_", "default_time_limit": 30.0,
-              "execution_interface": "topic", "base_controller": BASE_TOPIC}
+              "execution_interface": "topic", "base_controller": BASE_TOPIC, "execution_enabled": True}
     proc, peer = start_and_connect(ros, d / "planner.log", params, "test_planner_double_room")
     try:
         yield proc, peer
@@ -248,7 +248,8 @@ def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(tmp_pa
 
     robot, scene = models
     params = {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(tmp_path / "cache"),
-              "autosave_period": 0.0, "execution_interface": "topic", "default_time_limit": 30.0}
+              "autosave_period": 0.0, "execution_interface": "topic", "default_time_limit": 30.0,
+              "execution_enabled": True}
     ros = ModuleRos()
     proc, peer = start_and_connect(ros, tmp_path / "planner.log", params, "test_no_base_controller")
     try:

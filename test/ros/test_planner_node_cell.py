@@ -55,6 +55,22 @@ def test_verified_plan_ur5_cell(planner, models):
     assert max(np.abs(point.velocities).max() for point in resp.trajectory.points) <= np.pi * 0.3 + 1e-9
 
 
+def test_execute_is_refused_while_execution_is_disabled(planner):
+    """The node's default (execution_enabled false): refused at once, before planning, nothing sent."""
+    from trajectory_msgs.msg import JointTrajectory
+
+    from vistamp_ros.planning.status import Status
+
+    proc, peer = planner
+    driver = peer.collector(JointTrajectory, H.DRIVER_TOPIC)
+    req = H.make_request(center=TABLE_TARGET, start=HOME, names=H.UR, planner="fov_rrt", seed=1, time_limit=30.0,
+                         execute=True)
+    resp = peer.call(req)
+    assert resp.result_code == Status.EXECUTION_DISABLED, resp.message
+    assert "execution_enabled" in resp.message and resp.planning_time < 1.0
+    assert len(resp.trajectory.points) == 0 and driver.count() == 0
+
+
 def _call(ros, *args, timeout=120):
     return subprocess.run([sys.executable, "-m", "vistamp_ros.ros.call", *args], env=ros.env,
                           stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=timeout)

@@ -34,7 +34,8 @@ class Cell:
         self.ros, self.dir = ros, d
         self.sim = self.start_sim()
         params = {"scene": "ur5_cell", "robot": "ur5_fixed", "cache_dir": str(d / "cache"), "autosave_period": 0.0,
-                  "velocity_scale": 0.5, "acceleration_scale": 0.5, "controller_timeout": 2.0}
+                  "velocity_scale": 0.5, "acceleration_scale": 0.5, "controller_timeout": 2.0,
+                  "execution_enabled": True}
         self.planner, self.peer = H.start_and_connect(ros, d / "planner.log", params, "test_execution")
         from sensor_msgs.msg import JointState
         from std_srvs.srv import Trigger

@@ -51,6 +51,9 @@ OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
 JOINT_TOPIC = "/joint_states"
 DISCOVERY = 15.0
 APERTURE_DEG = 30.0
+# The bag replayed 4x faster than recorded: perception's memory and debounce follow the header stamps, not the
+# wall clock, so the target is the same (implied_sphere checks it) and the run is ~7 s shorter.
+REPLAY_RATE = 4.0
 # With this seed both planners find a goal with margin (lit share ~0.79-0.81 >= 0.75). Some seeds (fov_rrt: 7, 9, 11;
 # fov_prm: 1 on this bag) end in INVALID_MOTION_PLAN: the planner's goal test accepts a state that the independent
 # verification (2048 rays) finds just below alpha, and no other goal is tried (a planner issue, reported).
@@ -63,7 +66,8 @@ def _stamp_ns(header) -> int:
 
 
 def planner_overrides(cache_dir: Path) -> dict:
-    return {"fov_aperture_deg": APERTURE_DEG, "prebuild": False, "autosave_period": 0.0, "cache_dir": str(cache_dir)}
+    return {"fov_aperture_deg": APERTURE_DEG, "prebuild": False, "autosave_period": 0.0, "cache_dir": str(cache_dir),
+            "execution_enabled": True, "velocity_scale": 1.0, "acceleration_scale": 1.0}
 
 
 def effective_planner_params(cache_dir: Path) -> dict:
@@ -168,7 +172,7 @@ class Pipeline:
             self.fail("the test's witness subscription never matched the planner's full-plan publisher")
 
         replay = self.start("replay", "vistamp_ros.ros.bags.replay",
-                            args=[str(self.bag), "--wait-for-subscribers", str(DISCOVERY)])
+                            args=[str(self.bag), "--wait-for-subscribers", str(DISCOVERY), "--rate", str(REPLAY_RATE)])
         try:
             replay.proc.wait(timeout=120)
         except subprocess.TimeoutExpired:

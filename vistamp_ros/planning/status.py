@@ -1,7 +1,15 @@
 """Result codes, shared by the planners, the service (`vistamp_msgs/srv/PlanToIlluminate`) and the CLI.
 
-Modelled on MoveIt's `moveit_msgs/MoveItErrorCodes`: 1 is success, negative values are failures; the values that
-MoveIt also defines carry MoveIt's number.
+Modelled on MoveIt's `moveit_msgs/MoveItErrorCodes`: 1 is success, negative values are failures. A code whose
+meaning MoveIt also has carries MoveIt's number (`MOVEIT_EQUIVALENTS`, pinned by a test); every other code has a
+number MoveIt does not use (-40 and below).
+
+| code | ours | MoveIt's code of that number |
+|---|---|---|
+| 1, -1, -2, -4, -6, -7, -10, -21, -23, -31 | same names | same meaning |
+| -16 INVALID_TARGET | NaN/inf centre, bad radius | INVALID_GOAL_CONSTRAINTS (our goal is the target) |
+| -26 START_STATE_OUT_OF_BOUNDS | a start joint outside its limits | START_STATE_INVALID |
+| -40 .. -62 | ours (request validation, execution, scene) | not used by MoveIt |
 """
 
 from __future__ import annotations
@@ -17,11 +25,8 @@ class Status(IntEnum):
     TIMED_OUT = -6
     PREEMPTED = -7  # the execution was canceled (/vistamp/cancel_execution)
     START_STATE_IN_COLLISION = -10
-    START_STATE_OUT_OF_BOUNDS = -11
-    UNKNOWN_PLANNER = -15
-    INVALID_TARGET = -16  # NaN/inf centre, radius <= 0 or absurd
-    TARGET_OUTSIDE_WORKSPACE = -17
-    TARGET_IN_COLLISION = -18  # the target's centre lies inside an obstacle
+    START_STATE_OUT_OF_BOUNDS = -26  # MoveIt's START_STATE_INVALID
+    INVALID_TARGET = -16  # NaN/inf centre, radius <= 0 or absurd (MoveIt's INVALID_GOAL_CONSTRAINTS)
     FRAME_TRANSFORM_FAILURE = -21  # no transform from the request's frame to the planning frame (MoveIt's -21)
     ROBOT_STATE_STALE = -23  # execute: the newest /joint_states is older than joint_states_max_age
     NO_IK_SOLUTION = -31
@@ -40,4 +45,18 @@ class Status(IntEnum):
     BASE_NOT_CONFIGURED = -52  # execute: the plan moves the mobile base and no base controller is configured
     EXECUTION_TIMED_OUT = -53  # execute: no result within the allowed duration (e.g. a protective stop); canceled
     EXECUTION_BUSY = -54  # execute: another execution is in progress
+    EXECUTION_DISABLED = -55  # execute: the node's execution_enabled parameter is false
+    UNKNOWN_PLANNER = -60
+    TARGET_OUTSIDE_WORKSPACE = -61
+    TARGET_IN_COLLISION = -62  # the target's centre lies inside an obstacle
     INTERNAL_ERROR = -99
+
+
+# Our code -> the MoveItErrorCodes name of the same number and meaning.
+MOVEIT_EQUIVALENTS = {
+    "SUCCESS": "SUCCESS", "PLANNING_FAILED": "PLANNING_FAILED", "INVALID_MOTION_PLAN": "INVALID_MOTION_PLAN",
+    "CONTROL_FAILED": "CONTROL_FAILED", "TIMED_OUT": "TIMED_OUT", "PREEMPTED": "PREEMPTED",
+    "START_STATE_IN_COLLISION": "START_STATE_IN_COLLISION", "FRAME_TRANSFORM_FAILURE": "FRAME_TRANSFORM_FAILURE",
+    "ROBOT_STATE_STALE": "ROBOT_STATE_STALE", "NO_IK_SOLUTION": "NO_IK_SOLUTION",
+    "INVALID_TARGET": "INVALID_GOAL_CONSTRAINTS", "START_STATE_OUT_OF_BOUNDS": "START_STATE_INVALID",
+}

@@ -287,7 +287,9 @@ def run(args, out_dir: Path, ros_home: Path, log_dir: Path, children: dict, grap
         params_file = resolve_params_file(args.params)
     except FileNotFoundError as exc:
         raise DemoError(str(exc), EXIT_USAGE) from None
-    planner_over = {"fov_aperture_deg": float(args.aperture), **parse_overrides(args.planner_param)}
+    # the demo's robot is the simulated controller: execution allowed (a real cell's node starts with it off)
+    planner_over = {"fov_aperture_deg": float(args.aperture), "execution_enabled": True,
+                    **parse_overrides(args.planner_param)}
     perception_over = {"detections_qos": "reliable", **parse_overrides(args.perception_param)}
     params = load_planner_params(params_file, planner_over)
     for name in (args.planner, args.fallback):

@@ -147,6 +147,8 @@ class PlannerNode:
         base_controller = str(fixed("base_controller", "", "a mobile base's FollowJointTrajectory action (or topic, "
                                     "with execution_interface: topic) for base_x, base_y, base_yaw; empty: plans "
                                     "that move the base are not executed"))
+        self.execution_enabled = bool(fixed("execution_enabled", False, "allow execute: true (the robot moves); "
+                                            "false: such requests are refused with EXECUTION_DISABLED"))
         controller_timeout = _float_param(fixed("controller_timeout", 2.0, "seconds to wait for a controller's "
                                                 "server or answer, > 0", True), "controller_timeout")
         self.start_tolerance = _float_param(fixed("start_tolerance", 0.01, "largest distance (rad, m) of the plan's "
@@ -488,6 +490,9 @@ class PlannerNode:
         log = self.node.get_logger()
         robot = self.robot
         parsed = parse_request(request, self.req_config, self.joint_cache, frames=self)
+        if not isinstance(parsed, RequestError) and parsed.execute and not self.execution_enabled:
+            parsed = RequestError(Status.EXECUTION_DISABLED, "execute: true, but this node may not move the robot "
+                                  "(parameter execution_enabled is false; set it at start to allow execution)")
         if isinstance(parsed, RequestError):
             response.result_code = int(parsed.status)
             response.message = parsed.message
