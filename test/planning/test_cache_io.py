@@ -115,3 +115,20 @@ def test_a_vi_tree_with_nan_boxes_is_discarded_and_rebuilt(tmp_path):
     tree = again.vi_tree()
     assert np.all(np.isfinite(tree.boxes))
     assert any("discarded VI-tree cache" in e and "not finite" in e for e in again.events), again.events
+
+
+def test_cache_dir_lock_is_exclusive_and_clears_unfinished_saves(tmp_path):
+    import os
+
+    import pytest
+
+    from vistamp_ros.planning.cache_io import CacheDirBusy, CacheDirLock
+
+    (tmp_path / ".tmp-x1.npz").write_bytes(b"partial")
+    (tmp_path / "roadmap_fov_prm.npz").write_bytes(b"kept")
+    first = CacheDirLock(tmp_path)
+    assert first.removed == [".tmp-x1.npz"] and (tmp_path / "roadmap_fov_prm.npz").exists()
+    with pytest.raises(CacheDirBusy, match=f"pid {os.getpid()}"):
+        CacheDirLock(tmp_path)
+    first.release()
+    CacheDirLock(tmp_path).release()  # free again once released

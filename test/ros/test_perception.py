@@ -259,3 +259,15 @@ def test_duck_typing_any_message_with_zed_field_names():
     got = target_sphere_from_objects(plain)
     np.testing.assert_array_equal(got.center, expected.center)
     assert got.radius == expected.radius
+
+
+def test_implausible_boxes_are_rejected_not_enclosed():
+    """float32-max corners, a 5 m box: rejected with the reason; the sphere encloses only the plausible ones."""
+    from vistamp_ros.ros.perception import scan_objects
+
+    huge = make_object(center=(0.5, 0.0, 0.8), whl=(5.0, 5.0, 5.0), corners="zero")
+    far = make_object(corners="zero", center=(float(np.finfo(np.float32).max),) * 3, whl=(0.1, 0.1, 0.1))
+    scan = scan_objects(make_msg(make_object(), huge, far), labels=None)
+    assert [k.index for k in scan.kept] == [0]
+    assert [(r.index, r.reason) for r in scan.rejected] == [(1, "invalid"), (2, "invalid")]
+    assert all("not a plausible detection" in r.detail for r in scan.rejected), scan.rejected

@@ -123,7 +123,7 @@ def test_node_publishes_the_sphere_of_each_message(ros_env, peer, tmp_path):
         def got_all():
             return expected.keys() <= {_stamp_key(m.header) for m in spheres.snapshot()}
 
-        for _round in range(3):  # the node subscribes best effort: resend a lost message
+        for _round in range(3):  # resend a message lost before the subscription matched
             for i, msg in cases.items():
                 pub.publish(msg)
                 time.sleep(0.1)
@@ -185,7 +185,7 @@ def test_detections_in_the_camera_frame_become_a_world_sphere(ros_env, peer, tmp
                                    label_id=o.label_id) for o in world_objects]
         msg = make_msg(*cam_objects, frame="zed_left_camera_frame")
         msg.header.stamp.sec = 200
-        for _round in range(20):  # best effort, and /tf_static must have reached the node first
+        for _round in range(20):  # /tf_static must have reached the node first
             pub.publish(msg)
             if wait_until(lambda: len(spheres.snapshot()) > 0, 0.5):
                 break
@@ -352,3 +352,30 @@ def test_parameters_are_parsed_leniently_and_bad_ones_are_clear(ros_env):
             make(message_type="sensor_msgs/msg/JointState")
     finally:
         ctx.try_shutdown()
+
+
+def test_a_message_with_hundreds_of_objects_arrives_with_the_default_qos(ros_env, peer, tmp_path):
+    """400 detections (~1 MB with their skeleton arrays), published once: received whole by the default (reliable)
+    subscription; all share (label, label_id) (no tracking) and with hold_time > 0 none hides another: the sphere
+    encloses every box."""
+    from rclpy.qos import QoSProfile
+    from rclpy.serialization import serialize_message
+    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+
+    node = NodeProcess(ros_env.env, tmp_path / "node.log", {"hold_time": 1.0})
+    try:
+        spheres = Collector(peer, TARGET, TargetSphere)
+        pub = peer.node.create_publisher(ObjectsStamped, DETECTIONS, QoSProfile(depth=5))
+        _publisher_matched(pub, node)
+        objects = [make_object(center=(0.3 + 0.001 * i, -0.2 + 0.001 * i, 0.8), label_id=0) for i in range(400)]
+        msg = make_msg(*objects)
+        msg.header.stamp.sec = 777
+        assert len(serialize_message(msg)) > 600_000
+        expected = target_sphere_from_objects(msg)
+        pub.publish(msg)
+        assert wait_until(lambda: any(m.header.stamp.sec == 777 for m in spheres.snapshot()), 10.0), node.output()
+        got = next(m for m in spheres.snapshot() if m.header.stamp.sec == 777)
+        np.testing.assert_allclose([got.center.x, got.center.y, got.center.z], expected.center, atol=1e-9)
+        assert got.radius == pytest.approx(expected.radius, abs=1e-9) and got.radius > 0.3
+    finally:
+        node.stop()

@@ -216,10 +216,12 @@ class ExactChecker:
                                            clearance_cells, clearance_precompute))
 
         self.obj_geoms, self.obj_tfs, olo, ohi, self.obj_names = [], [], [], [], []
+        box_names = tuple(getattr(scene, "box_names", ()) or ())
         for i, (blo, bhi) in enumerate(np.asarray(scene.boxes, dtype=np.float64).reshape(-1, 2, 3)):
             self.obj_geoms.append(coal.Box(*(bhi - blo)))
             self.obj_tfs.append(coal.Transform3s(np.eye(3), 0.5 * (blo + bhi)))
-            olo.append(blo), ohi.append(bhi), self.obj_names.append(f"box {i}")
+            olo.append(blo), ohi.append(bhi)
+            self.obj_names.append(f"box {box_names[i] if i < len(box_names) and box_names[i] else i}")
         for i, s in enumerate(np.asarray(scene.spheres, dtype=np.float64).reshape(-1, 4)):
             self.obj_geoms.append(coal.Sphere(s[3]))
             self.obj_tfs.append(coal.Transform3s(np.eye(3), s[:3].copy()))
@@ -360,6 +362,37 @@ class ExactChecker:
         if self._custom_fk:  # the robot's chain need not describe a custom FK: test every pair
             return np.ones((len(dq), len(self._pairs)), dtype=bool)
         return ((dq != 0.0).astype(np.int64) @ self._pair_joints.T) > 0
+
+    def contacts(self, q) -> list[str]:
+        """What the state ``q`` touches, for messages (the slow, exhaustive path): "link - object" and
+        "link - link" pairs in contact on the meshes, and "outside the workspace" when a link's hull leaves it."""
+        Q = check_state_array(self.robot, q, "q")
+        P = np.asarray(self._fk(self.robot, Q), dtype=np.float64)
+        lo, hi, _centres, inside, _blo, _bhi = self._link_boxes(P)
+        names = list(self.robot.link_names)
+        tf_a, tf_b, req, res = coal.Transform3s(), coal.Transform3s(), coal.CollisionRequest(), coal.CollisionResult()
+        out = [] if inside[0] else ["a link outside the workspace bounds"]
+        for lk, g in enumerate(self.link_geoms):
+            if g is None:
+                continue
+            tf_a.setRotation(P[0, lk, :3, :3].copy())
+            tf_a.setTranslation(P[0, lk, :3, 3].copy())
+            near = np.all((self._olo <= hi[0, lk]) & (self._ohi >= lo[0, lk]), axis=1)
+            for o in np.flatnonzero(near).tolist():
+                res.clear()
+                if coal.collide(g, tf_a, self.obj_geoms[o], self.obj_tfs[o], req, res):
+                    out.append(f"{names[lk]} - {self.obj_names[o]}")
+        for a, b in self._pairs.tolist():
+            if self.link_geoms[a] is None or self.link_geoms[b] is None:
+                continue
+            tf_a.setRotation(P[0, a, :3, :3].copy())
+            tf_a.setTranslation(P[0, a, :3, 3].copy())
+            tf_b.setRotation(P[0, b, :3, :3].copy())
+            tf_b.setTranslation(P[0, b, :3, 3].copy())
+            res.clear()
+            if coal.collide(self.link_geoms[a], tf_a, self.link_geoms[b], tf_b, req, res):
+                out.append(f"{names[a]} - {names[b]}")
+        return out
 
     def min_distance(self, q, include_self: bool = True) -> float:
         """Smallest coal distance between any link mesh and any scene object or listed self pair (<= 0 in

@@ -75,3 +75,40 @@ def load_npz_checked(path, expected_key: str, kind: str, version: int = FORMAT_V
     if str(arrays["key"]) != expected_key:
         raise StaleCacheError(f"{path}: key {arrays['key']} does not match {expected_key} (scene/options changed)")
     return arrays
+
+
+class CacheDirBusy(CacheError):
+    """Another process holds the cache directory's lock."""
+
+
+class CacheDirLock:
+    """An exclusive lock on a cache directory (``flock`` on ``<dir>/.lock``, which names the holder's pid), held
+    until ``release()`` or the process ends (a killed holder leaves no stale lock: the kernel drops it). Taking it
+    removes the ``.tmp-*.npz`` files a killed writer left (no other writer can exist while it is held)."""
+
+    def __init__(self, directory) -> None:
+        import fcntl
+
+        self.directory = os.fspath(directory)
+        os.makedirs(self.directory, exist_ok=True)
+        path = os.path.join(self.directory, ".lock")
+        self._fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(self._fd, 64, 0).decode(errors="replace").strip() or "unknown"
+            os.close(self._fd)
+            raise CacheDirBusy(f"cache directory {self.directory} is in use by another process (pid {holder}); "
+                               "give each node its own cache_dir") from None
+        os.ftruncate(self._fd, 0)
+        os.pwrite(self._fd, f"{os.getpid()}\n".encode(), 0)
+        self.removed = []
+        for name in sorted(os.listdir(self.directory)):
+            if name.startswith(".tmp-") and name.endswith(".npz"):
+                os.unlink(os.path.join(self.directory, name))
+                self.removed.append(name)
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None

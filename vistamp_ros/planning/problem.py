@@ -136,6 +136,8 @@ def validate_start(problem: Problem, checker) -> PlanResult | None:
     except OutOfBounds as exc:
         return PlanResult.failure(Status.START_STATE_OUT_OF_BOUNDS, f"start state out of bounds: {exc}", dof)
     if not checker.state_valid(q):
-        return PlanResult.failure(Status.START_STATE_IN_COLLISION, "start state is in collision", dof)
+        touching = checker.contacts(q) if hasattr(checker, "contacts") else []
+        return PlanResult.failure(Status.START_STATE_IN_COLLISION, "start state is in collision" + (
+            f": {', '.join(touching)}" if touching else ""), dof)
     return None
 

@@ -60,23 +60,24 @@ class Query:
     trusted_start: np.ndarray | None = None
     arm_window: tuple[np.ndarray, np.ndarray] | None = None
     node_ok: object | None = None  # roadmap.JointBox the returned roadmap path must keep to (None: any node)
+    abandon: object | None = None  # a threading.Event: set, the query is expired at once (the node shuts down)
 
     @staticmethod
     def make(world: World, start: np.ndarray, target: Sphere, alpha: float, rng: np.random.Generator,
-             deadline: float, occluder=None, **goal_fields) -> "Query":
+             deadline: float, occluder=None, abandon=None, **goal_fields) -> "Query":
         """A query from ``start`` for ``target`` at ``alpha``; the start is trusted when only the fast tier calls
         it colliding. ``occluder``: what hides the target (default the world's; the session passes one without the
         target's own objects). ``goal_fields`` override ``GoalTest``'s margins."""
         start = np.asarray(start, dtype=np.float64)
         goal = GoalTest(target, float(alpha), world.fov, world.occluder if occluder is None else occluder,
                         **goal_fields)
-        return Query(world, goal, start, rng, deadline, trusted_start=_trusted(world, start))
+        return Query(world, goal, start, rng, deadline, trusted_start=_trusted(world, start), abandon=abandon)
 
     def from_start(self, start: np.ndarray, arm_window=None, node_ok=None) -> "Query":
         """The same query (goal, generator, deadline, counters) from another start."""
         start = np.asarray(start, dtype=np.float64)
         return Query(self.world, self.goal, start, self.rng, self.deadline, self.counters, _trusted(self.world, start),
-                     arm_window, node_ok)
+                     arm_window, node_ok, self.abandon)
 
     # ----- shortcuts to the world and the goal ------------------------------------------------------------------
     @property
@@ -93,7 +94,7 @@ class Query:
 
     # ----- time --------------------------------------------------------------------------------------------------
     def expired(self) -> bool:
-        return time.perf_counter() >= self.deadline
+        return time.perf_counter() >= self.deadline or (self.abandon is not None and self.abandon.is_set())
 
     # ----- checks, counted -----------------------------------------------------------------------------------------
     def valid(self, q: np.ndarray) -> bool:

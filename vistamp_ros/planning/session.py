@@ -263,11 +263,12 @@ class PlanningSession:
 
     # ----- a query -----------------------------------------------------------------------------------------------
     def plan(self, start_q, target: Sphere, planner: str, alpha: float, time_limit: float,
-             seed: int = 0, target_objects: tuple[str, ...] = ()) -> PlanResult:
+             seed: int = 0, target_objects: tuple[str, ...] = (), abandon=None) -> PlanResult:
         """Plan from ``start_q`` (dof,) to a state whose beam sees ``alpha`` of ``target``, within ``time_limit``
         seconds on the wall clock, everything included (a VI-tree or VIR build on first use too: ``prebuild``
         keeps it out of the query). ``target_objects``: ids of runtime objects the target is part of
-        (``own_objects``). Same seed, same world and roadmap: same plan."""
+        (``own_objects``); ``abandon``: a threading.Event that, set, ends the search at once (PREEMPTED). Same seed,
+        same world and roadmap: same plan."""
         t0 = time.perf_counter()
         dof = self.robot.dof
         spec = PLANNERS.get(planner)
@@ -293,7 +294,7 @@ class PlanningSession:
         # A share of the budget is kept for shortcutting and the exact verification.
         reserve = min(self.options.reserve_max, self.options.reserve_share * time_limit)
         query = Query.make(self.world, start, problem.target, problem.alpha, np.random.default_rng(seed_key(seed)),
-                           t0 + time_limit - reserve, occluder=sight.occluder)
+                           t0 + time_limit - reserve, occluder=sight.occluder, abandon=abandon)
         built = [k for k, v in self.build_times.items() if built_before.get(k) != v]
         if built and query.expired():
             result = PlanResult.failure(
@@ -312,6 +313,10 @@ class PlanningSession:
                                           dof)
             stats = {**outcome.stats, **query.counters.as_dict(), "time_build": build_time, "target_objects": own,
                      **{f"build_{k}": v for k, v in self.build_times.items()}, "edges_blocked": blocked}
+            if abandon is not None and abandon.is_set():
+                result = PlanResult.failure(Status.PREEMPTED, "abandoned: the planner is shutting down", dof, **stats)
+                result.planning_time = time.perf_counter() - t0
+                return result
             if outcome.status != Status.SUCCESS:
                 result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
                 result.planning_time = time.perf_counter() - t0

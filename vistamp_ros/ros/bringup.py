@@ -67,8 +67,8 @@ def main(argv=None) -> int:
     from rclpy.logging import get_logger
 
     from vistamp_ros.ros.perception_node import PerceptionConfigError, PerceptionNode
-    from vistamp_ros.ros.planner_node import (EXIT_CONFIG_ERROR, PlannerConfigError, PlannerNode, exit_watchdog,
-                                              init_ros, run_nodes)
+    from vistamp_ros.ros.planner_node import (EXIT_CONFIG_ERROR, EXIT_NOT_SAVED, PlannerConfigError, PlannerNode,
+                                              exit_watchdog, init_ros, run_nodes)
 
     log = get_logger("vistamp_bringup")
     try:
@@ -101,18 +101,21 @@ def main(argv=None) -> int:
             return EXIT_CONFIG_ERROR
         log.info(f"running planner_node{' and perception_node' if perception else ''} in one process "
                  f"(params: {', '.join(map(str, files))})")
-        try:
-            run_nodes([planner.node] + ([perception.node] if perception else []), stop)
+        saved = True
+        try:  # as planner_node's main: a signal abandons the request in flight, answered, then saves
+            run_nodes([planner.node] + ([perception.node] if perception else []), stop,
+                      on_stop=planner.begin_shutdown, settled=planner.idle)
         finally:
-            planner.close(abort=stop.force)
+            saved = planner.close(abort=stop.force)
             planner._shutdown_logger().info("vistamp-bringup stopped")
             exit_watchdog(15.0)
+            planner.executor.close()
             if perception is not None:
                 perception.node.destroy_node()
             planner.node.destroy_node()
     finally:
         rclpy.try_shutdown()
-    return 0
+    return 0 if saved else EXIT_NOT_SAVED
 
 
 if __name__ == "__main__":

@@ -66,3 +66,14 @@ def import_message_type(name: str, fields: tuple[str, ...], what: str, error: ty
     if missing:
         raise error(f"message type {name!r} has no {' and '.join(repr(f) for f in missing)} field(s): not {what}")
     return cls
+
+
+def print_help_if_asked(argv, doc: str, prog: str) -> bool:
+    """True (after printing ``doc``, the node's module docstring) when ``-h`` / ``--help`` comes before any
+    ``--ros-args`` in ``argv`` (sys.argv-style: the program first); a node then exits instead of starting."""
+    words = list(argv[1:])
+    own = words[:words.index("--ros-args")] if "--ros-args" in words else words
+    if "-h" not in own and "--help" not in own:
+        return False
+    print(f"usage: {prog} [--ros-args -p name:=value ...]\n\n{doc.strip()}")
+    return True

@@ -190,17 +190,26 @@ def object_corners(obj) -> tuple[np.ndarray, bool]:
     raise ValueError(f"{why_box}, and {why_dims}")
 
 
+# A detection bigger or farther than these is not an object on a table cell (ZED 2 depth range: 20 m).
+MAX_OBJECT_SIZE = 3.0
+MAX_DISTANCE = 40.0
+
+
 def scan_objects(
     msg: Any,
     labels: Iterable[str] | None = DEFAULT_LABELS,
     min_confidence: float = DEFAULT_MIN_CONFIDENCE,
     allowed_tracking_states: Iterable[int] | None = DEFAULT_TRACKING_STATES,
+    max_object_size: float = MAX_OBJECT_SIZE,
+    max_distance: float = MAX_DISTANCE,
 ) -> Scan:
     """Sort the objects of `msg` into kept (with corners) and rejected (with a reason).
 
     `labels`: labels to keep (case-insensitive); empty or None keeps any label.
     `min_confidence`: objects with confidence below it are dropped (ZED confidence is 0..100).
     `allowed_tracking_states`: tracking states to keep; empty or None keeps any.
+    `max_object_size` (box diagonal, m) and `max_distance` (largest corner coordinate, m, in the message's frame):
+    boxes beyond them are not objects a camera on a table cell sees (e.g. float32-max corners) and are rejected.
     """
     try:
         objects = list(msg.objects)
@@ -235,6 +244,12 @@ def scan_objects(
             corners, from_dims = object_corners(obj)
         except ValueError as exc:
             scan.rejected.append(Rejection(i, label, "invalid", str(exc)))
+            continue
+        size, reach = float(np.linalg.norm(np.ptp(corners, axis=0))), float(np.abs(corners).max())
+        if not (size <= max_object_size and reach <= max_distance):
+            scan.rejected.append(Rejection(i, label, "invalid", f"box diagonal {size:.3g} m (max_object_size "
+                                           f"{max_object_size:g}) or a corner {reach:.3g} m out (max_distance "
+                                           f"{max_distance:g}): not a plausible detection"))
             continue
         scan.kept.append(
             KeptObject(

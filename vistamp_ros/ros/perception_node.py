@@ -11,9 +11,11 @@ subscriber gets the latest target) and as a ``visualization_msgs/Marker`` (SPHER
 Parameters (defaults in brackets):
   detections_topic [/zed/zed_node/obj_det/objects], message_type [vistamp_msgs/msg/ObjectsStamped] (any type with
   the zed_msgs fields; a type whose package is not installed is a fatal error with a clear log),
-  detections_qos [best_effort] (matches reliable and best-effort publishers) or reliable,
+  detections_qos [reliable] (the ZED wrapper's default; a large message - hundreds of objects, ~1 MB - arrives
+  whole, where best effort lost messages from ~600 KB) or best_effort (also matches a best-effort publisher),
   labels [["mug", "pen_holder"]] (case-insensitive; empty or ["*"] = any label),
-  min_confidence [50.0] (ZED confidence is 0..100),
+  min_confidence [50.0] (ZED confidence is 0..100), max_object_size [3.0 m] (box diagonal) and max_distance [40 m]
+  (largest corner coordinate): implausible boxes (e.g. float32-max corners) are rejected,
   allowed_tracking_states [[1]] (0 OFF, 1 OK, 2 SEARCHING = occluded and extrapolated, 3 TERMINATE; add 2 to keep
   briefly occluded objects),
   hold_time [1.0 s]: an object kept within this time (header stamps) stays in the target while it is briefly filtered
@@ -51,6 +53,8 @@ from vistamp_ros.ros.perception import (
     DEFAULT_LABELS,
     DEFAULT_MIN_CONFIDENCE,
     DEFAULT_TRACKING_STATES,
+    MAX_DISTANCE,
+    MAX_OBJECT_SIZE,
     TRACKING_OFF,
     TRACKING_TERMINATE,
     NoUsableObject,
@@ -64,6 +68,19 @@ from vistamp_ros.ros.params import import_message_type as _import_type
 from vistamp_ros.ros.tf_buffer import TfListener
 
 NODE_NAME = "perception_node"
+
+
+def object_keys(kept) -> list[tuple]:
+    """A key per kept object: (label, label_id), the track's identity; objects of one message sharing it (no
+    tracking: ZED reports the same id) get (label, label_id, n) for their n-th occurrence, so none hides another."""
+    seen: dict[tuple, int] = {}
+    keys = []
+    for k in kept:
+        base = (k.label, k.label_id)
+        n = seen.get(base, 0)
+        seen[base] = n + 1
+        keys.append(base if n == 0 else (*base, n))
+    return keys
 
 
 class PerceptionConfigError(RuntimeError):
@@ -141,9 +158,11 @@ class PerceptionNode:
 
         self.detections_topic = p("detections_topic", "/zed/zed_node/obj_det/objects")
         self.message_type = p("message_type", "vistamp_msgs/msg/ObjectsStamped")
-        detections_qos = p("detections_qos", "best_effort")
+        detections_qos = p("detections_qos", "reliable")
         self.labels = _string_list(p("labels", list(DEFAULT_LABELS), dyn), "labels")
         self.min_confidence = _float(p("min_confidence", float(DEFAULT_MIN_CONFIDENCE), dyn), "min_confidence")
+        self.max_object_size = _float(p("max_object_size", MAX_OBJECT_SIZE, dyn), "max_object_size")
+        self.max_distance = _float(p("max_distance", MAX_DISTANCE, dyn), "max_distance")
         self.tracking_states = _int_list(
             p("allowed_tracking_states", list(DEFAULT_TRACKING_STATES), dyn), "allowed_tracking_states"
         )
@@ -169,6 +188,9 @@ class PerceptionNode:
         update_distance = _float(p("obstacle_update_distance", 0.02, dyn), "obstacle_update_distance")
         obstacle_prefix = p("obstacle_prefix", "detected/")
         republish = _float(p("obstacle_republish_period", 2.0, dyn), "obstacle_republish_period")
+        for name in ("max_object_size", "max_distance"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise PerceptionConfigError(f"{name} must be a positive number of metres, got {getattr(self, name)}")
         if not (np.isfinite(self.min_confidence)):
             raise PerceptionConfigError(f"min_confidence must be finite, got {self.min_confidence}")
         for name, value in (("replan_distance", self.replan_distance), ("debounce", self.debounce),
@@ -257,7 +279,8 @@ class PerceptionNode:
                 return
         stamp_ns = _stamp_ns(msg.header.stamp) or self.node.get_clock().now().nanoseconds
         try:
-            scan = scan_objects(msg, self.labels, self.min_confidence, self.tracking_states)
+            scan = scan_objects(msg, self.labels, self.min_confidence, self.tracking_states, self.max_object_size,
+                                self.max_distance)
         except NoUsableObject as exc:
             self._warn("bad_message", f"unusable detection message: {exc}")
             return
@@ -275,7 +298,7 @@ class PerceptionNode:
         corners = [placed(c) for c in held.values()]
         frame = out_frame
         # the obstacles the ball is made of: they must not hide it (TargetSphere.object_ids)
-        target_ids = (tuple(obstacle_id(self.obstacles.prefix, label, lid) for label, lid in held)
+        target_ids = (tuple(dict.fromkeys(obstacle_id(self.obstacles.prefix, key[0], key[1]) for key in held))
                       if self.obstacle_pub is not None else ())
         try:
             sphere = sphere_from_boxes(corners)
@@ -286,7 +309,8 @@ class PerceptionNode:
         self._maybe_plan(sphere, frame, target_ids)
 
     def _update_obstacles(self, msg, placed, frame: str, stamp_ns: int) -> None:
-        scan = scan_objects(msg, self.obstacle_labels, self.min_confidence, self.tracking_states)
+        scan = scan_objects(msg, self.obstacle_labels, self.min_confidence, self.tracking_states,
+                            self.max_object_size, self.max_distance)
         prefix = self.obstacles.prefix
         boxes = {obstacle_id(prefix, k.label, k.label_id): placed(k.corners) for k in scan.kept}
         ended = {obstacle_id(prefix, r.label, int(getattr(msg.objects[r.index], "label_id", 0)))
@@ -315,10 +339,11 @@ class PerceptionNode:
         for change in self.obstacles.current():
             self._send_obstacle(change, self._obstacle_frame)
 
-    def _update_memory(self, msg, scan, stamp_ns: int) -> dict[tuple[str, int], np.ndarray]:
-        """The target's objects: (label, label_id) -> corners, kept for hold_time."""
+    def _update_memory(self, msg, scan, stamp_ns: int) -> dict[tuple, np.ndarray]:
+        """The target's objects: key (``object_keys``) -> corners, kept for hold_time."""
+        keys = object_keys(scan.kept)
         if self.hold_time <= 0:
-            return {(k.label, k.label_id): k.corners for k in scan.kept}
+            return {key: k.corners for key, k in zip(keys, scan.kept)}
         if self._last_stamp_ns is not None and stamp_ns < self._last_stamp_ns - 1_000_000_000:
             self._memory.clear()  # time jumped back (bag loop, restarted camera)
         self._last_stamp_ns = stamp_ns
@@ -327,8 +352,8 @@ class PerceptionNode:
             state = int(getattr(obj, "tracking_state", -1))
             if state in (TRACKING_OFF, TRACKING_TERMINATE):
                 self._memory.pop((rej.label, int(getattr(obj, "label_id", 0))), None)
-        for k in scan.kept:
-            self._memory[(k.label, k.label_id)] = (stamp_ns, k.corners)
+        for key, k in zip(keys, scan.kept):
+            self._memory[key] = (stamp_ns, k.corners)
         horizon = stamp_ns - int(self.hold_time * 1e9)
         for key in [key for key, (t, _) in self._memory.items() if t < horizon]:
             del self._memory[key]
@@ -424,6 +449,10 @@ class PerceptionNode:
 
 
 def main(argv=None) -> int:
+    from vistamp_ros.ros.params import print_help_if_asked
+
+    if print_help_if_asked(argv if argv is not None else sys.argv, __doc__, "perception_node"):
+        return 0
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.logging import get_logger

@@ -4,8 +4,8 @@
     .venv/bin/planner_node --ros-args -p scene:=ur5_cell -p robot:=ur5_fixed -p driver_joint_prefix:=ur_
 
 A thin layer: `requests.parse_request` validates and converts the request, `PlanningSession.plan` plans,
-shortcuts and verifies (exact meshes + reference visibility) every result, `time_parameterize` turns the verified
-path into a trajectory, and this node publishes and persists.
+shortcuts and verifies (exact meshes + reference visibility) every result, `executable_trajectory` times the
+verified path (blended and re-verified, or stopping at waypoints), and this node executes, publishes and persists.
 
 Parameters (defaults in brackets):
   scene [double_room] (a built-in name or a yaml path), robot [""] (= the scene's default_robot; `ur5_mobile`,
@@ -26,6 +26,13 @@ Parameters (defaults in brackets):
   moveit_msgs/msg/CollisionObject), scene_marker_topic [/vistamp/scene_markers]: runtime obstacles, see
   vistamp_ros/ros/object_server.py (also the /vistamp/apply_collision_objects and /vistamp/get_collision_objects
   services).
+  Execution (vistamp_ros/ros/execution.py): execution_enabled [false] (execute: true is refused with
+  EXECUTION_DISABLED unless set), execution_interface [action] (or topic: driver_topic, no result),
+  arm_controller_action [/scaled_joint_trajectory_controller/follow_joint_trajectory], base_controller [""] (a
+  mobile base's action or topic; empty: plans that move the base are not executed), controller_timeout [2.0 s],
+  start_tolerance [0.01 rad], joint_states_max_age [0.5 s], trajectory_max_deviation [0.05 rad] (corner blends of
+  the executed trajectory, re-verified; 0 = stop at every waypoint). Also /vistamp/illuminate
+  (vistamp_msgs/action/Illuminate: plan and execute with feedback and cancel) and /vistamp/cancel_execution.
 
 Runtime changes (set_parameters): default_planner, default_alpha, default_time_limit, velocity_scale and
 acceleration_scale take effect for the next request, checked as at start (set_parameters_atomically: all or none);
@@ -56,6 +63,7 @@ from vistamp_ros.ros.params import declarer, float_param, setup_or_destroy
 NODE_NAME = "planner_node"
 SERVICE_NAME = "plan_to_illuminate"
 EXIT_CONFIG_ERROR = 2
+EXIT_NOT_SAVED = 1  # stopped without saving the caches (a second signal, or the save failed)
 
 
 class PlannerConfigError(RuntimeError):
@@ -248,10 +256,17 @@ class PlannerNode:
             except ValueError as exc:
                 raise PlannerConfigError(f"bad beam: {exc}") from None
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir(self.scene.name, robot.name)
+        from vistamp_ros.planning.cache_io import CacheDirBusy, CacheDirLock
+
         try:
-            self.cache_dir.mkdir(parents=True, exist_ok=True)
+            self.cache_lock = CacheDirLock(self.cache_dir)  # one node per cache_dir: last writer would win
+        except CacheDirBusy as exc:
+            raise PlannerConfigError(str(exc)) from None
         except OSError as exc:
-            raise PlannerConfigError(f"cannot create cache_dir {self.cache_dir}: {exc}") from None
+            raise PlannerConfigError(f"cannot create or lock cache_dir {self.cache_dir}: {exc}") from None
+        if self.cache_lock.removed:
+            log.warning(f"removed {len(self.cache_lock.removed)} unfinished cache file(s) a killed save left in "
+                        f"{self.cache_dir}: {', '.join(self.cache_lock.removed)}")
         options = SessionOptions(max_time_limit=max_time_limit)
         try:
             self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
@@ -265,6 +280,8 @@ class PlannerNode:
                                      default_time_limit=default_time_limit)
         self.joint_cache = JointStateCache()
         self._lock = threading.Lock()  # the session: plans, saves and the prebuild never overlap
+        self.stopping = threading.Event()  # set on SIGINT/SIGTERM: the request in flight is abandoned, answered
+        self._in_flight = 0
         self._events_logged = 0
         self._saved_signature = None
         self.n_requests = 0
@@ -464,6 +481,7 @@ class PlannerNode:
         """The service (and the Illuminate action, with ``progress(phase, fraction, error)`` and ``canceled()``)."""
         self.n_requests += 1
         t0 = time.perf_counter()
+        self._in_flight += 1
         try:
             return self._serve(request, response, t0, progress, canceled)
         except Exception as exc:  # noqa: BLE001 - nothing may escape the callback
@@ -477,6 +495,17 @@ class PlannerNode:
             fresh.planner = str(getattr(request, "planner", "")) or self.req_config.default_planner
             fresh.planning_time = time.perf_counter() - t0
             return fresh
+        finally:
+            self._in_flight -= 1
+
+    def begin_shutdown(self) -> None:
+        """SIGINT/SIGTERM: the request in flight stops planning (or executing) and is answered PREEMPTED; new
+        requests are answered PREEMPTED at once."""
+        self.stopping.set()
+        self.executor.cancel()
+
+    def idle(self) -> bool:
+        return self._in_flight == 0
 
     def _serve(self, request, response, t0: float, progress=None, canceled=None):
         from vistamp_ros.planning.status import Status
@@ -490,7 +519,9 @@ class PlannerNode:
         log = self.node.get_logger()
         robot = self.robot
         parsed = parse_request(request, self.req_config, self.joint_cache, frames=self)
-        if not isinstance(parsed, RequestError) and parsed.execute and not self.execution_enabled:
+        if self.stopping.is_set():
+            parsed = RequestError(Status.PREEMPTED, "the planner node is shutting down: request not served")
+        elif not isinstance(parsed, RequestError) and parsed.execute and not self.execution_enabled:
             parsed = RequestError(Status.EXECUTION_DISABLED, "execute: true, but this node may not move the robot "
                                   "(parameter execution_enabled is false; set it at start to allow execution)")
         if isinstance(parsed, RequestError):
@@ -514,7 +545,7 @@ class PlannerNode:
             self.objects.apply_pending_locked()  # the scene as of this request: changes queued before it
             result = self.session.plan(parsed.start_q, parsed.target, planner=parsed.planner, alpha=parsed.alpha,
                                        time_limit=parsed.time_limit, seed=parsed.seed,
-                                       target_objects=parsed.target_objects)
+                                       target_objects=parsed.target_objects, abandon=self.stopping)
             self._log_events()
             self._fill_roadmap_stats(response, parsed.planner)
         response.planning_time = float(result.planning_time)
@@ -663,11 +694,11 @@ class PlannerNode:
             response.roadmap_components = int(st["components"])
 
     # ------------------------------------------------------------------------------------------------------------
-    def close(self, timeout: float | None = None, abort: threading.Event | None = None) -> None:
-        """Final save. Waits for a request in flight (at most `timeout` s, default max_time_limit + 30 s, or until
-        `abort` is set - a second SIGINT/SIGTERM)."""
+    def close(self, timeout: float | None = None, abort: threading.Event | None = None) -> bool:
+        """Final save; False when the caches could not be saved. Waits for a request in flight (at most `timeout`
+        s, default max_time_limit + 30 s, or until `abort` is set - a second SIGINT/SIGTERM)."""
         if self._closed:
-            return
+            return True
         self._closed = True
         for timer in (self.autosave_timer, self.prebuild_timer):
             if timer is not None:
@@ -682,11 +713,14 @@ class PlannerNode:
                 told = True
             if time.monotonic() > deadline or (abort is not None and abort.is_set()):
                 log.error("shutdown: a request is still planning; caches NOT saved")
-                return
+                return False
         try:
+            sig = self._signature()
             self._save_locked("shutdown", force=False)
+            return self._saved_signature == sig
         finally:
             self._lock.release()
+            self.cache_lock.release()
 
 
 class StopSignal:
@@ -710,8 +744,10 @@ class StopSignal:
         self.event.set()
 
 
-def run_nodes(nodes, stop: StopSignal, num_threads: int = 4) -> None:
-    """Spin the nodes in one MultiThreadedExecutor until `stop` fires or the context is shut down.
+def run_nodes(nodes, stop: StopSignal, num_threads: int = 4, on_stop=None, settled=None) -> None:
+    """Spin the nodes in one MultiThreadedExecutor until `stop` fires or the context is shut down. With `on_stop`,
+    a signal calls it once and the spinning goes on until `settled()` is true (or a second signal): the node can
+    answer what it was doing.
 
     The loop wakes every 0.25 s to look at `stop` (Python signal handlers only run between the executor's waits).
     """
@@ -722,7 +758,16 @@ def run_nodes(nodes, stop: StopSignal, num_threads: int = 4) -> None:
     for n in nodes:
         executor.add_node(n)
     try:
-        while not stop.event.is_set() and context.ok():
+        stopping = False
+        while context.ok():
+            if stop.event.is_set():
+                if on_stop is None or stop.force.is_set():
+                    break
+                if not stopping:
+                    on_stop()
+                    stopping = True
+                if settled is None or settled():
+                    break
             executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -756,6 +801,10 @@ def init_ros(args) -> StopSignal:
 
 
 def main(argv=None) -> int:
+    from vistamp_ros.ros.params import print_help_if_asked
+
+    if print_help_if_asked(argv if argv is not None else sys.argv, __doc__, "planner_node"):
+        return 0
     import rclpy
     from rclpy.logging import get_logger
 
@@ -766,19 +815,32 @@ def main(argv=None) -> int:
         except PlannerConfigError as exc:
             get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
             return EXIT_CONFIG_ERROR
+        saved = True
+        quiet_since = [None]
+
+        def on_stop():  # answer the request in flight (abandoned: PREEMPTED) before stopping
+            pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: abandoning the request in "
+                                       "flight (if any), then saving and stopping")
+            pn.begin_shutdown()
+
+        def settled():  # no request in flight for 0.5 s: its answer has gone out
+            if not pn.idle():
+                quiet_since[0] = None
+            elif quiet_since[0] is None:
+                quiet_since[0] = time.monotonic()
+            return quiet_since[0] is not None and time.monotonic() - quiet_since[0] > 0.5
+
         try:
-            run_nodes([pn.node], stop)
+            run_nodes([pn.node], stop, on_stop=on_stop, settled=settled)
         finally:
-            if stop.signum is not None:
-                pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: saving and stopping")
-            pn.close(abort=stop.force)
+            saved = pn.close(abort=stop.force)
             pn._shutdown_logger().info("planner_node stopped")
             exit_watchdog(15.0)
             pn.executor.close()
             pn.node.destroy_node()
     finally:
         rclpy.try_shutdown()
-    return 0
+    return 0 if saved else EXIT_NOT_SAVED
 
 
 if __name__ == "__main__":

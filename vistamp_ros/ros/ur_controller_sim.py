@@ -360,6 +360,10 @@ class URControllerSim:
 
 
 def main(argv=None) -> int:
+    from vistamp_ros.ros.params import print_help_if_asked
+
+    if print_help_if_asked(argv if argv is not None else sys.argv, __doc__, "vistamp-ur-sim"):
+        return 0
     import rclpy
     from rclpy.logging import get_logger
 
