@@ -99,3 +99,13 @@ def test_a_blend_that_collides_is_refused_by_the_exact_checker(cell_world, secon
     else:
         assert out.deviation <= 0.075 + 1e-9
         assert world.exact.first_invalid_segment(out.positions, 0.005) < 0
+
+
+def test_arcs_meeting_without_a_straight_part_between_them():
+    """Each corner's arc takes half of a short middle segment: the two arcs meet, no sample is repeated (a spline
+    over the chord length needs strictly increasing parameters)."""
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.1], [2.0, 0.1]])
+    curve = blended_curve(path, 0.2, 0.01)
+    assert np.all(np.linalg.norm(np.diff(curve, axis=0), axis=1) > 1e-12)
+    timed = blended_trajectory(path, np.ones(2), np.ones(2))
+    assert timed.duration > 0 and limit_excess(timed, np.ones(2), np.ones(2)) <= 1.0

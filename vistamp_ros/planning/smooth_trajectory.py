@@ -86,6 +86,12 @@ def blended_curve(path: np.ndarray, max_deviation: float, step: float) -> np.nda
             pieces.append((1 - s) ** 2 * p0 + 2 * s * (1 - s) * p1 + s**2 * p2)
     curve = np.concatenate(pieces)
     curve[-1] = path[-1]
+    # an arc may end where the next one starts (no straight part between them): drop the repeated sample
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(curve, axis=0), axis=1) > 1e-12])
+    keep[-1] = True
+    curve = curve[keep]
+    if len(curve) > 2 and np.linalg.norm(curve[-1] - curve[-2]) <= 1e-12:
+        curve = np.delete(curve, -2, axis=0)
     return curve
 
 

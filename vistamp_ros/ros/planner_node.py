@@ -615,6 +615,15 @@ class PlannerNode:
         joints = tuple(j for c in served for j in c.joints)
         ros_joints = tuple(r for c in served for r in c.ros_joints)
         cols = [names.index(j) for j in joints]
+        # The state subscription may lag behind while this thread timed and re-verified the trajectory: give a
+        # queued /joint_states up to joint_states_max_age to arrive before calling the state stale.
+        deadline = time.monotonic() + self.state_max_age
+        while time.monotonic() < deadline:
+            stamps, now = self.joint_cache.stamps(), self.node.get_clock().now().nanoseconds * 1e-9
+            if any(r not in stamps for r in ros_joints) or all(now - stamps[r] <= self.state_max_age
+                                                                for r in ros_joints):
+                break
+            time.sleep(0.01)
         values, error, _n = self.joint_cache.snapshot()
         if error is not None:
             return ExecutionOutcome(Status.ROBOT_STATE_STALE, f"the newest /joint_states is malformed ({error}): "
