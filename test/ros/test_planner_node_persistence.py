@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import re
 import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -162,68 +161,3 @@ def test_a_cache_dir_in_use_is_refused_and_unfinished_saves_are_removed(ros, tmp
     finally:
         peer.close()
         assert proc.terminate() == 0, proc.output()
-
-
-def _sealed_box(centre, half=0.2, wall=0.02):
-    """Six plates around ``centre``: the ball inside is free but no ray reaches it (the planner searches until its
-    time limit)."""
-    from vistamp_ros.scene.objects import CollisionObject, Shape, pose_at
-
-    shapes = []
-    for axis in range(3):
-        for side in (-1, 1):
-            size = [2 * half] * 3
-            size[axis] = wall
-            offset = [0.0, 0.0, 0.0]
-            offset[axis] = side * (half - wall / 2)
-            shapes.append(Shape("box", tuple(size), pose_at(offset)))
-    return CollisionObject("seal", tuple(shapes), pose_at(centre))
-
-
-@pytest.mark.parametrize("signals", [1, 2])
-def test_a_signal_during_a_request_answers_it_and_the_exit_code_says_whether_caches_were_saved(ros, tmp_path,
-                                                                                              signals):
-    """SIGTERM while a request plans (a sealed target: it would search for its whole 120 s): the request is
-    abandoned and answered PREEMPTED within seconds; the caches are saved (exit 0). A second SIGTERM at once may skip
-    the save: then the exit code is 1 and the log says so; either way the client got its answer."""
-    import signal as sig
-    import threading
-
-    from vistamp_msgs.msg import CollisionObject as CollisionObjectMsg
-    from vistamp_msgs.srv import ApplyCollisionObjects
-
-    from vistamp_ros.planning.status import Status
-    from vistamp_ros.ros.collision_objects import object_to_msg
-
-    cache = tmp_path / "cache"
-    centre = H.SIDE_TARGET  # beside the start, in the corridor: free, and seen at once without the seal
-    proc, peer = H.start_and_connect(ros, tmp_path / "run.log", _params(cache, 0.0), f"test_signal_{signals}")
-    try:
-        apply = peer.node.create_client(ApplyCollisionObjects, "/vistamp/apply_collision_objects")
-        assert apply.wait_for_service(timeout_sec=H.DISCOVERY)
-        msg = object_to_msg(_sealed_box(centre), CollisionObjectMsg, "world")
-        assert peer.call(ApplyCollisionObjects.Request(objects=[msg]), client=apply).result_code == 1
-        answer = {}
-        req = H.make_request(center=centre, radius=0.1, start=H.START, planner="fov_rrt", time_limit=120.0, seed=1)
-        thread = threading.Thread(target=lambda: answer.setdefault("resp", peer.call(req, timeout=60.0)))
-        thread.start()
-        assert H.wait_until(lambda: "request 1: fov_rrt" in proc.output(), 30.0), proc.output()
-        time.sleep(1.0)
-        t0 = time.monotonic()
-        for _ in range(signals):
-            proc.proc.send_signal(sig.SIGTERM)
-            time.sleep(0.05)
-        thread.join(timeout=60.0)
-        assert "resp" in answer, "the request in flight was never answered"
-        assert answer["resp"].result_code == Status.PREEMPTED, answer["resp"].message
-        assert time.monotonic() - t0 < 20.0
-        rc = proc.proc.wait(timeout=60)
-    finally:
-        peer.close()
-        proc.kill()
-    out = proc.output()
-    assert "Traceback" not in out, out
-    if "caches NOT saved" in out:
-        assert signals == 2 and rc == 1, out
-    else:
-        assert rc == 0, out

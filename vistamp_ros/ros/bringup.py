@@ -102,9 +102,10 @@ def main(argv=None) -> int:
         log.info(f"running planner_node{' and perception_node' if perception else ''} in one process "
                  f"(params: {', '.join(map(str, files))})")
         saved = True
-        try:  # as planner_node's main: a signal abandons the request in flight, answered, then saves
-            run_nodes([planner.node] + ([perception.node] if perception else []), stop,
-                      on_stop=planner.begin_shutdown, settled=planner.idle)
+        try:  # as planner_node's main: a signal abandons the request in flight, then saves
+            run_nodes([planner.node] + ([perception.node] if perception else []), stop)
+            if stop.signum is not None:
+                planner.begin_shutdown()
         finally:
             saved = planner.close(abort=stop.force)
             planner._shutdown_logger().info("vistamp-bringup stopped")

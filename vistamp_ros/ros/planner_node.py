@@ -825,22 +825,12 @@ def main(argv=None) -> int:
             get_logger(NODE_NAME).fatal(f"cannot start: {exc}")
             return EXIT_CONFIG_ERROR
         saved = True
-        quiet_since = [None]
-
-        def on_stop():  # answer the request in flight (abandoned: PREEMPTED) before stopping
-            pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: abandoning the request in "
-                                       "flight (if any), then saving and stopping")
-            pn.begin_shutdown()
-
-        def settled():  # no request in flight for 0.5 s: its answer has gone out
-            if not pn.idle():
-                quiet_since[0] = None
-            elif quiet_since[0] is None:
-                quiet_since[0] = time.monotonic()
-            return quiet_since[0] is not None and time.monotonic() - quiet_since[0] > 0.5
-
         try:
-            run_nodes([pn.node], stop, on_stop=on_stop, settled=settled)
+            run_nodes([pn.node], stop)
+            if stop.signum is not None:
+                pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: abandoning the request in "
+                                           "flight (if any), then saving and stopping")
+                pn.begin_shutdown()  # the request in flight stops searching: the save need not wait for its limit
         finally:
             saved = pn.close(abort=stop.force)
             pn._shutdown_logger().info("planner_node stopped")
