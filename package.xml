@@ -18,6 +18,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
@@ -33,6 +35,7 @@
   <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-pytransform3d-pip</exec_depend>
+  <exec_depend>python3-toppra-pip</exec_depend>
   <!-- the benchmark's OMPL peer (vistamp-bench) -->
   <exec_depend>ompl</exec_depend>
 

@@ -209,7 +209,8 @@ class TrajectoryExecutor:
             self._goals.append(handle)
             result_future = _wait(self._spinner.create_task(handle.get_result_async), self.timeout)
             if result_future is None:
-                self.cancel_sent([*sent, (c, handle, _DONE_NEVER)])
+                self._request(handle.cancel_goal_async, 2.0)
+                self.cancel_sent(sent)
                 return ExecutionOutcome(Status.CONTROL_FAILED, f"could not ask {c.name} for its result: canceled",
                                         time.monotonic() - t0)
             sent.append((c, handle, result_future))
@@ -272,15 +273,6 @@ def _duration(seconds: float):
     from rclpy.duration import Duration
 
     return Duration(nanoseconds=int(seconds * 1e9))
-
-
-class _NeverDone:
-    @staticmethod
-    def done() -> bool:
-        return False
-
-
-_DONE_NEVER = _NeverDone()
 
 
 def _wait(future, timeout: float):

@@ -280,8 +280,7 @@ class PlannerNode:
                                      default_time_limit=default_time_limit)
         self.joint_cache = JointStateCache()
         self._lock = threading.Lock()  # the session: plans, saves and the prebuild never overlap
-        self.stopping = threading.Event()  # set on SIGINT/SIGTERM: the request in flight is abandoned, answered
-        self._in_flight = 0
+        self.stopping = threading.Event()  # set on SIGINT/SIGTERM: the request in flight is abandoned (PREEMPTED)
         self._events_logged = 0
         self._saved_signature = None
         self.n_requests = 0
@@ -481,7 +480,6 @@ class PlannerNode:
         """The service (and the Illuminate action, with ``progress(phase, fraction, error)`` and ``canceled()``)."""
         self.n_requests += 1
         t0 = time.perf_counter()
-        self._in_flight += 1
         try:
             return self._serve(request, response, t0, progress, canceled)
         except Exception as exc:  # noqa: BLE001 - nothing may escape the callback
@@ -495,17 +493,13 @@ class PlannerNode:
             fresh.planner = str(getattr(request, "planner", "")) or self.req_config.default_planner
             fresh.planning_time = time.perf_counter() - t0
             return fresh
-        finally:
-            self._in_flight -= 1
 
     def begin_shutdown(self) -> None:
-        """SIGINT/SIGTERM: the request in flight stops planning (or executing) and is answered PREEMPTED; new
-        requests are answered PREEMPTED at once."""
+        """SIGINT/SIGTERM: the request in flight stops planning (or executing) with PREEMPTED, and so does any
+        request after it."""
         self.stopping.set()
         self.executor.cancel()
 
-    def idle(self) -> bool:
-        return self._in_flight == 0
 
     def _serve(self, request, response, t0: float, progress=None, canceled=None):
         from vistamp_ros.planning.status import Status
@@ -753,10 +747,8 @@ class StopSignal:
         self.event.set()
 
 
-def run_nodes(nodes, stop: StopSignal, num_threads: int = 4, on_stop=None, settled=None) -> None:
-    """Spin the nodes in one MultiThreadedExecutor until `stop` fires or the context is shut down. With `on_stop`,
-    a signal calls it once and the spinning goes on until `settled()` is true (or a second signal): the node can
-    answer what it was doing.
+def run_nodes(nodes, stop: StopSignal, num_threads: int = 4) -> None:
+    """Spin the nodes in one MultiThreadedExecutor until `stop` fires or the context is shut down.
 
     The loop wakes every 0.25 s to look at `stop` (Python signal handlers only run between the executor's waits).
     """
@@ -767,16 +759,7 @@ def run_nodes(nodes, stop: StopSignal, num_threads: int = 4, on_stop=None, settl
     for n in nodes:
         executor.add_node(n)
     try:
-        stopping = False
-        while context.ok():
-            if stop.event.is_set():
-                if on_stop is None or stop.force.is_set():
-                    break
-                if not stopping:
-                    on_stop()
-                    stopping = True
-                if settled is None or settled():
-                    break
+        while not stop.event.is_set() and context.ok():
             executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
