@@ -19,6 +19,9 @@
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>control_msgs</exec_depend>
+  <!-- the ZED wrapper's detections (perception_node's default message_type): no rosdep key, built from source
+       (stereolabs/zed-ros2-interfaces 5.x); msg_defs/zed_msgs holds the subset used here -->
+  <exec_depend>zed_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
@@ -30,7 +33,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>coal</exec_depend>
-  <exec_depend>pinocchio</exec_depend>
+  <!-- the UR5 URDF and meshes (robot/urdf.py finds them through the ament index or the wheel's share) -->
+  <exec_depend>example-robot-data</exec_depend>
   <!-- pip keys of rosdep; requirements/runtime.txt pins the same packages for a pip install -->
   <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
@@ -41,6 +45,11 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-xdist</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- references the tests compare against: pinocchio's kinematics, trimesh's triangle ray engine (rtree) -->
+  <test_depend>pinocchio</test_depend>
+  <test_depend>python3-rtree</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

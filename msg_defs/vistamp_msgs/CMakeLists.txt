@@ -21,16 +21,6 @@ find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TargetSphere.msg"
-  "msg/Keypoint2Di.msg"
-  "msg/Keypoint2Df.msg"
-  "msg/Keypoint3D.msg"
-  "msg/BoundingBox2Di.msg"
-  "msg/BoundingBox2Df.msg"
-  "msg/BoundingBox3D.msg"
-  "msg/Skeleton2D.msg"
-  "msg/Skeleton3D.msg"
-  "msg/Object.msg"
-  "msg/ObjectsStamped.msg"
   "msg/CollisionObject.msg"
   "srv/PlanToIlluminate.srv"
   "srv/ApplyCollisionObjects.srv"

@@ -3,7 +3,7 @@
 <package format="3">
   <name>vistamp_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of vistamp_ros: TargetSphere, ZED-style object detections, PlanToIlluminate, CollisionObject (a subset of moveit_msgs/CollisionObject) and the services that change and list them.</description>
+  <description>Messages and services of vistamp_ros: TargetSphere, PlanToIlluminate, the Illuminate action, CollisionObject (a subset of moveit_msgs/CollisionObject) and the services that change and list them.</description>
   <maintainer email="dev@vistamp.invalid">vistamp developers</maintainer>
   <license>BSD-3-Clause</license>
 

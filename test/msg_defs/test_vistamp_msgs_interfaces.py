@@ -1,25 +1,12 @@
 """vistamp_msgs as built and installed: result codes equal to vistamp_ros.planning.status.Status one-to-one, and
-the field layout of every interface (the ZED-style ones field for field as zed_msgs)."""
+the field layout of every interface (the ZED detections are zed_msgs' own: test_zed_msgs_definition.py)."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-import pytest
-from vistamp_msgs.msg import (
-    BoundingBox2Df,
-    BoundingBox2Di,
-    BoundingBox3D,
-    Keypoint2Df,
-    Keypoint2Di,
-    Keypoint3D,
-    Object,
-    ObjectsStamped,
-    Skeleton2D,
-    Skeleton3D,
-    TargetSphere,
-)
+from vistamp_msgs.msg import TargetSphere
 from vistamp_msgs.srv import PlanToIlluminate
 
 from vistamp_ros.planning.status import Status
@@ -80,6 +67,7 @@ def test_plan_to_illuminate_fields():
     assert PlanToIlluminate.Response.get_fields_and_field_types() == {
         "result_code": "int32",
         "message": "string",
+        "error_source": "string",
         "trajectory": "trajectory_msgs/JointTrajectory",
         "goal_state": "sensor_msgs/JointState",
         "visible_fraction": "double",
@@ -102,70 +90,6 @@ def test_target_sphere_fields():
         "radius": "double",
         "object_ids": "sequence<string>",
     }
-
-
-# zed_msgs (stereolabs/zed-ros2-interfaces, 4.2.5+) with the package name replaced: rosidl spells float32 "float".
-ZED_LAYOUT = {
-    ObjectsStamped: {"header": "std_msgs/Header", "objects": "sequence<vistamp_msgs/Object>"},
-    Object: {
-        "label": "string",
-        "label_id": "int16",
-        "sublabel": "string",
-        "confidence": "float",
-        "position": "float[3]",
-        "position_covariance": "float[6]",
-        "velocity": "float[3]",
-        "tracking_available": "boolean",
-        "tracking_state": "int8",
-        "action_state": "int8",
-        "bounding_box_2d": "vistamp_msgs/BoundingBox2Di",
-        "bounding_box_3d": "vistamp_msgs/BoundingBox3D",
-        "dimensions_3d": "float[3]",
-        "skeleton_available": "boolean",
-        "body_format": "int8",
-        "head_bounding_box_2d": "vistamp_msgs/BoundingBox2Df",
-        "head_bounding_box_3d": "vistamp_msgs/BoundingBox3D",
-        "head_position": "float[3]",
-        "skeleton_2d": "vistamp_msgs/Skeleton2D",
-        "skeleton_3d": "vistamp_msgs/Skeleton3D",
-        "skeleton_keypoint_confidence": "float[70]",
-    },
-    BoundingBox2Di: {"corners": "vistamp_msgs/Keypoint2Di[4]"},
-    BoundingBox2Df: {"corners": "vistamp_msgs/Keypoint2Df[4]"},
-    BoundingBox3D: {"corners": "vistamp_msgs/Keypoint3D[8]"},
-    Keypoint2Di: {"kp": "uint32[2]"},
-    Keypoint2Df: {"kp": "float[2]"},
-    Keypoint3D: {"kp": "float[3]"},
-    Skeleton2D: {"keypoints": "vistamp_msgs/Keypoint2Df[70]"},
-    Skeleton3D: {"keypoints": "vistamp_msgs/Keypoint3D[70]"},
-}
-
-
-@pytest.mark.parametrize("cls", list(ZED_LAYOUT), ids=lambda c: c.__name__)
-def test_zed_style_layout(cls):
-    assert cls.get_fields_and_field_types() == ZED_LAYOUT[cls]
-
-
-def test_object_tracking_states_documented():
-    text = (SRV_SOURCE.parents[1] / "msg" / "Object.msg").read_text()
-    for line in ("0 -> OFF", "1 -> OK", "2 -> SEARCHING", "3 -> TERMINATE"):
-        assert line in text
-
-
-def test_objects_stamped_serialization_round_trip():
-    from rclpy.serialization import deserialize_message, serialize_message
-
-    obj = Object(label="Person", label_id=3, confidence=87.5, tracking_state=1, tracking_available=True)
-    obj.position[:] = [1.0, -2.0, 0.5]
-    obj.bounding_box_3d.corners[6].kp[:] = [0.25, 0.5, 0.75]
-    obj.bounding_box_2d.corners[2].kp[:] = [640, 360]
-    obj.skeleton_keypoint_confidence[69] = 0.5
-    msg = ObjectsStamped(objects=[obj, Object(label="Bottle")])
-    msg.header.frame_id = "zed_left_camera_frame"
-    back = deserialize_message(serialize_message(msg), ObjectsStamped)
-    assert back == msg
-    assert back.objects[0].bounding_box_2d.corners[2].kp.tolist() == [640, 360]
-    assert back.objects[1].label == "Bottle"
 
 
 # moveit_msgs/msg/CollisionObject (moveit/moveit_msgs, ROS 2 branches) as rosidl spells it, for the fields we keep.
@@ -209,5 +133,6 @@ def test_illuminate_action_mirrors_the_service():
     response = PlanToIlluminate.Response.get_fields_and_field_types()
     result = Illuminate.Result.get_fields_and_field_types()
     assert all(response[k] == v for k, v in result.items()), result
+    assert "error_source" in result
     assert Illuminate.Feedback.get_fields_and_field_types() == {"phase": "string", "progress": "double",
                                                                "tracking_error": "double"}

@@ -132,3 +132,26 @@ def test_cache_dir_lock_is_exclusive_and_clears_unfinished_saves(tmp_path):
         CacheDirLock(tmp_path)
     first.release()
     CacheDirLock(tmp_path).release()  # free again once released
+
+
+def test_a_directory_in_a_cache_files_place_is_moved_aside_once_and_saves_succeed(tmp_path):
+    from vistamp_ros.planning.session import PlanningSession
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.scene.loader import load_scene
+
+    (tmp_path / "roadmap_fov_prm.npz").mkdir()
+    (tmp_path / "roadmap_fov_prm.npz" / "someones_file").write_text("kept")
+    scene = load_scene("tiny")
+    session = PlanningSession(load_robot(scene.default_robot), scene, cache_dir=tmp_path)
+    session.roadmap("fov_prm")
+    session.save()
+    aside = tmp_path / "roadmap_fov_prm.npz.not-a-cache-1"
+    assert (aside / "someones_file").read_text() == "kept"  # nothing deleted
+    assert (tmp_path / "roadmap_fov_prm.npz").is_file()
+    assert [e for e in session.events if "not a file" in e] == [
+        f"{tmp_path / 'roadmap_fov_prm.npz'} was not a file (a directory?): moved aside to {aside}, cache saved"]
+    session.save()  # the next save finds a file there: nothing more to report
+    assert len([e for e in session.events if "not a file" in e]) == 1
+    from vistamp_ros.planning.roadmap import Roadmap
+
+    assert Roadmap.load(tmp_path / "roadmap_fov_prm.npz", session.roadmap("fov_prm").key).n_nodes == 0

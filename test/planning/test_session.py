@@ -249,16 +249,16 @@ def test_core_takes_plain_values_no_defaults(tiny):
     target, start = _ahead_target(tiny, 1.2)
     for alpha, code in ((0.0, Status.INVALID_ALPHA), (np.nan, Status.INVALID_ALPHA)):
         assert tiny.plan(start, target, "fov_rrt", alpha, 5.0).status == code  # 0 is not "the default" here
-    for limit in (0.0, np.inf, 601.0):
+    for limit in (0.0, 0.009, np.inf, 601.0):
         assert tiny.plan(start, target, "fov_rrt", 0.75, limit).status == Status.INVALID_TIME_LIMIT
 
 
 def test_a_build_that_eats_the_limit_says_so_and_is_kept():
     session = _session("tiny")
     target, start = _ahead_target(session, 1.2, lateral=0.9)
-    first = session.plan(start, target, "fov_prm", 0.75, 0.001, seed=0)  # shorter than any VI-tree build
+    first = session.plan(start, target, "fov_prm", 0.75, 0.01, seed=0)  # the shortest limit: shorter than a build
     assert first.status == Status.TIMED_OUT and "building the vi_tree for fov_prm took" in first.message
-    assert first.stats["time_build"] > 0.001
+    assert first.stats["time_build"] > 0.01
     second = session.plan(start, target, "fov_prm", 0.75, 30.0, seed=0)
     assert second.status == Status.SUCCESS and second.stats["time_build"] < 0.01  # the tree was kept
 

@@ -24,3 +24,15 @@ def test_moveit_numbers_only_with_moveit_meanings():
         else:
             assert code.value not in by_number, f"{code.name} = {code.value} is MoveIt's {by_number[code.value]}"
     assert len({c.value for c in Status}) == len(Status)
+
+
+def test_every_code_names_the_part_that_produced_it():
+    from vistamp_ros.planning.status import SOURCE_OF, error_source
+
+    assert set(SOURCE_OF) == set(Status)
+    assert error_source(Status.SUCCESS) == ""
+    assert error_source(Status.TIMED_OUT, "fov_prm") == "planner/fov_prm"
+    assert error_source(Status.INVALID_MOTION_PLAN, "fov_prm") == "verifier"
+    assert error_source(Status.INVALID_TIME_LIMIT) == "request"
+    assert error_source(Status.GOAL_REJECTED) == "controller"
+    assert error_source(12345) == "node"  # a number that is no code of ours

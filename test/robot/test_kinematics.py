@@ -70,8 +70,7 @@ def test_single_and_batch_agree(robot, rng):
 
 def test_arm_chain_matches_ur_analytic_fk(fixed, rng):
     """A third, independent FK: the UR DH chain of ur-analytic-ik (base frame = base_link turned pi about z)."""
-    from ur_analytic_ik import ur5
-
+    ur5 = pytest.importorskip("ur_analytic_ik", reason="ur-analytic-ik has no wheel for this Python").ur5
     for q in fixed.sample(rng, 200):
         T = np.linalg.inv(fixed.mount) @ K.tool0_pose(fixed, q)
         assert np.abs(RZ_PI @ T - ur5.forward_kinematics(*q)).max() < 1e-9

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from ur_analytic_ik import ur5
+import pytest
+
+# ur-analytic-ik has wheels for CPython 3.11 only (its 3.12 build clones Eigen from the internet): the reference is
+# installed on 3.11 (requirements/test.txt) and these comparisons are skipped where it cannot be.
+ur5 = pytest.importorskip("ur_analytic_ik", reason="ur-analytic-ik has no wheel for this Python").ur5
 
 from vistamp_ros.robot import ur_ik
 

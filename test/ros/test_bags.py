@@ -259,7 +259,7 @@ def test_replay_to_record_round_trip_keeps_bytes_order_and_rate(ros_env, tmp_pat
             assert meta[topic].msgtype == orig[topic].msgtype
             assert meta[topic].digest == orig[topic].digest
             assert meta[topic].msgdef.format == MessageDefinitionFormat.MSG
-        assert "vistamp_msgs/Object" in meta[gen.OBJECTS_TOPIC].msgdef.data
+        assert "zed_msgs/Object" in meta[gen.OBJECTS_TOPIC].msgdef.data
         assert meta[gen.JOINT_TOPIC].ext.offered_qos_profiles, "offered QoS not recorded"
 
 
@@ -283,7 +283,7 @@ def test_malformed_bag_replay_warns_and_goes_on(ros_env, tmp_path):
     rep_log, rec_log = (tmp_path / "replay.log").read_text(), (tmp_path / "record.log").read_text()
     assert rc_rep == 0 and rc_rec == 0, f"replay:\n{rep_log}\nrecord:\n{rec_log}"
     assert f"skipping topic {gen.UNKNOWN_TOPIC}: type {gen.UNKNOWN_TYPE} cannot be imported" in rep_log
-    assert (f"skipping message on {gen.OBJECTS_TOPIC} (vistamp_msgs/msg/ObjectsStamped) at "
+    assert (f"skipping message on {gen.OBJECTS_TOPIC} (zed_msgs/msg/ObjectsStamped) at "
             f"t={gt['corrupt_timestamp_ns']} ns") in rep_log
     assert "cannot deserialize" in rep_log
     got = read_messages(out)

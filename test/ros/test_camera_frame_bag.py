@@ -105,7 +105,7 @@ def test_a_camera_frame_bag_plans_as_the_world_frame_bag(bags, tmp_path):
         resp = peer.call(PlanToIlluminate.Request(target=lost, planner="fov_rrt", time_limit=5.0))
         assert resp.result_code == Status.FRAME_TRANSFORM_FAILURE, resp.message
         assert "zed_right_camera_frame" in resp.message and "world" in resp.message
-        from vistamp_msgs.msg import ObjectsStamped
+        from zed_msgs.msg import ObjectsStamped
 
         from ros.test_perception import make_msg, make_object
 

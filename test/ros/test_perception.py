@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from vistamp_msgs.msg import Object, ObjectsStamped
+from zed_msgs.msg import Object, ObjectsStamped
 
 from vistamp_ros.ros.perception import (
     TRACKING_OK,
@@ -198,20 +198,20 @@ def test_no_usable_object_says_why():
 
 
 def _zed_typestore():
-    """A rosbags typestore with zed_msgs types declared from zed_msgs' field list (stereolabs/zed-ros2-interfaces):
-    the same field names as ours, in another package, with the skeleton fields omitted."""
+    """A rosbags typestore with a foreign detection type: zed_msgs' field names in another package, the skeleton
+    fields omitted."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     defs = {
-        "zed_msgs/msg/Keypoint3D": "float32[3] kp\n",
-        "zed_msgs/msg/BoundingBox3D": "zed_msgs/Keypoint3D[8] corners\n",
-        "zed_msgs/msg/Object": (
+        "acme_msgs/msg/Keypoint3D": "float32[3] kp\n",
+        "acme_msgs/msg/BoundingBox3D": "acme_msgs/Keypoint3D[8] corners\n",
+        "acme_msgs/msg/Object": (
             "string label\nint16 label_id\nstring sublabel\nfloat32 confidence\nfloat32[3] position\n"
             "float32[6] position_covariance\nfloat32[3] velocity\nbool tracking_available\nint8 tracking_state\n"
-            "int8 action_state\nzed_msgs/BoundingBox3D bounding_box_3d\nfloat32[3] dimensions_3d\n"
+            "int8 action_state\nacme_msgs/BoundingBox3D bounding_box_3d\nfloat32[3] dimensions_3d\n"
         ),
-        "zed_msgs/msg/ObjectsStamped": "std_msgs/Header header\nzed_msgs/Object[] objects\n",
+        "acme_msgs/msg/ObjectsStamped": "std_msgs/Header header\nacme_msgs/Object[] objects\n",
     }
     typs = {}
     for name, text in defs.items():
@@ -229,20 +229,20 @@ def test_duck_typing_any_message_with_zed_field_names():
     f32 = np.float32
 
     def zed_obj(o):
-        return T["zed_msgs/msg/Object"](
+        return T["acme_msgs/msg/Object"](
             label=o.label, label_id=o.label_id, sublabel="", confidence=f32(o.confidence),
             position=np.asarray(o.position, f32), position_covariance=np.zeros(6, f32),
             velocity=np.zeros(3, f32), tracking_available=True, tracking_state=o.tracking_state, action_state=0,
-            bounding_box_3d=T["zed_msgs/msg/BoundingBox3D"](
-                corners=[T["zed_msgs/msg/Keypoint3D"](kp=np.asarray(c.kp, f32)) for c in o.bounding_box_3d.corners]
+            bounding_box_3d=T["acme_msgs/msg/BoundingBox3D"](
+                corners=[T["acme_msgs/msg/Keypoint3D"](kp=np.asarray(c.kp, f32)) for c in o.bounding_box_3d.corners]
             ),
             dimensions_3d=np.asarray(o.dimensions_3d, f32),
         )
 
     header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=1, nanosec=0), frame_id="world")
-    zed = T["zed_msgs/msg/ObjectsStamped"](header=header, objects=[zed_obj(o) for o in ours.objects])
+    zed = T["acme_msgs/msg/ObjectsStamped"](header=header, objects=[zed_obj(o) for o in ours.objects])
     # through CDR and back, as a bag reader would hand it over
-    zed = store.deserialize_cdr(store.serialize_cdr(zed, "zed_msgs/msg/ObjectsStamped"), "zed_msgs/msg/ObjectsStamped")
+    zed = store.deserialize_cdr(store.serialize_cdr(zed, "acme_msgs/msg/ObjectsStamped"), "acme_msgs/msg/ObjectsStamped")
     got = target_sphere_from_objects(zed)
     np.testing.assert_array_equal(got.center, expected.center)
     assert got.radius == expected.radius

@@ -96,7 +96,8 @@ def _publisher_matched(pub, node_proc, timeout=DISCOVERY):
 def test_node_publishes_the_sphere_of_each_message(ros_env, peer, tmp_path):
     from rclpy.qos import QoSProfile
     from visualization_msgs.msg import Marker
-    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+    from vistamp_msgs.msg import TargetSphere
+    from zed_msgs.msg import ObjectsStamped
 
     node = NodeProcess(ros_env.env, tmp_path / "node.log", {"hold_time": 0.0})
     try:
@@ -159,7 +160,8 @@ def test_detections_in_the_camera_frame_become_a_world_sphere(ros_env, peer, tmp
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from scipy.spatial.transform import Rotation
     from tf2_msgs.msg import TFMessage
-    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+    from vistamp_msgs.msg import TargetSphere
+    from zed_msgs.msg import ObjectsStamped
 
     from ros.test_perception import f32_corners
     from vistamp_ros.ros.conversions import matrix_to_transform
@@ -248,7 +250,8 @@ def test_node_on_a_replayed_bag_finds_the_ground_truth_sphere(ros_env, peer, tmp
 def test_auto_plan_requests_asynchronously_on_movement(ros_env, peer, tmp_path):
     from rclpy.callback_groups import ReentrantCallbackGroup
     from rclpy.qos import QoSProfile
-    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+    from vistamp_msgs.msg import TargetSphere
+    from zed_msgs.msg import ObjectsStamped
     from vistamp_msgs.srv import PlanToIlluminate
 
     requests = []
@@ -305,13 +308,13 @@ def test_auto_plan_requests_asynchronously_on_movement(ros_env, peer, tmp_path):
         node.stop()
 
 
-def test_missing_zed_msgs_is_a_clear_fatal_error(ros_env, tmp_path):
-    node = NodeProcess(ros_env.env, tmp_path / "node.log", {"message_type": "zed_msgs/msg/ObjectsStamped"})
+def test_a_detection_type_that_is_not_installed_is_a_clear_fatal_error(ros_env, tmp_path):
+    node = NodeProcess(ros_env.env, tmp_path / "node.log", {"message_type": "acme_msgs/msg/ObjectsStamped"})
     try:
         node.proc.wait(timeout=30)
         out = node.output()
         assert node.proc.returncode == 2, out
-        assert "zed_msgs/msg/ObjectsStamped" in out and "not installed" in out
+        assert "acme_msgs/msg/ObjectsStamped" in out and "not installed" in out
     finally:
         node.stop()
 
@@ -360,7 +363,8 @@ def test_a_message_with_hundreds_of_objects_arrives_with_the_default_qos(ros_env
     encloses every box."""
     from rclpy.qos import QoSProfile
     from rclpy.serialization import serialize_message
-    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+    from vistamp_msgs.msg import TargetSphere
+    from zed_msgs.msg import ObjectsStamped
 
     node = NodeProcess(ros_env.env, tmp_path / "node.log", {"hold_time": 1.0})
     try:

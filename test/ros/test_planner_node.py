@@ -80,10 +80,13 @@ def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, model
     proc, peer = planner
     robot, scene = models
 
+    from vistamp_ros.planning.status import error_source
+
     def code(req, expect: Status, fragment: str = ""):
         resp = peer.call(req)
         assert resp.result_code == expect, (Status(resp.result_code).name, resp.message)
         assert fragment in resp.message, resp.message
+        assert resp.error_source == error_source(expect, resp.planner), resp.error_source
         return resp
 
     # 0. a good prm request first: the roadmap it leaves must not shrink
@@ -125,6 +128,8 @@ def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, model
     for alpha in (1.5, -0.2, math.nan):
         code(make_request(start=START, min_visible_fraction=alpha, planner="fov_rrt"), Status.INVALID_ALPHA)
     code(make_request(start=START, planner="fov_rrt", time_limit=-1.0), Status.INVALID_TIME_LIMIT)
+    code(make_request(start=START, planner="fov_rrt", time_limit=5e-324), Status.INVALID_TIME_LIMIT, "[0.01,")
+    code(make_request(radius=5e-324, start=START, **rrt), Status.INVALID_TARGET, ">= 0.001 m")
     bad_start = make_request(start=START, **rrt)
     bad_start.start_state.position = list(START[:8])
     code(bad_start, Status.INVALID_JOINT_STATE, "9 names but 8 positions")

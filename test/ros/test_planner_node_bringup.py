@@ -1,8 +1,9 @@
 """vistamp-bringup: planner_node + perception_node in one process, parameters from config/planner_ur5_cell.yaml with
-command-line overrides; and the launch file compiles."""
+command-line overrides; the launch file compiles, and where ROS 2 launch is installed it starts a planner."""
 
 from __future__ import annotations
 
+import importlib
 import py_compile
 import subprocess
 import sys
@@ -88,3 +89,51 @@ def test_rviz_config_shows_the_topics_the_nodes_publish():
     robot = next(d for d in manager["Displays"] if d["Class"] == "rviz_default_plugins/RobotModel")
     assert robot["Description Topic"]["Value"] == "/robot_description"
     assert manager["Global Options"]["Fixed Frame"] == params["planning_frame"]
+
+
+def _ros_launch_or_skip():
+    """ROS 2's launch and launch_ros with vistamp_ros installed in an ament prefix (a colcon workspace), or a skip
+    naming what is missing (the PyPI wheels have neither; PyPI's package named `launch` is another project)."""
+    try:
+        import launch
+        importlib.import_module("launch_ros")
+    except ImportError as exc:
+        pytest.skip(f"ROS 2 launch is not installed ({exc}): this venv has only the PyPI wheels")
+    if not hasattr(launch, "LaunchService"):
+        pytest.skip(f"the importable `launch` ({launch.__file__}) is not ROS 2's")
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        get_package_prefix("vistamp_ros")
+    except PackageNotFoundError:
+        pytest.skip("vistamp_ros is not installed in an ament prefix (colcon build; source install/setup.bash)")
+    return launch
+
+
+@pytest.mark.ros
+def test_the_launch_file_starts_a_planner_that_answers(tmp_path):
+    """The launched nodes inherit this process's environment: the session's ROS_DOMAIN_ID, loopback discovery."""
+    launch = _ros_launch_or_skip()
+    import os
+    import threading
+
+    from launch.actions import IncludeLaunchDescription
+    from launch.launch_description_sources import PythonLaunchDescriptionSource
+
+    params = tmp_path / "planner.yaml"
+    params.write_text((REPO / "config" / "planner_ur5_cell.yaml").read_text()
+                      .replace("prebuild: true", "prebuild: false"))
+    service = launch.LaunchService()
+    service.include_launch_description(IncludeLaunchDescription(
+        PythonLaunchDescriptionSource(str(REPO / "launch" / "vistamp.launch.py")),
+        launch_arguments={"planner_params": str(params), "start_perception": "false"}.items()))
+    runner = threading.Thread(target=service.run, daemon=True)
+    runner.start()
+    peer = H.Peer(int(os.environ["ROS_DOMAIN_ID"]), "launch_test_client")
+    try:
+        assert peer.wait_for_service(timeout=120), "the launched planner_node never offered its service"
+    finally:
+        peer.close()
+        service.shutdown()
+        runner.join(timeout=60)
+    assert not runner.is_alive(), "the launch service did not stop"

@@ -198,7 +198,8 @@ def test_an_object_in_the_camera_frame_lands_in_the_planning_frame(planner):
 def test_a_detected_object_where_the_path_went_is_avoided(planner, models, ros):
     """perception_node (a process) sees the mug and, later, a box standing where the last plan's path went; both
     become obstacles; the next plan, from the same start, avoids the box and is verified with both in the scene."""
-    from vistamp_msgs.msg import ObjectsStamped, TargetSphere
+    from vistamp_msgs.msg import TargetSphere
+    from zed_msgs.msg import ObjectsStamped
 
     from vistamp_ros.planning.status import Status
     from vistamp_ros.ros.conversions import sphere_from_msg

@@ -82,14 +82,20 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
         assert "WARN" in out.split("discarded prm roadmap cache")[0].rsplit("\n", 1)[-1]
         assert _probe(peer).roadmap_nodes == 0
         # a ball reaching into the east wall can never be fully seen: with alpha = 1 prm searches its whole budget
-        peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
-                                       min_visible_fraction=1.0, seed=3, time_limit=5.0))
+        in_flight = peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
+                                                   min_visible_fraction=1.0, seed=3, time_limit=30.0))
         assert H.wait_until(lambda: "request 2: prm" in proc.output(), 30.0), proc.output()
     finally:
         rc = proc.terminate(signal.SIGTERM, timeout=120.0)
+        answered = H.wait_until(in_flight.done, 5.0)
         peer.close()
     out = proc.output()
     assert rc == 0, out
+    # its client got the answer before the node went away
+    from vistamp_ros.planning.status import Status
+
+    assert answered, out
+    assert in_flight.result().result_code == Status.PREEMPTED and in_flight.result().error_source == "cancel"
     # the request in flight is abandoned (answered PREEMPTED), then what it grew is saved
     assert "signal SIGTERM: abandoning the request in flight" in out, out
     assert out.index("signal SIGTERM") < out.index("request 2: PREEMPTED") < out.index("(shutdown; prm"), out
@@ -108,6 +114,40 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
     finally:
         peer.close()
         assert proc.terminate() == 0
+
+
+def test_a_second_signal_stops_at_once_and_says_whether_the_caches_were_saved(ros, tmp_path):
+    """SIGTERM twice in a row while a request plans: the client still gets an answer, the node is gone within
+    seconds, and its exit code tells whether the caches were saved (0 and "saved", or 1 and "NOT saved")."""
+    import time
+
+    from vistamp_ros.planning.status import Status
+
+    proc, peer = H.start_and_connect(ros, tmp_path / "run.log", _params(tmp_path / "cache", 0.0), "test_signal_2")
+    try:
+        in_flight = peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
+                                                   min_visible_fraction=1.0, seed=3, time_limit=60.0))
+        assert H.wait_until(lambda: "request 1: prm" in proc.output(), 30.0), proc.output()
+        proc.proc.send_signal(signal.SIGTERM)
+        time.sleep(0.05)
+        t0 = time.monotonic()
+        rc = proc.terminate(signal.SIGTERM, timeout=30.0)
+        stopped_after = time.monotonic() - t0
+        answered = H.wait_until(in_flight.done, 5.0)
+    finally:
+        peer.close()
+        proc.kill()
+    out = proc.output()
+    assert stopped_after < 20.0, out
+    assert "Traceback" not in out and "InvalidHandle" not in out, out
+    if rc == 0:
+        assert "saved 1 cache file(s)" in out and "caches NOT saved" not in out, out
+    else:
+        assert rc == 1 and "caches NOT saved" in out, out
+    if answered:  # a second signal may cut the wait for the answer short; when it came, it is PREEMPTED
+        assert in_flight.result().result_code == Status.PREEMPTED, in_flight.result().message
+    else:
+        assert "the request in flight was not answered" in out, out
 
 
 def test_bad_robot_or_scene_file_is_fatal_with_exit_code_2(ros, tmp_path):

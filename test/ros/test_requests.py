@@ -143,7 +143,8 @@ def test_target_and_cloud_in_the_camera_frame_are_transformed():
 
 @pytest.mark.parametrize("center,radius,fragment", [
     ((math.nan, 0, 1), 0.1, "not finite"), ((0, math.inf, 1), 0.1, "not finite"), ((0, 0, -math.inf), 0.1, "finite"),
-    ((1, 0, 1), 0.0, "> 0"), ((1, 0, 1), -0.2, "> 0"), ((1, 0, 1), math.nan, "> 0"), ((1, 0, 1), math.inf, "> 0"),
+    ((1, 0, 1), 0.0, ">= 0.001"), ((1, 0, 1), -0.2, ">= 0.001"), ((1, 0, 1), math.nan, ">= 0.001"),
+    ((1, 0, 1), math.inf, ">= 0.001"), ((1, 0, 1), 5e-324, ">= 0.001"),
     ((1, 0, 1), 2.5, "absurdly large"), ((1, 0, 1), 1e300, "absurdly large")])
 def test_bad_target_is_invalid_target(center, radius, fragment):
     err(parse_request(request(center=center, radius=radius, start=fixed_start()), FIXED), Status.INVALID_TARGET,

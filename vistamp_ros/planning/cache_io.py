@@ -34,11 +34,27 @@ def cache_key(*parts) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def save_npz_atomic(path, arrays: dict) -> None:
-    """Write ``arrays`` to ``path`` (npz, compressed) through a temp file in the same directory + ``os.replace``."""
+def move_aside_non_file(path) -> str | None:
+    """When something other than a regular file or a symlink occupies ``path`` (a directory, a FIFO, a socket),
+    rename it to ``<path>.not-a-cache-<n>`` (nothing is deleted) and return that name; else None. Without this a
+    directory in a cache file's place makes ``os.replace`` fail at every save, forever."""
+    path = os.fspath(path)
+    if not os.path.lexists(path) or os.path.islink(path) or os.path.isfile(path):
+        return None
+    n = 1
+    while os.path.lexists(aside := f"{path}.not-a-cache-{n}"):
+        n += 1
+    os.rename(path, aside)
+    return aside
+
+
+def save_npz_atomic(path, arrays: dict) -> str | None:
+    """Write ``arrays`` to ``path`` (npz, compressed) through a temp file in the same directory + ``os.replace``.
+    Returns where a non-file that stood at ``path`` was moved (``move_aside_non_file``), else None."""
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
     os.makedirs(directory, exist_ok=True)
+    moved = move_aside_non_file(path)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=directory)
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -51,6 +67,7 @@ def save_npz_atomic(path, arrays: dict) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    return moved
 
 
 def load_npz_checked(path, expected_key: str, kind: str, version: int = FORMAT_VERSION) -> dict:

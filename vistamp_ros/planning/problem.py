@@ -18,6 +18,14 @@ from vistamp_ros.scene.solids import SolidTester
 
 DEFAULT_ALPHA = 0.75  # the authors' experiments: success when >= 75 % of the target's sample points are lit
 MAX_TARGET_RADIUS = 2.0  # metres; anything larger is not an object to illuminate (the beam range is 3 m)
+# metres: below a millimetre the visibility test's sample points (offsets of r from the centre) coincide in float64
+# arithmetic with the centre's own rounding at cell scale; a point-like target is sent as a ball of a few mm.
+MIN_TARGET_RADIUS = 1e-3
+# seconds: the shortest time limit a request may ask for. A limit covers the whole query; a share of it is kept for
+# shortcutting and the exact re-verification, which is not cut short once started (a plan is never returned
+# unverified, nor discarded once verified), so an answer can come a little after a short limit
+# (docs/results/deadlines/: at most 0.10 s late over 0.05-2 s limits).
+MIN_TIME_LIMIT = 0.01
 
 
 @dataclass(frozen=True)
@@ -70,12 +78,13 @@ def alpha_problem(alpha) -> str | None:
 
 
 def time_limit_problem(time_limit, max_time_limit: float) -> str | None:
-    """What is wrong with ``time_limit`` (s) (None: nothing); the one range check of a time limit."""
+    """What is wrong with ``time_limit`` (s) (None: nothing); the one range check of a time limit:
+    [MIN_TIME_LIMIT, max_time_limit]."""
     try:
-        ok = bool(np.isfinite(time_limit) and 0 < time_limit <= max_time_limit)
+        ok = bool(np.isfinite(time_limit) and MIN_TIME_LIMIT <= time_limit <= max_time_limit)
     except TypeError:
         ok = False
-    return None if ok else f"time limit {time_limit} s not in (0, {max_time_limit:g}] s"
+    return None if ok else f"time limit {time_limit} s not in [{MIN_TIME_LIMIT:g}, {max_time_limit:g}] s"
 
 
 def _dof(problem: Problem) -> int:
@@ -85,7 +94,7 @@ def _dof(problem: Problem) -> int:
 def validate_problem(problem: Problem, max_radius: float = MAX_TARGET_RADIUS, solid_tester=None) -> PlanResult | None:
     """Check the target, alpha and the shape of the start vector (not its bounds/collision: ``validate_start``).
 
-    * target centre non-finite, radius not finite or outside (0, max_radius] -> INVALID_TARGET;
+    * target centre non-finite, radius not finite or outside [MIN_TARGET_RADIUS, max_radius] -> INVALID_TARGET;
     * centre outside the scene's workspace box -> TARGET_OUTSIDE_WORKSPACE;
     * centre inside an obstacle (boxes, balls, closed meshes) -> TARGET_IN_COLLISION;
     * alpha not in (0, 1] -> INVALID_ALPHA;
@@ -98,8 +107,9 @@ def validate_problem(problem: Problem, max_radius: float = MAX_TARGET_RADIUS, so
     c, r = np.asarray(problem.target.center, dtype=np.float64), float(problem.target.radius)
     if not (np.all(np.isfinite(c)) and np.isfinite(r)):
         return PlanResult.failure(Status.INVALID_TARGET, f"target centre/radius not finite: {c}, {r}", dof)
-    if not (0.0 < r <= max_radius):
-        return PlanResult.failure(Status.INVALID_TARGET, f"target radius {r} m not in (0, {max_radius}] m", dof)
+    if not (MIN_TARGET_RADIUS <= r <= max_radius):
+        return PlanResult.failure(Status.INVALID_TARGET,
+                                  f"target radius {r} m not in [{MIN_TARGET_RADIUS:g}, {max_radius:g}] m", dof)
     alpha_text = alpha_problem(problem.alpha)
     if alpha_text:
         return PlanResult.failure(Status.INVALID_ALPHA, alpha_text, dof)

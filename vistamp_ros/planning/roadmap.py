@@ -420,6 +420,27 @@ class Roadmap:
         self._labels = None
         self._csr = None
 
+    def subgraph(self, keep) -> "Roadmap":
+        """A new roadmap of the nodes ``keep`` (n,) bool marks, in their order, with their stored FOVs, validity and
+        the edges between them (blocked ones left out, as ``save`` does); each edge keeps the world version it was
+        checked in, and the components are those of the kept edges between valid nodes."""
+        keep = np.asarray(keep, dtype=bool).reshape(self._n)
+        new_id = np.cumsum(keep) - 1
+        u, v, w = self._eu[: self._m], self._ev[: self._m], self._ew[: self._m]
+        e = keep[u] & keep[v] & ~self._blocked_mask(u, v)
+        out = Roadmap(self.dof, self.weights, key=self.key, capacity=max(16, int(keep.sum())),
+                      rebuild_ratio=self.rebuild_ratio, min_tail=self.min_tail)
+        out.add_nodes(self._q[: self._n][keep], self._apex[: self._n][keep], self._axis[: self._n][keep])
+        for i, j, wij in zip(new_id[u[e]].tolist(), new_id[v[e]].tolist(), w[e].tolist()):
+            out.add_edge(i, j, wij)
+        out.scene_version = self.scene_version
+        node_ok = self._node_ok[: self._n][keep]
+        if not np.all(node_ok):
+            out.revalidate(node_ok, self.scene_version)  # components of the valid nodes only
+        out.world_version = self.world_version
+        out._edge_version[: out._m] = self._edge_version[: self._m][e]
+        return out
+
     def unverified_edges(self, path: list[int]) -> list[tuple[int, int]]:
         """The edges of ``path`` (consecutive node ids) not yet checked in the current world."""
         if self.world_version == 0:  # never revalidated: every edge was checked when it was added
@@ -540,11 +561,11 @@ class Roadmap:
         return self._run_dijkstra(int(start), np.zeros(0, np.int64), None, None)[4]
 
     # ---- persistence -------------------------------------------------------------------------------------------
-    def save(self, path) -> None:
+    def save(self, path) -> str | None:
         """Atomic npz: nodes, stored FOVs, node validity and the scene version it is for, edges (blocked ones
-        left out), weights, key."""
+        left out), weights, key. Returns where a non-file in the way was moved (``save_npz_atomic``)."""
         keep = ~self._blocked_mask(self._eu[: self._m], self._ev[: self._m])
-        save_npz_atomic(path, dict(
+        return save_npz_atomic(path, dict(
             kind=np.str_(FORMAT_KIND), format_version=np.int64(FORMAT_VERSION), key=np.str_(self.key),
             dof=np.int64(self.dof), weights=self.weights, q=self.nodes, apex=self.apex, axis=self.axis,
             node_ok=self.node_ok, scene_version=np.str_(self.scene_version),

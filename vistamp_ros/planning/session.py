@@ -25,7 +25,8 @@ from vistamp_ros.planning.algorithms.vi_tree import (VITree, VITreeOptions, buil
 from vistamp_ros.planning.baselines.prm import PRMOptions
 from vistamp_ros.planning.baselines.rrt import RRTOptions
 from vistamp_ros.planning.baselines.vir import VIRPlannerOptions
-from vistamp_ros.planning.baselines.vir_clusters import VIRClusters, build_vir_clusters
+from vistamp_ros.planning.baselines.vir_clusters import (VIRClusters, build_vir_clusters, load_vir_clusters,
+                                                         save_vir_clusters, vir_clusters_key)
 from vistamp_ros.planning.cache_io import CacheError
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.problem import (PlanResult, Problem, time_limit_problem, validate_problem,
@@ -33,6 +34,7 @@ from vistamp_ros.planning.problem import (PlanResult, Problem, time_limit_proble
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.registry import PLANNERS
 from vistamp_ros.planning.roadmap import JointBox, Roadmap, roadmap_key
+from vistamp_ros.planning.roadmap_cap import RoadmapCap, enforce_cap
 from vistamp_ros.planning.shortcut import path_length, shortcut
 from vistamp_ros.planning.status import Status
 from vistamp_ros.planning.verify import verify_plan
@@ -59,6 +61,7 @@ class SessionOptions:
     shortcut_min_gain: float = 0.001
     verify_resolution: float = 0.005  # exact-mesh check of every intermediate state (rad / m)
     max_blocked_edges: int = 5  # roadmap edges the verifier may reject (and the search route around) per query
+    roadmap_cap: RoadmapCap = field(default_factory=RoadmapCap)  # the growth bound of every persistent roadmap
     world: WorldOptions = field(default_factory=WorldOptions)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
     fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
@@ -94,6 +97,7 @@ class PlanningSession:
         self.cache_dir = Path(cache_dir) if cache_dir else None
         self._vi_tree: VITree | None = None
         self._vir: VIRClusters | None = None
+        self._vir_key = ""
         self._base_occluder: Occluder | None = None  # the loaded scene's, for the VI-tree once objects exist
         self._sights: dict[tuple[str, ...], Sight] = {}  # by the target's own objects (``sight``)
         self.roadmaps: dict[str, Roadmap] = {}
@@ -119,8 +123,8 @@ class PlanningSession:
         until a later change frees them) and their edges lazily, when a path uses them. The VI-tree is the loaded
         scene's and stays: it only proposes apex positions, and every proposal is judged by the goal test in the
         current world (runtime objects occluding), so a change can make a proposal useless, never a plan wrong.
-        The VIR clusters (a baseline's precomputation over the scene) are dropped and rebuilt on their next use.
-        Returns what the repair did."""
+        The VIR clusters are the loaded scene's too (cached like the VI-tree) and likewise only propose apex
+        positions. Returns what the repair did."""
         t0 = time.perf_counter()
         scene = with_objects(self.base_scene, objects)
         world = World(self.robot, scene, self.fov, self.options.world)
@@ -129,7 +133,6 @@ class PlanningSession:
             self._base_occluder = self.world.occluder  # the loaded scene's: kept for VI-tree builds
         self.objects = dict(objects)
         self.world = world
-        self._vir = None
         self._sights = {}
         report = {"objects": len(objects), "time_world": t_world, "roadmaps": {}}
         for name, roadmap in self.roadmaps.items():
@@ -198,13 +201,25 @@ class PlanningSession:
         return self._vi_tree
 
     def vir_clusters(self) -> VIRClusters:
+        """VIR's workspace clusters of the loaded scene: loaded from the cache when its key matches, else built
+        (with the loaded scene's occluder, like the VI-tree: runtime objects do not invalidate them)."""
         if self._vir is None:
-            t0 = time.perf_counter()
-            clusters = self.options.vir.clusters
-            self._vir = build_vir_clusters(self.scene, self.world.occluder, clusters,
-                                           np.random.default_rng(clusters.seed))
-            self.build_times["vir"] = time.perf_counter() - t0
-            self.events.append(f"built VIR clusters in {self.build_times['vir']:.2f} s")
+            options = self.options.vir.clusters
+            key = vir_clusters_key(self.base_scene, options)
+            path = self._cache_path("vir_clusters")
+            if path is not None and path.exists():
+                try:
+                    self._vir = load_vir_clusters(path, key)
+                    self.events.append(f"loaded VIR clusters from {path}")
+                except CacheError as exc:
+                    self.events.append(f"discarded VIR clusters cache: {exc}")
+            if self._vir is None:
+                t0 = time.perf_counter()
+                self._vir = build_vir_clusters(self.base_scene, self.base_occluder(), options,
+                                               np.random.default_rng(options.seed))
+                self.build_times["vir"] = time.perf_counter() - t0
+                self.events.append(f"built VIR clusters in {self.build_times['vir']:.2f} s")
+            self._vir_key = key
         return self._vir
 
     def roadmap(self, planner: str) -> Roadmap:
@@ -240,18 +255,26 @@ class PlanningSession:
             self.roadmap(planner)
 
     def save(self, cache_dir: str | Path | None = None) -> list[Path]:
-        """Write the VI-tree and roadmaps atomically; returns the files written."""
+        """Write the VI-tree and roadmaps atomically; returns the files written. Something that is not a file in
+        a cache file's place is moved aside (an event says where) so that this and every later save succeed."""
         target_dir = Path(cache_dir) if cache_dir else self.cache_dir
         if target_dir is None:
             return []
         target_dir.mkdir(parents=True, exist_ok=True)
         written = []
+
+        def note(path: Path, moved: str | None) -> None:
+            written.append(path)
+            if moved is not None:
+                self.events.append(f"{path} was not a file (a directory?): moved aside to {moved}, cache saved")
+
         if self._vi_tree is not None:
-            save_vi_tree(self._vi_tree, target_dir / "vi_tree.npz")
-            written.append(target_dir / "vi_tree.npz")
+            note(target_dir / "vi_tree.npz", save_vi_tree(self._vi_tree, target_dir / "vi_tree.npz"))
+        if self._vir is not None:
+            note(target_dir / "vir_clusters.npz",
+                 save_vir_clusters(self._vir, target_dir / "vir_clusters.npz", self._vir_key))
         for name, rm in self.roadmaps.items():
-            rm.save(target_dir / f"roadmap_{name}.npz")
-            written.append(target_dir / f"roadmap_{name}.npz")
+            note(target_dir / f"roadmap_{name}.npz", rm.save(target_dir / f"roadmap_{name}.npz"))
         return written
 
     def stats(self) -> dict:
@@ -268,7 +291,18 @@ class PlanningSession:
         seconds on the wall clock, everything included (a VI-tree or VIR build on first use too: ``prebuild``
         keeps it out of the query). ``target_objects``: ids of runtime objects the target is part of
         (``own_objects``); ``abandon``: a threading.Event that, set, ends the search at once (PREEMPTED). Same seed,
-        same world and roadmap: same plan."""
+        same world and roadmap: same plan. A roadmap planner's roadmap is held to ``options.roadmap_cap``
+        after the query (``roadmap_cap.enforce_cap``)."""
+        result = self._plan(start_q, target, planner, alpha, time_limit, seed, target_objects, abandon)
+        if planner in self.roadmaps:
+            pruned, text = enforce_cap(self.roadmaps[planner], self.options.roadmap_cap)
+            if text is not None:
+                self.roadmaps[planner] = pruned
+                self.events.append(f"{planner} {text}")
+        return result
+
+    def _plan(self, start_q, target: Sphere, planner: str, alpha: float, time_limit: float, seed: int,
+              target_objects: tuple[str, ...], abandon) -> PlanResult:
         t0 = time.perf_counter()
         dof = self.robot.dof
         spec = PLANNERS.get(planner)

@@ -10,6 +10,11 @@ number MoveIt does not use (-40 and below).
 | -16 INVALID_TARGET | NaN/inf centre, bad radius | INVALID_GOAL_CONSTRAINTS (our goal is the target) |
 | -26 START_STATE_OUT_OF_BOUNDS | a start joint outside its limits | START_STATE_INVALID |
 | -40 .. -62 | ours (request validation, execution, scene) | not used by MoveIt |
+
+Beside the code, the response's ``error_source`` names the part that produced it (MoveIt's ``MoveItErrorCodes.source``;
+``error_source()``): "request" (the request was refused before planning), "tf", "planner/<name>", "verifier",
+"robot_state" (/joint_states), "execution" (our execution gate), "controller" (the controller's action or its
+absence), "cancel" (a cancel, or the node shutting down), "node" (an internal error); "" on success.
 """
 
 from __future__ import annotations
@@ -60,3 +65,28 @@ MOVEIT_EQUIVALENTS = {
     "ROBOT_STATE_STALE": "ROBOT_STATE_STALE", "NO_IK_SOLUTION": "NO_IK_SOLUTION",
     "INVALID_TARGET": "INVALID_GOAL_CONSTRAINTS", "START_STATE_OUT_OF_BOUNDS": "START_STATE_INVALID",
 }
+
+
+_SOURCES = {
+    "request": ("INVALID_TARGET", "INVALID_ALPHA", "INVALID_TIME_LIMIT", "NO_START_STATE", "INVALID_JOINT_STATE",
+                "INVALID_POINT_CLOUD", "NO_USABLE_OBJECT", "INVALID_OBJECT", "UNKNOWN_PLANNER",
+                "TARGET_OUTSIDE_WORKSPACE", "TARGET_IN_COLLISION", "START_STATE_OUT_OF_BOUNDS",
+                "START_STATE_IN_COLLISION"),
+    "tf": ("FRAME_TRANSFORM_FAILURE",),
+    "planner": ("PLANNING_FAILED", "TIMED_OUT", "NO_IK_SOLUTION"),
+    "verifier": ("INVALID_MOTION_PLAN",),
+    "robot_state": ("ROBOT_STATE_STALE", "START_STATE_MISMATCH"),
+    "execution": ("EXECUTION_BUSY", "EXECUTION_DISABLED", "BASE_NOT_CONFIGURED"),
+    "controller": ("CONTROL_FAILED", "CONTROLLER_UNAVAILABLE", "GOAL_REJECTED", "PATH_TOLERANCE_VIOLATED",
+                   "GOAL_TOLERANCE_VIOLATED", "EXECUTION_TIMED_OUT"),
+    "cancel": ("PREEMPTED",),
+    "node": ("INTERNAL_ERROR",),
+    "": ("SUCCESS",),
+}
+SOURCE_OF = {Status[name]: source for source, names in _SOURCES.items() for name in names}
+
+
+def error_source(status: int, planner: str = "") -> str:
+    """The part that produced ``status`` (see the module's docstring); a planner's failure names the planner."""
+    source = SOURCE_OF.get(Status(status), "node") if status in Status._value2member_map_ else "node"
+    return f"planner/{planner}" if source == "planner" and planner else source

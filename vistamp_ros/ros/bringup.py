@@ -68,7 +68,7 @@ def main(argv=None) -> int:
 
     from vistamp_ros.ros.perception_node import PerceptionConfigError, PerceptionNode
     from vistamp_ros.ros.planner_node import (EXIT_CONFIG_ERROR, EXIT_NOT_SAVED, PlannerConfigError, PlannerNode,
-                                              exit_watchdog, init_ros, run_nodes)
+                                              answer_in_flight, exit_watchdog, init_ros, run_nodes)
 
     log = get_logger("vistamp_bringup")
     try:
@@ -104,12 +104,11 @@ def main(argv=None) -> int:
         saved = True
         try:  # as planner_node's main: a signal abandons the request in flight, then saves
             run_nodes([planner.node] + ([perception.node] if perception else []), stop)
-            if stop.signum is not None:
-                planner.begin_shutdown()
+            answer_in_flight(planner, stop)
         finally:
             saved = planner.close(abort=stop.force)
             planner._shutdown_logger().info("vistamp-bringup stopped")
-            exit_watchdog(15.0)
+            exit_watchdog(15.0, 0 if saved else EXIT_NOT_SAVED)
             planner.executor.close()
             if perception is not None:
                 perception.node.destroy_node()

@@ -95,7 +95,8 @@ class TrajectoryExecutor:
                                  context=node.context)
         self._spinner = SingleThreadedExecutor(context=node.context)
         self._spinner.add_node(self._client_node)
-        threading.Thread(target=self._spin, name="execution_clients", daemon=True).start()
+        self._spin_thread = threading.Thread(target=self._spin, name="execution_clients", daemon=True)
+        self._spin_thread.start()
         self.timeout = timeout
         self.controllers = [c for c in controllers if c.name]
         self._busy = threading.Lock()
@@ -129,7 +130,10 @@ class TrajectoryExecutor:
         return None if future is None else _wait(future, timeout)
 
     def close(self) -> None:
-        self._spinner.shutdown(timeout_sec=1.0)
+        """Stop the clients' thread and wait for it: a daemon thread still inside rclpy's wait when the interpreter
+        exits is ended by Python while it holds C++ frames, and the process aborts (std::terminate, exit -6)."""
+        self._spinner.shutdown(timeout_sec=1.0)  # wakes the spin's wait set; the loop then ends
+        self._spin_thread.join(timeout=5.0)
         self._client_node.destroy_node()
 
     def controller_for(self, joint: str) -> ControllerConfig | None:

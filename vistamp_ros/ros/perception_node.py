@@ -1,15 +1,15 @@
 """perception_node: ZED object detections -> the target sphere (and, optionally, a plan request).
 
     ros2 run vistamp_ros perception_node --ros-args -p labels:="[mug, pen_holder]" -p auto_plan:=true
-    .venv/bin/perception_node --ros-args -p message_type:=zed_msgs/msg/ObjectsStamped
 
-Subscribes to ``detections_topic`` (ZED ``ObjectsStamped``: ours, field-compatible, or the real ``zed_msgs`` one),
+Subscribes to ``detections_topic`` (the ZED wrapper's ``zed_msgs/msg/ObjectsStamped``; msg_defs/zed_msgs builds it
+from zed-ros2-interfaces 5.3.0 where no ROS install has it),
 keeps the objects passing the label / confidence / tracking-state filters, and publishes the minimum enclosing
 sphere of their 3D boxes as ``vistamp_msgs/TargetSphere`` on ``target_topic`` (reliable, transient local: a late
 subscriber gets the latest target) and as a ``visualization_msgs/Marker`` (SPHERE) on ``marker_topic``.
 
 Parameters (defaults in brackets):
-  detections_topic [/zed/zed_node/obj_det/objects], message_type [vistamp_msgs/msg/ObjectsStamped] (any type with
+  detections_topic [/zed/zed_node/obj_det/objects], message_type [zed_msgs/msg/ObjectsStamped] (any type with
   the zed_msgs fields; a type whose package is not installed is a fatal error with a clear log),
   detections_qos [reliable] (the ZED wrapper's default; a large message - hundreds of objects, ~1 MB - arrives
   whole, where best effort lost messages from ~600 KB) or best_effort (also matches a best-effort publisher),
@@ -157,7 +157,7 @@ class PerceptionNode:
         p = declarer(node)
 
         self.detections_topic = p("detections_topic", "/zed/zed_node/obj_det/objects")
-        self.message_type = p("message_type", "vistamp_msgs/msg/ObjectsStamped")
+        self.message_type = p("message_type", "zed_msgs/msg/ObjectsStamped")
         detections_qos = p("detections_qos", "reliable")
         self.labels = _string_list(p("labels", list(DEFAULT_LABELS), dyn), "labels")
         self.min_confidence = _float(p("min_confidence", float(DEFAULT_MIN_CONFIDENCE), dyn), "min_confidence")

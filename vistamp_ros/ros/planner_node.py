@@ -13,15 +13,19 @@ Parameters (defaults in brackets):
   with /tf_static and /tf at the message's stamp; no transform within tf_timeout [0.5 s]:
   FRAME_TRANSFORM_FAILURE), fov_aperture_deg [0.0] / fov_range [0.0] (full beam aperture in degrees / range in
   metres; 0 = the robot's default beam), default_planner [fov_prm], default_alpha [0.75], default_time_limit [12.0 s],
-  max_time_limit [600.0 s], joint_states_topic [/joint_states], driver_topic
+  max_time_limit [600.0 s] (request limits below 0.01 s are refused; the verification of a plan found in time is
+  not cut short), joint_states_topic [/joint_states], driver_topic
   [/scaled_joint_trajectory_controller/joint_trajectory] (the six arm joints, named as the UR driver names them:
   driver_joint_prefix [""] + shoulder_pan_joint ...), full_plan_topic [/vistamp/planned_trajectory] (every joint,
   base included, unprefixed model names), marker_topic [/vistamp/markers] (MarkerArray: target, goal cone, apex
   path), cache_dir [""] (VI-tree and roadmap files; "" = $ROS_HOME/vistamp/<scene>-<robot>, ROS_HOME defaulting to
   ~/.ros), autosave_period [300.0 s] (0 = only on shutdown), velocity_scale [0.5], acceleration_scale [0.5]
   (fractions of the robot's limits for the time parameterisation, in (0, 1]), prebuild [false] (load or build the
-  VI-tree right after start; requests wait for it), base_fallback [last_or_scene_start] (how a mobile robot's
-  base pose is found when the start state lacks base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py),
+  VI-tree and VIR's clusters right after start; requests wait for them; both are cached in cache_dir),
+  base_fallback [last_or_scene_start] (how a mobile robot's base pose is found when the start state lacks
+  base_x/base_y/base_yaw; see vistamp_ros/ros/requests.py),
+  roadmap_max_nodes [100000] / roadmap_max_mb [64.0] (the growth cap of each persistent roadmap: above either, it
+  is pruned to 90 % after the request, smallest components and least-connected nodes first; planning/roadmap_cap.py),
   collision_object_topic [/collision_object], collision_object_type [vistamp_msgs/msg/CollisionObject] (or
   moveit_msgs/msg/CollisionObject), scene_marker_topic [/vistamp/scene_markers]: runtime obstacles, see
   vistamp_ros/ros/object_server.py (also the /vistamp/apply_collision_objects and /vistamp/get_collision_objects
@@ -104,8 +108,9 @@ class PlannerNode:
         from vistamp_msgs.srv import PlanToIlluminate
 
         from vistamp_ros.geometry.primitives import FieldOfView
-        from vistamp_ros.planning.problem import DEFAULT_ALPHA
+        from vistamp_ros.planning.problem import DEFAULT_ALPHA, MIN_TIME_LIMIT
         from vistamp_ros.planning.registry import DEFAULT_PLANNER, PLANNERS, roadmap_planners
+        from vistamp_ros.planning.roadmap_cap import RoadmapCap
         from vistamp_ros.planning.session import PlanningSession, SessionOptions
         from vistamp_ros.robot.model import load_robot
         from vistamp_ros.robot.spec import RobotError
@@ -142,8 +147,8 @@ class PlannerNode:
         default_alpha = _float_param(live("default_alpha", DEFAULT_ALPHA, "visible fraction of requests that give "
                                           "0, in (0, 1]", True), "default_alpha")
         default_time_limit = _float_param(live("default_time_limit", 12.0, "time limit (s) of requests that give 0, "
-                                               "in (0, max_time_limit]", True), "default_time_limit")
-        max_time_limit = _float_param(fixed("max_time_limit", 600.0, "longest time limit a request may ask, s > 0",
+                                               "in [0.01, max_time_limit]", True), "default_time_limit")
+        max_time_limit = _float_param(fixed("max_time_limit", 600.0, "longest time limit a request may ask, s >= 0.01",
                                             True), "max_time_limit")
         joint_states_topic = str(fixed("joint_states_topic", "/joint_states", "where start states come from"))
         driver_topic = str(fixed("driver_topic", "/scaled_joint_trajectory_controller/joint_trajectory",
@@ -183,11 +188,16 @@ class PlannerNode:
                                                 "(0, 1]", True), "velocity_scale")
         self.acceleration_scale = _float_param(live("acceleration_scale", 0.5, "share of the joint acceleration "
                                                     "limits, in (0, 1]", True), "acceleration_scale")
-        prebuild = bool(fixed("prebuild", False, "build or load the VI-tree right after start"))
+        prebuild = bool(fixed("prebuild", False, "build or load the VI-tree and VIR's clusters right after start"))
         self.tf_timeout = _float_param(fixed("tf_timeout", 0.5, "seconds a request waits for a transform of its "
                                              "frame that has not arrived yet, >= 0", True), "tf_timeout")
         base_fallback = str(fixed("base_fallback", "last_or_scene_start", "base pose of starts without base "
                                   f"joints: {', '.join(BASE_FALLBACKS)}"))
+        cap_default = RoadmapCap()
+        roadmap_max_nodes = fixed("roadmap_max_nodes", cap_default.max_nodes, "nodes a persistent roadmap may hold, "
+                                  ">= 100; above, it is pruned to 90 % (smallest components first)")
+        roadmap_max_mb = _float_param(fixed("roadmap_max_mb", cap_default.max_mb, "MB a persistent roadmap's arrays "
+                                            "may take, > 0; above, it is pruned likewise", True), "roadmap_max_mb")
 
         problems = []
         if node.get_parameter("use_sim_time").value:
@@ -196,10 +206,10 @@ class PlannerNode:
             problems.append(f"default_planner {default_planner!r} is not one of {', '.join(PLANNERS)}")
         if not (0.0 < default_alpha <= 1.0):
             problems.append(f"default_alpha must be in (0, 1], got {default_alpha}")
-        if not (np.isfinite(max_time_limit) and max_time_limit > 0):
-            problems.append(f"max_time_limit must be > 0 s, got {max_time_limit}")
-        if not (0.0 < default_time_limit <= max_time_limit):
-            problems.append(f"default_time_limit must be in (0, max_time_limit = {max_time_limit}] s, "
+        if not (np.isfinite(max_time_limit) and max_time_limit >= MIN_TIME_LIMIT):
+            problems.append(f"max_time_limit must be >= {MIN_TIME_LIMIT:g} s, got {max_time_limit}")
+        if not (MIN_TIME_LIMIT <= default_time_limit <= max_time_limit):
+            problems.append(f"default_time_limit must be in [{MIN_TIME_LIMIT:g}, max_time_limit = {max_time_limit}] s, "
                             f"got {default_time_limit}")
         for name, value in (("velocity_scale", self.velocity_scale), ("acceleration_scale", self.acceleration_scale)):
             if not (0.0 < value <= 1.0):
@@ -216,6 +226,10 @@ class PlannerNode:
                 problems.append(f"{name} must be > 0, got {value}")
         if not (np.isfinite(self.max_deviation) and self.max_deviation >= 0):
             problems.append(f"trajectory_max_deviation must be >= 0 rad, got {self.max_deviation}")
+        if isinstance(roadmap_max_nodes, bool) or not isinstance(roadmap_max_nodes, int) or roadmap_max_nodes < 100:
+            problems.append(f"roadmap_max_nodes must be an integer >= 100, got {roadmap_max_nodes!r}")
+        if not (np.isfinite(roadmap_max_mb) and roadmap_max_mb > 0):
+            problems.append(f"roadmap_max_mb must be > 0, got {roadmap_max_mb}")
         if base_fallback not in BASE_FALLBACKS:
             problems.append(f"base_fallback must be one of {', '.join(BASE_FALLBACKS)}, got {base_fallback!r}")
         if not (np.isfinite(aperture) and 0.0 <= aperture < 180.0):
@@ -267,7 +281,8 @@ class PlannerNode:
         if self.cache_lock.removed:
             log.warning(f"removed {len(self.cache_lock.removed)} unfinished cache file(s) a killed save left in "
                         f"{self.cache_dir}: {', '.join(self.cache_lock.removed)}")
-        options = SessionOptions(max_time_limit=max_time_limit)
+        options = SessionOptions(max_time_limit=max_time_limit,
+                                 roadmap_cap=RoadmapCap(max_nodes=roadmap_max_nodes, max_mb=roadmap_max_mb))
         try:
             self.session = PlanningSession(robot, self.scene, fov=fov, cache_dir=self.cache_dir, options=options)
         except Exception as exc:  # noqa: BLE001 - e.g. a scene mesh the collision library rejects
@@ -284,6 +299,8 @@ class PlannerNode:
         self._events_logged = 0
         self._saved_signature = None
         self.n_requests = 0
+        self._in_flight = threading.Condition()  # guards _n_in_flight: requests in the service callback
+        self._n_in_flight = 0
 
         log.info(f"scene '{self.scene.name}' ({self.scene.source}), robot '{robot.name}' ({robot.dof} joints: "
                  f"{', '.join(robot.joint_names)}), beam aperture {np.rad2deg(2 * self.fov.half_angle):.1f} deg, "
@@ -347,7 +364,7 @@ class PlannerNode:
                  f"{marker_topic} and {scene_marker_topic}; collision objects from "
                  f"{object_topic or '(no topic)'} ({object_type}) and the {APPLY_SERVICE} service; autosave every "
                  f"{self.autosave_period:g} s"
-                 + ("; building the VI-tree first" if prebuild else ""))
+                 + ("; building the VI-tree and VIR clusters first" if prebuild else ""))
 
     # ------------------------------------------------------------------------------------------------------------
     def session_lock(self) -> threading.Lock:
@@ -405,9 +422,9 @@ class PlannerNode:
         self.velocity_scale, self.acceleration_scale = cfg["velocity_scale"], cfg["acceleration_scale"]
         return SetParametersResult(successful=True)
 
-    def _log_events(self) -> None:
+    def _log_events(self, log=None) -> None:
         events = self.session.events
-        log = self.node.get_logger()
+        log = log or self.node.get_logger()
         for text in events[self._events_logged:]:
             if text.startswith("discarded"):
                 log.warning(f"cache: {text} (rebuilding)")
@@ -417,7 +434,7 @@ class PlannerNode:
 
     def _signature(self):
         s = self.session
-        built = sum(1 for e in s.events if e.startswith("built VI-tree"))
+        built = sum(1 for e in s.events if e.startswith(("built VI-tree", "built VIR clusters")))
         return built, tuple(sorted((k, v["nodes"], v["edges"]) for k, v in s.stats().items()))
 
     def save(self, reason: str, force: bool = False) -> list[Path]:
@@ -444,6 +461,7 @@ class PlannerNode:
         except Exception as exc:  # noqa: BLE001 - a full disk must not kill the node
             log.error(f"saving the caches to {self.cache_dir} failed ({reason}): {type(exc).__name__}: {exc}")
             return []
+        self._log_events(log)  # e.g. a directory in a cache file's place, moved aside
         self._saved_signature = sig
         stats = ", ".join(f"{k} {v['nodes']} nodes/{v['edges']} edges" for k, v in self.session.stats().items())
         log.info(f"saved {len(written)} cache file(s) to {self.cache_dir} ({reason}; {stats or 'no roadmap'}) "
@@ -460,15 +478,16 @@ class PlannerNode:
         self.prebuild_timer.cancel()
         log = self.node.get_logger()
         try:
-            with self._lock:
-                t0 = time.perf_counter()
-                log.info("prebuild: loading or building the VI-tree")
-                self.session.vi_tree()
-                self._log_events()
-                log.info(f"prebuild: VI-tree ready after {time.perf_counter() - t0:.1f} s")
-                self._save_locked("after prebuild")
+            with self._lock:  # requests wait for it (one callback group)
+                for name, build in (("VI-tree", self.session.vi_tree), ("VIR clusters", self.session.vir_clusters)):
+                    t0 = time.perf_counter()
+                    log.info(f"prebuild: loading or building the {name}")
+                    build()
+                    self._log_events()
+                    log.info(f"prebuild: {name} ready after {time.perf_counter() - t0:.1f} s")
+                    self._save_locked(f"after prebuilding the {name}")
         except Exception as exc:  # noqa: BLE001
-            log.error(f"prebuild failed (fov_prm will retry on demand): {type(exc).__name__}: {exc}")
+            log.error(f"prebuild failed (built on demand instead): {type(exc).__name__}: {exc}")
 
     def _on_joint_state(self, msg) -> None:
         error = self.joint_cache.update(msg, received=self.node.get_clock().now().nanoseconds * 1e-9)
@@ -478,12 +497,17 @@ class PlannerNode:
     # ------------------------------------------------------------------------------------------------------------
     def _on_plan(self, request, response, progress=None, canceled=None):
         """The service (and the Illuminate action, with ``progress(phase, fraction, error)`` and ``canceled()``)."""
+        from vistamp_ros.planning.status import Status, error_source
+
         self.n_requests += 1
         t0 = time.perf_counter()
+        with self._in_flight:
+            self._n_in_flight += 1
         try:
-            return self._serve(request, response, t0, progress, canceled)
+            response = self._serve(request, response, t0, progress, canceled)
+            response.error_source = error_source(response.result_code, response.planner)
+            return response
         except Exception as exc:  # noqa: BLE001 - nothing may escape the callback
-            from vistamp_ros.planning.status import Status
 
             self.node.get_logger().error(f"request {self.n_requests} failed with an internal error:\n"
                                          f"{traceback.format_exc()}")
@@ -492,13 +516,30 @@ class PlannerNode:
             fresh.message = f"internal error: {type(exc).__name__}: {exc}"
             fresh.planner = str(getattr(request, "planner", "")) or self.req_config.default_planner
             fresh.planning_time = time.perf_counter() - t0
+            fresh.error_source = error_source(Status.INTERNAL_ERROR)
             return fresh
+        finally:
+            with self._in_flight:
+                self._n_in_flight -= 1
+                self._in_flight.notify_all()
 
     def begin_shutdown(self) -> None:
         """SIGINT/SIGTERM: the request in flight stops planning (or executing) with PREEMPTED, and so does any
         request after it."""
         self.stopping.set()
         self.executor.cancel()
+
+    def wait_for_requests(self, abort: threading.Event, timeout: float) -> bool:
+        """Wait until no request is being served (True), ``abort`` is set or ``timeout`` s pass (False). The
+        executor's worker thread sends the answer right after the callback returns, without the spin loop, so
+        after this (and a moment for that send) the client has its answer."""
+        deadline = time.monotonic() + timeout
+        with self._in_flight:
+            while self._n_in_flight:
+                if abort.is_set() or time.monotonic() > deadline:
+                    return False
+                self._in_flight.wait(0.1)
+        return True
 
 
     def _serve(self, request, response, t0: float, progress=None, canceled=None):
@@ -668,7 +709,8 @@ class PlannerNode:
         with self._illuminate_lock:  # one action goal at a time; the service waits on the session lock as before
             resp = self._on_plan(request, self._PlanToIlluminate.Response(), progress,
                                  lambda: goal_handle.is_cancel_requested)
-        result = Illuminate.Result(result_code=resp.result_code, message=resp.message, trajectory=resp.trajectory,
+        result = Illuminate.Result(result_code=resp.result_code, message=resp.message,
+                                   error_source=resp.error_source, trajectory=resp.trajectory,
                                    goal_state=resp.goal_state, visible_fraction=resp.visible_fraction,
                                    planning_time=resp.planning_time, execution_time=resp.execution_time,
                                    planner=resp.planner, planned_target=resp.planned_target)
@@ -741,8 +783,10 @@ class StopSignal:
         return self
 
     def _handle(self, signum, _frame) -> None:
-        if self.event.is_set():
+        if self.event.is_set() and not self.force.is_set():
             self.force.set()
+            # whatever is still running (an uninterruptible build): leave within 10 s, caches not saved
+            exit_watchdog(10.0, EXIT_NOT_SAVED)
         self.signum = signum
         self.event.set()
 
@@ -765,6 +809,21 @@ def run_nodes(nodes, stop: StopSignal, num_threads: int = 4) -> None:
         pass
     finally:
         executor.shutdown(timeout_sec=2.0)
+
+
+def answer_in_flight(pn: PlannerNode, stop: StopSignal) -> None:
+    """After a signal: the request in flight (if any) is abandoned and answered PREEMPTED before the caches are
+    saved; a second signal stops waiting for it."""
+    if stop.signum is None:
+        return
+    log = pn._shutdown_logger()
+    log.info(f"signal {signal.Signals(stop.signum).name}: abandoning the request in flight (if any), answering it, "
+             "then saving and stopping")
+    pn.begin_shutdown()  # the request in flight stops searching: the save need not wait for its limit
+    if pn.wait_for_requests(stop.force, pn.session.options.max_time_limit + 30.0):
+        time.sleep(0.2)  # the worker thread's send_response, right after the callback returned
+    else:
+        log.warning("shutdown: the request in flight was not answered (a second signal)")
 
 
 def exit_watchdog(seconds: float, code: int = 0) -> None:
@@ -810,14 +869,11 @@ def main(argv=None) -> int:
         saved = True
         try:
             run_nodes([pn.node], stop)
-            if stop.signum is not None:
-                pn._shutdown_logger().info(f"signal {signal.Signals(stop.signum).name}: abandoning the request in "
-                                           "flight (if any), then saving and stopping")
-                pn.begin_shutdown()  # the request in flight stops searching: the save need not wait for its limit
+            answer_in_flight(pn, stop)
         finally:
             saved = pn.close(abort=stop.force)
-            pn._shutdown_logger().info("planner_node stopped")
-            exit_watchdog(15.0)
+            pn._shutdown_logger().info("planner_node stopped" + ("" if saved else " (caches NOT saved: exit 1)"))
+            exit_watchdog(15.0, 0 if saved else EXIT_NOT_SAVED)
             pn.executor.close()
             pn.node.destroy_node()
     finally:

@@ -9,15 +9,16 @@ The checks, in this order (the first failure is the answer):
 * planner: "" = node default; anything not in `config.planners` -> UNKNOWN_PLANNER;
 * min_visible_fraction (alpha): 0 = node default (`config.default_alpha`); then NaN or outside (0, 1] ->
   INVALID_ALPHA (the core's check, `problem.alpha_problem`);
-* time_limit: 0 = node default (`config.default_time_limit`); then NaN, inf, negative or above
-  `config.max_time_limit` -> INVALID_TIME_LIMIT (the core's check, `problem.time_limit_problem`);
+* time_limit: 0 = node default (`config.default_time_limit`); then NaN, inf, below `problem.MIN_TIME_LIMIT`
+  (10 ms) or above `config.max_time_limit` -> INVALID_TIME_LIMIT (the core's check, `problem.time_limit_problem`).
+  The verification of a plan found in time is not cut short (an answer may come a little after a short limit);
 * target: a "given" `target_cloud` wins over `target`. A cloud is given when it has points (width * height > 0)
   *or* declares fields / carries data: a cloud with fields but no points is an error (INVALID_POINT_CLOUD), never
   silently replaced by the (usually zero) `target` sphere. Missing/non-float x/y/z fields, inconsistent sizes, no
   finite point -> INVALID_POINT_CLOUD; the target is the minimum enclosing sphere of its finite points, its radius
   raised to at least `config.min_cloud_radius` (a one-point cloud is a legitimate "look here"). Without a cloud:
-  a NaN/inf centre, radius <= 0 or > `config.max_radius` (absurdly large) -> INVALID_TARGET (the same bound applies
-  to a cloud's enclosing sphere). Frames: a target or cloud in another frame than the planning frame ("" = the
+  a NaN/inf centre, radius < `problem.MIN_TARGET_RADIUS` (1 mm) or > `config.max_radius` (absurdly large) ->
+  INVALID_TARGET (the same upper bound applies to a cloud's enclosing sphere). Frames: a target or cloud in another frame than the planning frame ("" = the
   planning frame) is transformed into it by `frames.lookup(planning_frame, frame, stamp)` (the node's TF listener,
   at the message's stamp); no `frames`, or no transform -> FRAME_TRANSFORM_FAILURE naming both frames;
 * start: `start_state` with names -> joints read BY NAME (any order, extra joints ignored); an empty start_state
@@ -50,7 +51,8 @@ import numpy as np
 
 from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
 from vistamp_ros.geometry.primitives import Sphere
-from vistamp_ros.planning.problem import DEFAULT_ALPHA, MAX_TARGET_RADIUS, alpha_problem, time_limit_problem
+from vistamp_ros.planning.problem import (DEFAULT_ALPHA, MAX_TARGET_RADIUS, MIN_TARGET_RADIUS, alpha_problem,
+                                          time_limit_problem)
 from vistamp_ros.planning.registry import DEFAULT_PLANNER, planner_names
 from vistamp_ros.planning.status import Status
 from vistamp_ros.ros import conversions as conv
@@ -290,8 +292,9 @@ def _target_from_sphere(msg, config: RequestConfig, frames=None) -> Sphere:
     c, r = sphere.center, float(sphere.radius)
     if not np.all(np.isfinite(c)):
         raise _Invalid(Status.INVALID_TARGET, f"target centre is not finite: {c.tolist()}")
-    if not math.isfinite(r) or r <= 0.0:
-        raise _Invalid(Status.INVALID_TARGET, f"target radius must be finite and > 0 m, got {r}")
+    if not math.isfinite(r) or r < MIN_TARGET_RADIUS:
+        raise _Invalid(Status.INVALID_TARGET, f"target radius must be finite and >= {MIN_TARGET_RADIUS:g} m "
+                                              f"(a point-like target: a ball of a few mm), got {r:g}")
     if r > config.max_radius:
         raise _Invalid(Status.INVALID_TARGET,
                        f"target radius {r:g} m is absurdly large (maximum {config.max_radius:g} m)")

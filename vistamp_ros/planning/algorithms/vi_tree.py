@@ -495,13 +495,13 @@ _ARRAYS = ("boxes", "children", "parent", "split_axis", "is_leaf", "is_solid", "
            "leaf_lo", "leaf_hi", "leaf_points", "leaf_vis_packed")
 
 
-def save_vi_tree(tree: VITree, path) -> None:
-    """Atomically write the tree (npz) with its key, options and stats."""
+def save_vi_tree(tree: VITree, path) -> str | None:
+    """Atomically write the tree (npz) with its key, options and stats (returns as ``save_npz_atomic``)."""
     arrays = {name: getattr(tree, name) for name in _ARRAYS}
     arrays.update(kind=np.str_("vi_tree"), format_version=np.int64(VI_TREE_FORMAT), key=np.str_(tree.key),
                   options=np.str_(json.dumps(asdict(tree.options))),
                   stats=np.str_(json.dumps(tree.stats, default=float)))
-    save_npz_atomic(path, arrays)
+    return save_npz_atomic(path, arrays)
 
 
 def load_vi_tree(path, expected_key: str) -> VITree:

@@ -7,16 +7,20 @@ points as beam-apex positions, lifted to configurations by IK exactly like FOV-P
 
 Parameters follow the authors' benchmark code: 12000 workspace samples, clusters grown while IoU >= 0.7,
 links from 100 random member pairs, a 7-NN vote.
+
+The clusters depend on the loaded scene and the options only, so they are cached like the VI-tree
+(``save_vir_clusters`` / ``load_vir_clusters``, keyed by ``vir_clusters_key``) and built once per scene.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.cache_io import CorruptCacheError, cache_key, load_npz_checked, save_npz_atomic
 from vistamp_ros.scene.model import Scene
 
 
@@ -143,3 +147,39 @@ def sample_goal_positions(clusters: VIRClusters, target: Sphere, n: int, rng: np
     if len(candidates) == 0:
         return np.zeros((0, 3))
     return candidates[rng.choice(len(candidates), size=n)]
+
+
+VIR_FORMAT = 1
+
+
+def vir_clusters_key(scene: Scene, options: VIROptions) -> str:
+    """Cache key: the scene's geometry hash and every option that changes the clusters (seed included)."""
+    return cache_key("vir_clusters", VIR_FORMAT, scene.content_hash(), asdict(options))
+
+
+def save_vir_clusters(clusters: VIRClusters, path, key: str) -> str | None:
+    """Atomic npz: the samples, their cluster labels and the linked cluster pairs (i < j); returns as
+    ``save_npz_atomic``."""
+    i, j = np.nonzero(np.triu(clusters.links, 1))
+    return save_npz_atomic(path, dict(kind=np.str_("vir_clusters"), format_version=np.int64(VIR_FORMAT),
+                                      key=np.str_(key), points=clusters.points, labels=clusters.labels,
+                                      n_clusters=np.int64(clusters.n_clusters), link_i=i.astype(np.int64),
+                                      link_j=j.astype(np.int64)))
+
+
+def load_vir_clusters(path, expected_key: str) -> VIRClusters:
+    """Inverse of ``save_vir_clusters``, every array checked (``StaleCacheError`` / ``CorruptCacheError``)."""
+    a = load_npz_checked(path, expected_key, "vir_clusters", VIR_FORMAT)
+    try:
+        points, labels, n = a["points"], a["labels"], int(a["n_clusters"])
+        i, j = a["link_i"], a["link_j"]
+        ok = (points.ndim == 2 and points.shape[1] == 3 and len(points) > 0 and labels.shape == (len(points),)
+              and np.all(np.isfinite(points)) and n >= 1 and labels.min() >= 0 and labels.max() < n
+              and i.shape == j.shape and (len(i) == 0 or (min(i.min(), j.min()) >= 0 and max(i.max(), j.max()) < n)))
+        if not ok:
+            raise ValueError("inconsistent or non-finite arrays")
+        links = np.eye(n, dtype=bool)
+        links[i, j] = links[j, i] = True
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CorruptCacheError(f"{path}: malformed vir_clusters cache ({exc})") from exc
+    return VIRClusters(points=points, labels=labels.astype(np.int64), links=links, kdtree=cKDTree(points))

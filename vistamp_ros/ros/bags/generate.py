@@ -5,8 +5,8 @@
 
 Each bag holds (MCAP by default, rosbag2 version 9, no ROS installation needed: written with `rosbags`):
 
-* ``/zed/zed_node/obj_det/objects`` (``vistamp_msgs/msg/ObjectsStamped``, field-compatible with
-  ``zed_msgs/msg/ObjectsStamped``) at 15 Hz: a mug (about 0.08 x 0.08 x 0.10 m) and a pen holder (about
+* ``/zed/zed_node/obj_det/objects`` (``zed_msgs/msg/ObjectsStamped``, the ZED wrapper's own type, zed_msgs 5.3.0)
+  at 15 Hz: a mug (about 0.08 x 0.08 x 0.10 m) and a pen holder (about
   0.07 x 0.07 x 0.11 m) standing still on one target region of the scene (the table or a shelf board; one placement
   per bag), with gaussian noise (about 5 mm on the box centre, 2 mm per corner), confidences 40..99 (some below the
   default threshold of 50), a few SEARCHING frames, a lost pen holder track (SEARCHING, TERMINATE, absent, then a
@@ -47,7 +47,7 @@ from vistamp_ros.ros.perception import (
 )
 
 OBJECTS_TOPIC = "/zed/zed_node/obj_det/objects"
-OBJECTS_TYPE = "vistamp_msgs/msg/ObjectsStamped"
+OBJECTS_TYPE = "zed_msgs/msg/ObjectsStamped"
 JOINT_TOPIC = "/joint_states"
 JOINT_TYPE = "sensor_msgs/msg/JointState"
 TF_STATIC_TOPIC = "/tf_static"
@@ -218,11 +218,11 @@ def _object_msg(store, obj: PlacedObject, *, label_id, confidence, state, rng, c
         velocity = to_camera[:3, :3] @ velocity
     if zero_corners:
         corners = np.zeros((8, 3))
-    kp3 = T["vistamp_msgs/msg/Keypoint3D"]
-    kp2f = T["vistamp_msgs/msg/Keypoint2Df"]
-    kp2i = T["vistamp_msgs/msg/Keypoint2Di"]
+    kp3 = T["zed_msgs/msg/Keypoint3D"]
+    kp2f = T["zed_msgs/msg/Keypoint2Df"]
+    kp2i = T["zed_msgs/msg/Keypoint2Di"]
     zero3 = lambda: kp3(kp=np.zeros(3, f32))  # noqa: E731
-    return T["vistamp_msgs/msg/Object"](
+    return T["zed_msgs/msg/Object"](
         label=obj.label,
         label_id=int(label_id),
         sublabel="",
@@ -233,19 +233,18 @@ def _object_msg(store, obj: PlacedObject, *, label_id, confidence, state, rng, c
         tracking_available=True,
         tracking_state=int(state),
         action_state=0,
-        bounding_box_2d=T["vistamp_msgs/msg/BoundingBox2Di"](corners=[kp2i(kp=p) for p in pix]),
-        bounding_box_3d=T["vistamp_msgs/msg/BoundingBox3D"](corners=[kp3(kp=c.astype(f32)) for c in corners]),
+        bounding_box_2d=T["zed_msgs/msg/BoundingBox2Di"](corners=[kp2i(kp=p) for p in pix]),
+        bounding_box_3d=T["zed_msgs/msg/BoundingBox3D"](corners=[kp3(kp=c.astype(f32)) for c in corners]),
         dimensions_3d=dims.astype(f32),
         skeleton_available=False,
         body_format=0,
-        head_bounding_box_2d=T["vistamp_msgs/msg/BoundingBox2Df"](
+        head_bounding_box_2d=T["zed_msgs/msg/BoundingBox2Df"](
             corners=[kp2f(kp=np.zeros(2, f32)) for _ in range(4)]
         ),
-        head_bounding_box_3d=T["vistamp_msgs/msg/BoundingBox3D"](corners=[zero3() for _ in range(8)]),
+        head_bounding_box_3d=T["zed_msgs/msg/BoundingBox3D"](corners=[zero3() for _ in range(8)]),
         head_position=np.zeros(3, f32),
-        skeleton_2d=T["vistamp_msgs/msg/Skeleton2D"](keypoints=[kp2f(kp=np.zeros(2, f32)) for _ in range(70)]),
-        skeleton_3d=T["vistamp_msgs/msg/Skeleton3D"](keypoints=[zero3() for _ in range(70)]),
-        skeleton_keypoint_confidence=np.zeros(70, f32),
+        skeleton_2d=T["zed_msgs/msg/Skeleton2D"](keypoints=[kp2f(kp=np.zeros(2, f32)) for _ in range(70)]),
+        skeleton_3d=T["zed_msgs/msg/Skeleton3D"](keypoints=[zero3() for _ in range(70)]),
     )
 
 

@@ -1,7 +1,8 @@
-"""Message types for bag tools: a rosbags typestore that knows ROS 2 Jazzy, vistamp_msgs and any installed .msg.
+"""Message types for bag tools: a rosbags typestore that knows ROS 2 Jazzy, vistamp_msgs, zed_msgs and any installed
+.msg.
 
-rosbags ships every standard Jazzy type. Other types (ours, zed_msgs on a real install, ...) are registered from
-their `.msg` text: vistamp_msgs from `msg_defs/` of the checkout or the installed share, anything else from
+rosbags ships every standard Jazzy type. Other types are registered from their `.msg` text: the packages of
+`msg_defs/` (vistamp_msgs, zed_msgs, ...) from the checkout or the installed share, anything else from
 `<prefix>/share/<package>/msg/<Name>.msg` of the ament prefixes (AMENT_PREFIX_PATH and the interpreter's prefix).
 
 Also: `import_msg_class("sensor_msgs/msg/JointState")` -> the rclpy message class (imports only, no rclpy).
@@ -18,6 +19,8 @@ from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typest
 from rosbags.typesys.store import Typestore
 
 VISTAMP_MSGS = "vistamp_msgs"
+ZED_MSGS = "zed_msgs"
+REGISTERED = (VISTAMP_MSGS, ZED_MSGS)  # the packages every typestore of make_typestore() knows
 
 
 class TypeNotFound(LookupError):
@@ -63,32 +66,32 @@ def ament_prefixes() -> list[Path]:
     return uniq
 
 
-def vistamp_msgs_dir() -> Path:
-    """The vistamp_msgs interface directory (holding msg/ and srv/): the checkout's msg_defs, else the share."""
+def interface_dir(package: str = VISTAMP_MSGS) -> Path:
+    """An interface package's directory (holding msg/): the checkout's msg_defs/<package>, else its share."""
     try:
         from vistamp_ros.paths import source_root
 
-        local = source_root() / "msg_defs" / VISTAMP_MSGS
+        local = source_root() / "msg_defs" / package
         if (local / "msg").is_dir():
             return local
     except Exception:  # pragma: no cover - paths always importable in this package
         pass
     for prefix in ament_prefixes():
-        share = prefix / "share" / VISTAMP_MSGS
+        share = prefix / "share" / package
         if (share / "msg").is_dir():
             return share
     raise TypeNotFound(
-        "cannot find the vistamp_msgs .msg files: neither msg_defs/vistamp_msgs in the checkout nor "
-        "share/vistamp_msgs/msg in any ament prefix"
+        f"cannot find the {package} .msg files: neither msg_defs/{package} in the checkout nor "
+        f"share/{package}/msg in any ament prefix"
     )
 
 
 def find_msg_file(msgtype: str) -> Path | None:
     pkg, sub, name = split_msgtype(msgtype)
     candidates = []
-    if pkg == VISTAMP_MSGS:
+    if pkg in REGISTERED:
         try:
-            candidates.append(vistamp_msgs_dir() / sub / f"{name}.msg")
+            candidates.append(interface_dir(pkg) / sub / f"{name}.msg")
         except TypeNotFound:
             pass
     for prefix in ament_prefixes():
@@ -139,18 +142,18 @@ def ensure_type(store: Typestore, msgtype: str, _depth: int = 0) -> None:
     store.register(typs)
 
 
-def register_vistamp_msgs(store: Typestore) -> None:
-    """Register every vistamp_msgs message from its .msg text (idempotent)."""
-    root = vistamp_msgs_dir() / "msg"
+def register_package(store: Typestore, package: str) -> None:
+    """Register every message of an interface package from its .msg text (idempotent)."""
     typs = {}
-    for path in sorted(root.glob("*.msg")):
-        typs.update(get_types_from_msg(path.read_text(), f"{VISTAMP_MSGS}/msg/{path.stem}"))
+    for path in sorted((interface_dir(package) / "msg").glob("*.msg")):
+        typs.update(get_types_from_msg(path.read_text(), f"{package}/msg/{path.stem}"))
     store.register(typs)
 
 
 def make_typestore(with_vistamp: bool = True) -> Typestore:
-    """A Jazzy typestore, with vistamp_msgs registered when its definitions can be found."""
+    """A Jazzy typestore, with vistamp_msgs and zed_msgs (the subset in msg_defs/) registered."""
     store = get_typestore(Stores.ROS2_JAZZY)
     if with_vistamp:
-        register_vistamp_msgs(store)
+        for package in REGISTERED:
+            register_package(store, package)
     return store

@@ -1,4 +1,3 @@
-# 3D bounding box [m] (same fields as zed_msgs/BoundingBox3D).
 #      1 ------- 2
 #     /.        /|
 #    0 ------- 3 |
@@ -6,4 +5,4 @@
 #    | 5.......| 6
 #    |.        |/
 #    4 ------- 7
-vistamp_msgs/Keypoint3D[8] corners
+zed_msgs/Keypoint3D[8] corners

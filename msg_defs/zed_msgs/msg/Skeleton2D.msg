@@ -1,0 +1,2 @@
+# Skeleton joints
+zed_msgs/Keypoint2Df[70] keypoints

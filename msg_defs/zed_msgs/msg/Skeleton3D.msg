@@ -1,0 +1,2 @@
+# Skeleton joints
+zed_msgs/Keypoint3D[70] keypoints
