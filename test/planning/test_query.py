@@ -66,3 +66,32 @@ def test_expired_follows_the_deadline(cell_world):
     query = Query.make(cell_world, np.zeros(6), Sphere(np.zeros(3), 0.1), 0.5, np.random.default_rng(0), 0.0,
                        accept_margin=0.0)
     assert query.goal.threshold == 0.5 and query.expired()
+
+
+def test_near_misses_are_kept_and_scored_exactly(cell_world):
+    """Beams the 100-point pre-test passes but the exact test refuses are kept (the latest 32): a failed query's
+    message reports the best of them."""
+    from vistamp_ros.geometry.primitives import Cone
+    from vistamp_ros.planning.query import NEAR_MISSES_KEPT
+    from vistamp_ros.visibility.fov import visible_fraction_exact
+
+    target = Sphere(np.array([0.6, 0.0, 1.4]), 0.1)
+    query = make_query(cell_world, target=target, alpha=0.95)
+    assert query.best_near_miss() is None
+    fov = cell_world.fov
+    # a beam along x whose cone covers the ball only partly at this distance: between alpha - 0.15 and alpha
+    rng = np.random.default_rng(0)
+    apexes, fractions = [], []
+    for d in rng.uniform(0.9, 1.3, 400):
+        apex = target.center - [d, 0.0, 0.0]
+        f = visible_fraction_exact(Cone(apex, np.array([1.0, 0.0, 0.0]), fov), target, cell_world.occluder)
+        if 0.82 < f < 0.94:
+            apexes.append(apex), fractions.append(f)
+    assert len(apexes) > NEAR_MISSES_KEPT
+    apexes = np.array(apexes)
+    axes = np.tile([1.0, 0.0, 0.0], (len(apexes), 1))
+    assert len(query.seeing_beams(apexes, axes, limit=1)) == 0
+    misses = query.counters.near_misses
+    assert 0 < len(misses) <= NEAR_MISSES_KEPT
+    kept = [visible_fraction_exact(Cone(a, x, fov), target, cell_world.occluder) for a, x in misses]
+    assert query.best_near_miss() == max(kept) < query.goal.threshold

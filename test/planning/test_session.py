@@ -118,6 +118,8 @@ def test_unseeable_target_fails_cleanly_at_the_time_limit():
         assert result.status == Status.TIMED_OUT, (planner, result.status, result.message)
         assert len(result.path) == 0
         assert result.stats["time_build"] < 0.01  # prebuilt: nothing left to build in the query
+        # the message says how close it came: no beam sees into the sealed box
+        assert "no beam tried lit even 0.60 of the target" in result.message, result.message
 
 
 def test_bad_requests_return_specific_codes(tiny):

@@ -118,6 +118,10 @@ def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, model
     code(make_request(frame="base_link", start=START, **rrt), Status.FRAME_TRANSFORM_FAILURE, "'base_link'")
     code(make_request(center=(10.0, 0.0, 1.0), start=START, **rrt), Status.TARGET_OUTSIDE_WORKSPACE, "workspace")
     code(make_request(center=(0.0, 0.0, 1.0), start=START, **rrt), Status.TARGET_IN_COLLISION, "obstacle")
+    lo, hi = (np.asarray(v, dtype=float) for v in scene.boxes[scene.box_names.index("wall_mid")])
+    half_hidden = (hi[0] + 0.04, 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]))  # a third of the ball in the wall
+    code(make_request(center=half_hidden, radius=0.16, start=START, **rrt), Status.TARGET_NOT_VISIBLE,
+         "of the target lies outside obstacles")
     in_wall = START.copy()
     in_wall[0] = 2.2  # the base box inside the windows room's east wall
     code(make_request(start=in_wall, **rrt), Status.START_STATE_IN_COLLISION, "collision")

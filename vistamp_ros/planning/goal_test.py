@@ -82,10 +82,11 @@ class GoalTest:
 
     # ----- the test ----------------------------------------------------------------------------------------------
     def seeing_beams(self, apexes: np.ndarray, axes: np.ndarray, limit: int,
-                     prefilter_margin: float | None = None) -> np.ndarray:
+                     prefilter_margin: float | None = None, near_misses: list | None = None) -> np.ndarray:
         """Indices (ascending) of the first ``limit`` placed beams that see the target: the 100-point test at
         alpha - ``prefilter_margin`` (default ``goal_prefilter_margin``) on all of them in one batch (early exit
-        per beam), then the exact test at ``threshold`` (early exit) in order on the beams that pass it."""
+        per beam), then the exact test at ``threshold`` (early exit) in order on the beams that pass it.
+        ``near_misses``: a list that gets (apex, axis) of each beam passing the first test but not the second."""
         apexes = np.asarray(apexes, dtype=np.float64).reshape(-1, 3)
         axes = np.asarray(axes, dtype=np.float64).reshape(-1, 3)
         if len(apexes) == 0 or limit <= 0:
@@ -99,6 +100,8 @@ class GoalTest:
                 found.append(int(i))
                 if len(found) >= limit:
                     break
+            elif near_misses is not None:
+                near_misses.append((apexes[i].copy(), axes[i].copy()))
         return np.asarray(found, dtype=np.int64)
 
     def fraction(self, cone: Cone) -> float:

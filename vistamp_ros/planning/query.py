@@ -19,9 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.geometry.primitives import Cone, Sphere
 from vistamp_ros.planning.goal_test import GoalTest
 from vistamp_ros.planning.world import World
+
+
+NEAR_MISSES_KEPT = 32
 
 
 @dataclass
@@ -34,6 +37,9 @@ class Counters:
     ik_calls: int = 0
     goals_found: int = 0
     phase_times: dict = field(default_factory=dict)
+    # beams that passed the cheap 100-point filter but not the exact test (apex, axis), the latest
+    # NEAR_MISSES_KEPT of them: a failed query reports how close they came (``best_near_miss``)
+    near_misses: list = field(default_factory=list)
 
     def add_time(self, phase: str, seconds: float) -> None:
         self.phase_times[phase] = self.phase_times.get(phase, 0.0) + seconds
@@ -120,7 +126,18 @@ class Query:
                      prefilter_margin: float | None = None) -> np.ndarray:
         """``GoalTest.seeing_beams``: indices of the first ``limit`` placed beams that see the target."""
         self.counters.fov_checks += len(np.asarray(apexes).reshape(-1, 3)) if limit > 0 else 0
-        return self.goal.seeing_beams(apexes, axes, limit, prefilter_margin)
+        misses = self.counters.near_misses
+        found = self.goal.seeing_beams(apexes, axes, limit, prefilter_margin, near_misses=misses)
+        del misses[:-NEAR_MISSES_KEPT]
+        return found
+
+    def best_near_miss(self) -> float | None:
+        """The largest exact visible fraction among the kept near misses (None: no beam passed the cheap filter).
+        Costs one exact test per kept beam: for a failure's message, not for the search."""
+        misses = self.counters.near_misses
+        if not misses:
+            return None
+        return max(self.goal.exact_fraction(Cone(apex, axis, self.goal.fov)) for apex, axis in misses)
 
     def seeing(self, states: np.ndarray, limit: int) -> np.ndarray:
         """Indices (ascending) of the first ``limit`` states whose FK beams see the target (one FK batch)."""

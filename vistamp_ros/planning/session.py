@@ -28,6 +28,8 @@ from vistamp_ros.planning.baselines.vir import VIRPlannerOptions
 from vistamp_ros.planning.baselines.vir_clusters import (VIRClusters, build_vir_clusters, load_vir_clusters,
                                                          save_vir_clusters, vir_clusters_key)
 from vistamp_ros.planning.cache_io import CacheError
+from vistamp_ros.planning.feasibility import check_feasible
+from vistamp_ros.planning.goal_test import GoalTest
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.problem import (PlanResult, Problem, time_limit_problem, validate_problem,
                                           validate_start)
@@ -69,6 +71,18 @@ class SessionOptions:
     rrt: RRTOptions = field(default_factory=RRTOptions)
     vir: VIRPlannerOptions = field(default_factory=VIRPlannerOptions)
     vi_tree: VITreeOptions = field(default_factory=VITreeOptions)
+
+
+def _closest_view(query: Query, stats: dict) -> str:
+    """How near a search that found no goal came: the best exact fraction among the beams that passed the cheap
+    pre-test (recorded in ``stats["best_visible_fraction"]``), so an operator can tell "more time" from "move"."""
+    goal = query.goal
+    best = query.best_near_miss()
+    if best is None:
+        return (f"no beam tried lit even {max(0.0, goal.alpha - goal.goal_prefilter_margin):.2f} of the target on "
+                "the 100-point pre-test")
+    stats["best_visible_fraction"] = best
+    return f"the best beam tried lit {best:.2f} of the target (a goal needs {goal.threshold:.2f})"
 
 
 def seed_key(seed: int) -> int:
@@ -318,6 +332,11 @@ class PlanningSession:
         sight = self.sight(own)
         failure = (validate_problem(problem, solid_tester=sight.solids)
                    or validate_start(problem, self.world.exact))
+        if failure is None:  # proofs of impossibility, before anything is built or searched (feasibility.py)
+            threshold = GoalTest(problem.target, problem.alpha, self.fov, sight.occluder).threshold
+            impossible = check_feasible(self.robot, problem.target, problem.alpha, threshold, self.fov, sight.solids)
+            if impossible is not None:
+                failure = PlanResult.failure(impossible.status, impossible.message, dof)
         if failure is not None:
             failure.planning_time = time.perf_counter() - t0
             return failure
@@ -352,7 +371,10 @@ class PlanningSession:
                 result.planning_time = time.perf_counter() - t0
                 return result
             if outcome.status != Status.SUCCESS:
-                result = PlanResult.failure(outcome.status, outcome.message, dof, **stats)
+                message = outcome.message
+                if outcome.status == Status.TIMED_OUT and not stats.get("goal_states"):
+                    message += "; " + _closest_view(query, stats)
+                result = PlanResult.failure(outcome.status, message, dof, **stats)
                 result.planning_time = time.perf_counter() - t0
                 return result
             result, bad_segment = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)

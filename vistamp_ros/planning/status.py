@@ -12,7 +12,8 @@ number MoveIt does not use (-40 and below).
 | -40 .. -62 | ours (request validation, execution, scene) | not used by MoveIt |
 
 Beside the code, the response's ``error_source`` names the part that produced it (MoveIt's ``MoveItErrorCodes.source``;
-``error_source()``): "request" (the request was refused before planning), "tf", "planner/<name>", "verifier",
+``error_source()``): "request" (the request was refused before planning), "tf", "feasibility" (proven impossible
+before searching: ``feasibility.py``), "planner/<name>", "verifier",
 "robot_state" (/joint_states), "execution" (our execution gate), "controller" (the controller's action or its
 absence), "cancel" (a cancel, or the node shutting down), "node" (an internal error); "" on success.
 """
@@ -54,6 +55,8 @@ class Status(IntEnum):
     UNKNOWN_PLANNER = -60
     TARGET_OUTSIDE_WORKSPACE = -61
     TARGET_IN_COLLISION = -62  # the target's centre lies inside an obstacle
+    TARGET_NOT_VISIBLE = -63  # proven before searching: too little of the target lies outside obstacles
+    TARGET_OUT_OF_REACH = -64  # proven before searching: no apex the robot can reach has the target in range
     INTERNAL_ERROR = -99
 
 
@@ -79,6 +82,7 @@ _SOURCES = {
     "execution": ("EXECUTION_BUSY", "EXECUTION_DISABLED", "BASE_NOT_CONFIGURED"),
     "controller": ("CONTROL_FAILED", "CONTROLLER_UNAVAILABLE", "GOAL_REJECTED", "PATH_TOLERANCE_VIOLATED",
                    "GOAL_TOLERANCE_VIOLATED", "EXECUTION_TIMED_OUT"),
+    "feasibility": ("TARGET_NOT_VISIBLE", "TARGET_OUT_OF_REACH"),
     "cancel": ("PREEMPTED",),
     "node": ("INTERNAL_ERROR",),
     "": ("SUCCESS",),
