@@ -54,33 +54,46 @@ def main() -> int:
     creq, cres = coal.CollisionRequest(), coal.CollisionResult()
     freq = fcl.CollisionRequest()
 
+    # As the exact checker calls them: one reusable transform / collision object per side, set per call.
+    ta, tb = coal.Transform3s(), coal.Transform3s()
+    box_tf = [coal.Transform3s(np.eye(3), 0.5 * (lo + hi)) for lo, hi in boxes]
+    fa = {k: fcl.CollisionObject(fcl_links[k], fcl.Transform()) for k in links}
+    fb = {k: fcl.CollisionObject(fcl_links[k], fcl.Transform()) for k in links}
+    f_boxes = [fcl.CollisionObject(geom, fcl.Transform(centre)) for geom, centre in fcl_boxes]
+
     def run_coal():
         out = []
         for P in poses:
             for k in links:
-                ta = coal.Transform3s(np.ascontiguousarray(P[k][:3, :3]), np.ascontiguousarray(P[k][:3, 3]))
-                for o, (lo, hi) in enumerate(boxes):
-                    tb = coal.Transform3s(np.eye(3), 0.5 * (lo + hi))
+                ta.setRotation(np.ascontiguousarray(P[k][:3, :3]))
+                ta.setTranslation(np.ascontiguousarray(P[k][:3, 3]))
+                for o in range(len(boxes)):
                     cres.clear()
-                    out.append(coal.collide(checker.link_geoms[k], ta, checker.obj_geoms[o], tb, creq, cres))
+                    out.append(coal.collide(checker.link_geoms[k], ta, checker.obj_geoms[o], box_tf[o], creq, cres))
             for a, b in pairs:
+                ta.setRotation(np.ascontiguousarray(P[a][:3, :3]))
+                ta.setTranslation(np.ascontiguousarray(P[a][:3, 3]))
+                tb.setRotation(np.ascontiguousarray(P[b][:3, :3]))
+                tb.setTranslation(np.ascontiguousarray(P[b][:3, 3]))
                 cres.clear()
-                out.append(coal.collide(checker.link_geoms[a], coal.Transform3s(P[a][:3, :3].copy(), P[a][:3, 3].copy()),
-                                        checker.link_geoms[b], coal.Transform3s(P[b][:3, :3].copy(), P[b][:3, 3].copy()),
-                                        creq, cres))
+                out.append(coal.collide(checker.link_geoms[a], ta, checker.link_geoms[b], tb, creq, cres))
         return out
 
     def run_fcl():
         out = []
         for P in poses:
             for k in links:
-                oa = fcl.CollisionObject(fcl_links[k], fcl.Transform(P[k][:3, :3], P[k][:3, 3]))
-                for geom, centre in fcl_boxes:
-                    ob = fcl.CollisionObject(geom, fcl.Transform(centre))
+                oa = fa[k]
+                oa.setRotation(P[k][:3, :3])
+                oa.setTranslation(P[k][:3, 3])
+                for ob in f_boxes:
                     out.append(fcl.collide(oa, ob, freq, fcl.CollisionResult()) > 0)
             for a, b in pairs:
-                oa = fcl.CollisionObject(fcl_links[a], fcl.Transform(P[a][:3, :3], P[a][:3, 3]))
-                ob = fcl.CollisionObject(fcl_links[b], fcl.Transform(P[b][:3, :3], P[b][:3, 3]))
+                oa, ob = fa[a], fb[b]
+                oa.setRotation(P[a][:3, :3])
+                oa.setTranslation(P[a][:3, 3])
+                ob.setRotation(P[b][:3, :3])
+                ob.setTranslation(P[b][:3, 3])
                 out.append(fcl.collide(oa, ob, freq, fcl.CollisionResult()) > 0)
         return out
 

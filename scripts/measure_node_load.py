@@ -67,7 +67,7 @@ def main() -> int:
     report = {"machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores",
               "commit": subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                                        text=True).stdout.strip(),
-              "dirty": bool(subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain"], capture_output=True,
+              "dirty": bool(subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"], capture_output=True,
                                            text=True).stdout.strip())}
     os.environ["ROS_DOMAIN_ID"] = str(lease.domain_id)
 
