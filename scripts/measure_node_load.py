@@ -64,11 +64,12 @@ def main() -> int:
     lease = DomainLease()
     env = ros_env(lease.domain_id)
     tmp = Path(tempfile.mkdtemp(prefix="vistamp_load_"))
+    def git(*cmd) -> str:
+        return subprocess.run(["git", "-C", str(ROOT), *cmd], capture_output=True, text=True).stdout.strip()
+
     report = {"machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores",
-              "commit": subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
-                                       text=True).stdout.strip(),
-              "dirty": bool(subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                                           text=True).stdout.strip())}
+              "commit": git("rev-parse", "--short", "HEAD"),
+              "dirty": bool(git("status", "--porcelain", "--untracked-files=no"))}
     os.environ["ROS_DOMAIN_ID"] = str(lease.domain_id)
 
     # 1. sockets: Fast DDS's defaults (an empty profile file) against the loopback profile
