@@ -190,3 +190,23 @@ def test_the_ur5_limits_come_from_ur_descriptions_joint_limits_file(tmp_path):
     narrow.write_text(text.replace("max_velocity: !degrees  180.0", "max_velocity: fast", 1))
     with pytest.raises(RobotError, match="shoulder_pan_joint.max_velocity"):
         load_robot(str(robot_file))
+
+
+def test_a_shoulder_wound_away_from_the_stow_pose_keeps_to_its_own_sheet():
+    """shoulder_lift at -2 pi + 0.05: its copy nearest the stow pose is itself (the stow pose's copy in that winding
+    is outside the limits), so the window keeps the shoulder within pi of it; a start in the stow sheet has none."""
+    import numpy as np
+
+    from vistamp_ros.robot.model import load_robot
+
+    robot = load_robot("ur5_mobile")
+    lift = robot.joint_names.index("shoulder_lift_joint")
+    q = np.zeros(robot.dof)
+    q[robot.n_base:] = robot.stow_arm
+    assert robot.sheet_window(q) is None
+    q[lift] = -2 * np.pi + 0.05
+    assert robot.winding_offset(q)[lift] == 0.0
+    lo, hi = robot.sheet_window(q)
+    assert lo[lift] == robot.lower[lift] and hi[lift] == pytest.approx(q[lift] + np.pi)
+    others = np.arange(robot.dof) != lift
+    assert np.array_equal(lo[others], robot.lower[others]) and np.array_equal(hi[others], robot.upper[others])

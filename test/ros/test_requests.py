@@ -13,6 +13,7 @@ from vistamp_msgs.srv import PlanToIlluminate
 
 from vistamp_ros.geometry.enclosing_sphere import minimum_enclosing_sphere
 from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.problem import MIN_TIME_LIMIT
 from vistamp_ros.planning.status import Status
 from vistamp_ros.ros import conversions as conv
 from vistamp_ros.ros.requests import (BASE_JOINTS, JointStateCache, ParsedRequest, RequestConfig, RequestError,
@@ -337,7 +338,7 @@ FLOATS = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
 FRAMES = st.sampled_from(["", "world", "/world", "", "world", "camera", "World", "map"])
 # Mostly valid values, so that the later checks (target, cloud, start) are reached often too.
 ALPHAS = st.one_of(st.sampled_from([0.0, 0.5, 0.75, 1.0]), st.floats(0.0, 1.0), FLOATS)
-LIMITS = st.one_of(st.sampled_from([0.0, 1.0, 12.0, 600.0]), st.floats(0.0, 600.0), FLOATS)
+LIMITS = st.one_of(st.sampled_from([0.0, 0.005, 0.01, 1.0, 12.0, 600.0]), st.floats(0.0, 600.0), FLOATS)
 COORDS = st.one_of(st.floats(-6.0, 6.0), st.floats(-6.0, 6.0), FLOATS)
 RADII = st.one_of(st.floats(0.001, 2.0), st.sampled_from([0.1, 2.0, 2.0000001, 0.0, -0.1]), FLOATS)
 
@@ -421,7 +422,8 @@ def test_random_requests_always_get_an_answer_with_a_code(case):
     assert isinstance(result, (ParsedRequest, RequestError))
     planner_ok = (req.planner.strip() or cfg.default_planner) in cfg.planners
     alpha_ok = math.isfinite(req.min_visible_fraction) and 0.0 <= req.min_visible_fraction <= 1.0
-    time_ok = math.isfinite(req.time_limit) and 0.0 <= req.time_limit <= cfg.max_time_limit
+    time_ok = math.isfinite(req.time_limit) and (req.time_limit == 0.0
+                                                 or MIN_TIME_LIMIT <= req.time_limit <= cfg.max_time_limit)
     if isinstance(result, RequestError):
         assert isinstance(result.status, Status) and result.status != Status.SUCCESS
         assert result.status != Status.INTERNAL_ERROR, result.message  # every input here has a specific code

@@ -82,7 +82,7 @@ def _closest_view(query: Query, stats: dict) -> str:
         return (f"no beam tried lit even {max(0.0, goal.alpha - goal.goal_prefilter_margin):.2f} of the target on "
                 "the 100-point pre-test")
     stats["best_visible_fraction"] = best
-    return f"the best beam tried lit {best:.2f} of the target (a goal needs {goal.threshold:.2f})"
+    return f"the best beam tried lit {best:.3f} of the target (a goal needs {goal.threshold:.3f})"
 
 
 def seed_key(seed: int) -> int:
@@ -393,12 +393,16 @@ class PlanningSession:
         options = getattr(self.options, spec.options_field)
         robot, start = self.robot, query.start
         offset = robot.winding_offset(start)
-        if not np.any(offset):
+        sheet = robot.sheet_window(start - offset)  # joints that cannot reach the stow pose's sheet keep to theirs
+        if not np.any(offset) and sheet is None:
             return spec.search(query, self, options)
         nb = robot.n_base
         lo, hi = np.maximum(robot.lower, robot.lower - offset), np.minimum(robot.upper, robot.upper - offset)
-        unwound = query.from_start(start - offset, arm_window=(lo[nb:], hi[nb:]),
-                                   node_ok=JointBox(robot.lower - offset, robot.upper - offset))
+        node_lo, node_hi = robot.lower - offset, robot.upper - offset
+        if sheet is not None:
+            lo, hi = np.maximum(lo, sheet[0]), np.minimum(hi, sheet[1])
+            node_lo, node_hi = np.maximum(node_lo, sheet[0]), np.minimum(node_hi, sheet[1])
+        unwound = query.from_start(start - offset, arm_window=(lo[nb:], hi[nb:]), node_ok=JointBox(node_lo, node_hi))
         outcome = spec.search(unwound, self, options)
         if outcome.status != Status.SUCCESS:
             return outcome
@@ -407,6 +411,8 @@ class PlanningSession:
             return spec.search(query, self, options)
         outcome.path = shifted
         outcome.stats["unwound_joints"] = int(np.count_nonzero(offset))
+        if sheet is not None:
+            outcome.stats["sheet_joints"] = int(np.count_nonzero((sheet[0] > robot.lower) | (sheet[1] < robot.upper)))
         return outcome
 
     def _finish(self, outcome: SearchOutcome, query: Query, seen_scene: Scene, t0: float, hard_deadline: float,

@@ -246,6 +246,23 @@ class RobotModel:
                 offset[j] = tau * k[np.argmin(np.abs(q[j] - tau * k - ref[j]))]
         return offset
 
+    def sheet_window(self, q) -> tuple[np.ndarray, np.ndarray] | None:
+        """For a state already in its stow-nearest winding (``q - winding_offset(q)``): the joint window (lower,
+        upper) (dof,) that keeps every arm joint within pi of ``q`` where ``q`` is still more than pi from the stow
+        pose, i.e. where the stow pose's copy in ``q``'s winding lies outside the limits (a UR shoulder at -2 pi + a
+        little: its upper arm cannot swing through the base to the stow pose's sheet, so goals and roadmap paths
+        must stay in the start's). None when no joint is in that case."""
+        q = np.asarray(q, dtype=np.float64).reshape(self.dof)
+        if self.stow_arm is None:
+            return None
+        lo, hi = self.lower.copy(), self.upper.copy()
+        trapped = False
+        for j in range(self.n_base, self.dof):
+            if self.upper[j] - self.lower[j] > 2.0 * np.pi and abs(q[j] - self.stow_arm[j - self.n_base]) > np.pi:
+                lo[j], hi[j] = max(lo[j], q[j] - np.pi), min(hi[j], q[j] + np.pi)
+                trapped = True
+        return (lo, hi) if trapped else None
+
     def clamp(self, q, tol: float = 1e-3) -> np.ndarray:
         """Clip q ((dof,) or (N,dof)) into the limits; values more than `tol` outside raise `OutOfBounds`.
 

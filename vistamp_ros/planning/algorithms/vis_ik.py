@@ -71,7 +71,7 @@ def vis_ik(query: Query, seed_q: np.ndarray, options: VisIKOptions = VisIKOption
             return None
         query.counters.ik_calls += 1
         sols = ik_flashlight(world.robot, position, v, query.rng, n_base_samples=options.n_base_samples,
-                             n_roll=options.n_roll, variants="one")
+                             n_roll=options.n_roll, variants="one", arm_limits=query.arm_window)
         if len(sols):
             solutions.append(sols)
             source.append(np.full(len(sols), i))
