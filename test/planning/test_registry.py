@@ -14,10 +14,11 @@ def test_every_planner_has_its_options_and_structures():
     for name, spec in PLANNERS.items():
         assert spec.name == name and spec.options_field in fields
         assert set(spec.prebuild) <= {"vi_tree", "vir_clusters"}
-        assert spec.family in ("paper", "baseline")
-    assert planner_names() == ("fov_prm", "fov_rrt", "prm", "rrt", "vir")
+        assert spec.family in ("paper", "extension", "baseline")
+    assert planner_names() == ("fov_prm", "fov_rrt", "fov_rrt_connect", "prm", "rrt", "vir")
     assert roadmap_planners() == ("fov_prm", "prm", "vir")
     assert {n for n, s in PLANNERS.items() if s.family == "paper"} == {"fov_prm", "fov_rrt"}
+    assert {n for n, s in PLANNERS.items() if s.family == "extension"} == {"fov_rrt_connect"}
 
 
 def test_readers_take_the_names_from_the_registry():

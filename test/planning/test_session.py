@@ -241,7 +241,7 @@ def test_every_planner_solves_a_door_room_query(double_room_session, planner):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("planner", ["fov_prm", "fov_rrt", "vir"])
+@pytest.mark.parametrize("planner", ["fov_prm", "fov_rrt", "fov_rrt_connect", "vir"])
 def test_visibility_planners_see_into_a_container(double_room_session, planner):
     """The uniform baselines (PRM, RRT) find no state seeing 75 % of this ball in 40 s: it is visible only from a
     thin set of beams above the container."""

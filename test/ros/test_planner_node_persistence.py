@@ -16,6 +16,12 @@ from ros import helpers as H
 pytestmark = pytest.mark.ros
 
 
+# A free ball of r 0.7 m: the 30 deg beam holds all of it only from >= 0.7 / sin 15 deg = 2.7 m, where its far side
+# is beyond the 3 m range, so alpha = 1 is impossible; not one of the proofs planning/feasibility.py makes (those
+# would answer at once), so a planner searches until its limit.
+UNSEEABLE = (3.6, 1.3, 1.25)
+
+
 def _params(cache: Path, autosave: float) -> dict:
     return {"scene": "double_room", "robot": "ur5_mobile", "cache_dir": str(cache), "autosave_period": autosave,
             "prebuild": False, "default_planner": "prm"}
@@ -81,8 +87,8 @@ def test_restart_reloads_roadmap_and_rebuilds_a_truncated_one(ros, tmp_path):
         assert "discarded prm roadmap cache" in out and str(roadmap) in out, out
         assert "WARN" in out.split("discarded prm roadmap cache")[0].rsplit("\n", 1)[-1]
         assert _probe(peer).roadmap_nodes == 0
-        # a ball reaching into the east wall can never be fully seen: with alpha = 1 prm searches its whole budget
-        in_flight = peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
+        # no state sees all of UNSEEABLE: with alpha = 1 prm searches its whole budget
+        in_flight = peer.call_async(H.make_request(center=UNSEEABLE, radius=0.7, start=H.START, planner="prm",
                                                    min_visible_fraction=1.0, seed=3, time_limit=30.0))
         assert H.wait_until(lambda: "request 2: prm" in proc.output(), 30.0), proc.output()
     finally:
@@ -125,7 +131,7 @@ def test_a_second_signal_stops_at_once_and_says_whether_the_caches_were_saved(ro
 
     proc, peer = H.start_and_connect(ros, tmp_path / "run.log", _params(tmp_path / "cache", 0.0), "test_signal_2")
     try:
-        in_flight = peer.call_async(H.make_request(center=(2.0, -1.0, 1.3), radius=0.3, start=H.START, planner="prm",
+        in_flight = peer.call_async(H.make_request(center=UNSEEABLE, radius=0.7, start=H.START, planner="prm",
                                                    min_visible_fraction=1.0, seed=3, time_limit=60.0))
         assert H.wait_until(lambda: "request 1: prm" in proc.output(), 30.0), proc.output()
         proc.proc.send_signal(signal.SIGTERM)

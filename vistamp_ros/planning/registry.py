@@ -12,6 +12,7 @@ from typing import Callable
 
 from vistamp_ros.planning.algorithms.fov_prm import plan_fov_prm
 from vistamp_ros.planning.algorithms.fov_rrt import plan_fov_rrt
+from vistamp_ros.planning.algorithms.fov_rrt_connect import plan_fov_rrt_connect
 from vistamp_ros.planning.baselines.prm import plan_prm
 from vistamp_ros.planning.baselines.rrt import plan_rrt
 from vistamp_ros.planning.baselines.vir import plan_vir
@@ -24,7 +25,7 @@ class PlannerSpec:
     options_field: str  # the SessionOptions attribute holding this planner's options
     roadmap: bool  # keeps an aggregated roadmap across queries (saved with the caches)
     prebuild: tuple[str, ...]  # structures built before the first query: "vi_tree", "vir_clusters"
-    family: str  # "paper" (the paper's algorithms) or "baseline"
+    family: str  # "paper" (the paper's algorithms), "extension" (ours, beyond the paper) or "baseline"
     summary: str
 
 
@@ -33,6 +34,8 @@ PLANNERS: dict[str, PlannerSpec] = {spec.name: spec for spec in (
                 True, ("vi_tree",), "paper", "FOV-PRM (Alg. 4): aggregated roadmap, goals from the VI-tree"),
     PlannerSpec("fov_rrt", lambda q, s, o: plan_fov_rrt(q, o), "fov_rrt", False, (), "paper",
                 "FOV-RRT (Alg. 5): RRT with the line-of-sight oracle and VisIK"),
+    PlannerSpec("fov_rrt_connect", lambda q, s, o: plan_fov_rrt_connect(q, o), "fov_rrt_connect", False, (),
+                "extension", "FOV-RRT-Connect (ours): FOV-RRT's VisIK goals grown as RRT-Connect goal trees"),
     PlannerSpec("prm", lambda q, s, o: plan_prm(q, s.roadmap("prm"), o), "prm", True, (), "baseline",
                 "PRM: aggregated roadmap, the FOV of every new node checked"),
     PlannerSpec("rrt", lambda q, s, o: plan_rrt(q, o), "rrt", False, (), "baseline",

@@ -20,6 +20,7 @@ import numpy as np
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
 from vistamp_ros.planning.algorithms.fov_prm import FOVPRMOptions
 from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions
+from vistamp_ros.planning.algorithms.fov_rrt_connect import FOVRRTConnectOptions
 from vistamp_ros.planning.algorithms.vi_tree import (VITree, VITreeOptions, build_vi_tree, load_vi_tree,
                                                      save_vi_tree, vi_tree_key)
 from vistamp_ros.planning.baselines.prm import PRMOptions
@@ -67,6 +68,7 @@ class SessionOptions:
     world: WorldOptions = field(default_factory=WorldOptions)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
     fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
+    fov_rrt_connect: FOVRRTConnectOptions = field(default_factory=FOVRRTConnectOptions)
     prm: PRMOptions = field(default_factory=PRMOptions)
     rrt: RRTOptions = field(default_factory=RRTOptions)
     vir: VIRPlannerOptions = field(default_factory=VIRPlannerOptions)

@@ -1,0 +1,55 @@
+"""FOV-RRT-Connect (fov_rrt_connect.py): goal trees rooted at VisIK goals, met by the start tree along checked
+edges; the joined path runs start -> meeting node -> a goal root."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.algorithms.fov_rrt_connect import _join, plan_fov_rrt_connect
+from vistamp_ros.planning.status import Status
+from vistamp_ros.planning.tree import SearchTree
+
+from ..conftest import assert_checked_path, make_query
+
+# a start in the south corridor and a ball in the first east container, 15 cm below its rim (test_session's)
+DOOR_START = np.array([-1.125, -3.2, np.pi / 2, 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0])
+
+
+def test_the_joined_path_runs_from_the_start_through_the_meeting_node_to_a_goal_root():
+    w = np.ones(2)
+    start_tree = SearchTree(np.array([0.0, 0.0]), w)
+    a = start_tree.add(np.array([1.0, 0.0]), 0)
+    goals = SearchTree(np.array([5.0, 5.0]), w)
+    goals.add(np.array([3.0, 0.0]), -1)  # a second goal root
+    b = goals.add(np.array([2.0, 0.0]), 1)
+    meet = start_tree.add(np.array([2.0, 0.0]), a)
+    np.testing.assert_array_equal(_join(start_tree, meet, goals, b), [[0, 0], [1, 0], [2, 0], [3, 0]])
+
+
+def test_it_reaches_a_seeing_state_along_checked_edges_and_is_seeded(mobile_world):
+    solved = 0
+    for k, (start, center) in enumerate(((np.array([3.6, 0.0, 0.0, *mobile_world.robot.stow_arm]), [4.5, 1.0, 1.0]),
+                                         (DOOR_START, [-0.31, -1.85, 0.85]))):
+        target = Sphere(np.array(center), 0.08)
+        query = make_query(mobile_world, start=start, target=target, seed=k, deadline=time.perf_counter() + 20)
+        outcome = plan_fov_rrt_connect(query)
+        if outcome.status != Status.SUCCESS:
+            continue
+        solved += 1
+        assert_checked_path(query, outcome.path, start)
+        assert {"tree_nodes", "goal_tree_nodes", "goal_roots", "vis_ik_calls"} <= set(outcome.stats)
+        again = plan_fov_rrt_connect(make_query(mobile_world, start=start, target=target, seed=k,
+                                                deadline=time.perf_counter() + 20))
+        np.testing.assert_array_equal(again.path, outcome.path)  # same seed, same plan
+    assert solved == 2
+
+
+def test_it_times_out_saying_what_it_grew(mobile_world):
+    start = np.array([3.6, 0.0, 0.0, *mobile_world.robot.stow_arm])
+    query = make_query(mobile_world, start=start, target=Sphere(np.array([0.0, 0.0, 1.2]), 0.6),
+                       deadline=time.perf_counter() + 0.3)
+    outcome = plan_fov_rrt_connect(query)
+    assert outcome.status == Status.TIMED_OUT and "goal trees" in outcome.message and "VisIK calls" in outcome.message

@@ -1,0 +1,131 @@
+"""FOV-RRT-Connect: FOV-RRT's goal step with RRT-Connect's two trees (an extension beyond the paper, opt-in as its
+own planner, ``fov_rrt_connect``; ``fov_rrt`` stays the paper's Algorithm 5).
+
+FOV-RRT (Algorithm 5) grows one tree from the start; after each new node c' its oracle ("is close": a clear line of
+sight from FK(c') or a glance point) calls VisIK, which returns a state t that sees the target, and the tree tries
+the straight edge c' -> t. When that edge collides, t is thrown away. In a narrow place (a container, a room behind
+a door) the goals VisIK finds are good but the start tree has to find its own way in to one of them.
+
+Here every such t that is a valid state becomes a root of a *goal tree* (one forest: ``SearchTree`` roots have
+parent -1) and the two trees are grown towards each other as in RRT-Connect (Kuffner & LaValle 2000): each
+iteration extends one tree towards a random sample and then greedily connects the other tree to the new node;
+the trees swap roles every iteration. The goal trees grow out of the narrow place from the goals while the start
+tree explores. A path is found when the trees meet (start -> meeting node -> the goal root), or, as in FOV-RRT,
+when the edge c' -> t is free. Until the first goal exists only the start tree grows (FOV-RRT's loop). The VI-tree
+is not used (as FOV-RRT).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions, first_glance, start_arm_sampler
+from vistamp_ros.planning.algorithms.vis_ik import vis_ik
+from vistamp_ros.planning.outcome import SearchOutcome
+from vistamp_ros.planning.query import Query
+from vistamp_ros.planning.rrt_loop import SAMPLE_BATCH
+from vistamp_ros.planning.tree import SearchTree, steer
+
+
+@dataclass(frozen=True)
+class FOVRRTConnectOptions:
+    # FOV-RRT's oracle, VisIK, glance points, extension length and sampling, unchanged
+    fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
+    max_goal_roots: int = 64  # ours: goal trees kept (later goals are dropped: the forest's nearest scans grow)
+    max_nodes: int = 200_000  # both trees together
+
+
+def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTConnectOptions()) -> SearchOutcome:
+    o = options.fov_rrt
+    t0 = time.perf_counter()
+    weights = query.robot.joint_weights
+    start_tree = SearchTree(query.start, weights)
+    goal_trees: SearchTree | None = None  # the forest, made with the first goal root
+    counts = {"vis_ik_calls": 0, "goal_roots": 0}
+
+    def stats() -> dict:
+        return {"tree_nodes": start_tree.size, "goal_tree_nodes": 0 if goal_trees is None else goal_trees.size,
+                "time_search": time.perf_counter() - t0, **counts}
+
+    def goal_step(i: int) -> bool:
+        """FOV-RRT's step at start-tree node i; True when the edge to its VisIK goal closed the path."""
+        nonlocal goal_trees
+        c = start_tree.node(i)
+        eye = first_glance(query, c, o)
+        if eye is None:
+            return False
+        counts["vis_ik_calls"] += 1
+        t = vis_ik(query, c, o.vis_ik, eye=eye)
+        if t is None:
+            return False
+        if query.edge_valid(c, t):
+            start_tree.add(t, i)
+            return True
+        if counts["goal_roots"] < options.max_goal_roots and query.valid(t):
+            if goal_trees is None:
+                goal_trees = SearchTree(t, weights)
+            else:
+                goal_trees.add(t, -1)
+            counts["goal_roots"] += 1
+        return False
+
+    if query.sees(query.start):
+        return SearchOutcome.found(start_tree.path_to(0), **stats())
+    if goal_step(0):
+        return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
+    sample = start_arm_sampler(query, o.start_arm_share)
+    samples, used = np.zeros((0, len(query.start))), 0
+    grow_start = True
+    while not query.expired() and start_tree.size + (goal_trees.size if goal_trees else 0) < options.max_nodes:
+        if used == len(samples):
+            samples, used = sample(SAMPLE_BATCH), 0
+        q_rand = samples[used]
+        used += 1
+        if grow_start or goal_trees is None:
+            new = _extend(query, start_tree, q_rand, o.max_extension, o.greedy, on_new=goal_step)
+            if new is True:  # the goal step closed the path
+                return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
+            if new is not None and goal_trees is not None:
+                met = _extend(query, goal_trees, start_tree.node(new), o.max_extension, greedy=True)
+                if met is not None and np.array_equal(goal_trees.node(met), start_tree.node(new)):
+                    return SearchOutcome.found(_join(start_tree, new, goal_trees, met), **stats())
+        else:
+            new = _extend(query, goal_trees, q_rand, o.max_extension, o.greedy)
+            if new is not None:
+                met = _extend(query, start_tree, goal_trees.node(new), o.max_extension, greedy=True,
+                              on_new=goal_step)
+                if met is True:
+                    return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
+                if met is not None and np.array_equal(start_tree.node(met), goal_trees.node(new)):
+                    return SearchOutcome.found(_join(start_tree, met, goal_trees, new), **stats())
+        grow_start = not grow_start
+    return SearchOutcome.timed_out(
+        f"FOV-RRT-Connect found no path to a state that sees the target in time ({start_tree.size} start-tree "
+        f"nodes, {counts['goal_roots']} goal trees with {stats()['goal_tree_nodes']} nodes, "
+        f"{counts['vis_ik_calls']} VisIK calls)", **stats())
+
+
+def _join(start_tree: SearchTree, i: int, goal_trees: SearchTree, j: int) -> np.ndarray:
+    """start -> start_tree node i (== goal_trees node j) -> j's goal root."""
+    return np.concatenate([start_tree.path_to(i), goal_trees.path_to(j)[::-1][1:]])
+
+
+def _extend(query: Query, tree: SearchTree, q: np.ndarray, step: float, greedy: bool, on_new=None):
+    """Steps from the node of ``tree`` nearest ``q`` towards it (one, or with ``greedy`` until reached or blocked);
+    the last node added (None if the first step collides), or True when ``on_new(node)`` reported a path."""
+    near = tree.nearest(q)
+    last = None
+    while True:
+        q_near = tree.node(near)
+        dist = tree.distance_to(near, q)
+        q_new = steer(q_near, q, dist, step)
+        if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
+            return last
+        near = last = tree.add(q_new, near)
+        if on_new is not None and on_new(near):
+            return True
+        if not greedy or dist <= step or query.expired():
+            return last
