@@ -5,7 +5,6 @@ with 6.x), so the type (and its hash) is the one a real joint_trajectory_control
 
 from __future__ import annotations
 
-import hashlib
 import re
 from pathlib import Path
 
@@ -105,14 +104,10 @@ def _generated_constants(cls) -> dict[str, int]:
     return dict(getattr(meta, f"_{meta.__name__}__constants"))
 
 
-def _git_blob_id(path: Path) -> str:
-    data = path.read_bytes()
-    return hashlib.sha1(b"blob %d\0" % len(data) + data).hexdigest()
-
 
 @pytest.mark.parametrize("rel", list(UPSTREAM_BLOBS))
-def test_checked_in_definitions_are_upstream_5_8_0(rel):
-    assert _git_blob_id(PKG / rel) == UPSTREAM_BLOBS[rel], f"{rel} differs from control_msgs 5.8.0"
+def test_checked_in_definitions_are_upstream_5_8_0(rel, git_blob_id):
+    assert git_blob_id(PKG / rel) == UPSTREAM_BLOBS[rel], f"{rel} differs from control_msgs 5.8.0"
 
 
 def test_action_source_sections():

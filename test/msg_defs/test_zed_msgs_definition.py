@@ -5,7 +5,6 @@ one a real ZED camera node publishes on ~/obj_det/objects."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import pytest
@@ -74,14 +73,10 @@ LAYOUT = {
 }
 
 
-def _git_blob_id(path: Path) -> str:
-    data = path.read_bytes()
-    return hashlib.sha1(b"blob %d\0" % len(data) + data).hexdigest()
-
 
 @pytest.mark.parametrize("name", sorted(UPSTREAM_BLOBS))
-def test_the_definitions_are_the_release_files(name):
-    assert _git_blob_id(PKG / name) == UPSTREAM_BLOBS[name], f"{name} differs from zed-ros2-interfaces 5.3.0"
+def test_the_definitions_are_the_release_files(name, git_blob_id):
+    assert git_blob_id(PKG / name) == UPSTREAM_BLOBS[name], f"{name} differs from zed-ros2-interfaces 5.3.0"
 
 
 def test_every_built_message_is_a_release_file():

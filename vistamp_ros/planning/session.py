@@ -199,43 +199,40 @@ class PlanningSession:
     def _cache_path(self, name: str) -> Path | None:
         return self.cache_dir / f"{name}.npz" if self.cache_dir else None
 
+    def _cached(self, name: str, label: str, key: str, load, build, time_key: str):
+        """A structure of the loaded scene: loaded from ``<cache_dir>/<name>.npz`` when its key matches (a stale or
+        damaged file is discarded, an event says why), else built, its build time kept under ``time_key``."""
+        path = self._cache_path(name)
+        if path is not None and path.exists():
+            try:
+                value = load(path, key)
+                self.events.append(f"loaded {label} from {path}")
+                return value
+            except CacheError as exc:
+                self.events.append(f"discarded {label} cache: {exc}")
+        t0 = time.perf_counter()
+        value = build()
+        self.build_times[time_key] = time.perf_counter() - t0
+        self.events.append(f"built {label} in {self.build_times[time_key]:.2f} s")
+        return value
+
     def vi_tree(self) -> VITree:
         if self._vi_tree is None:
-            key = vi_tree_key(self.base_scene, self.options.vi_tree)
-            path = self._cache_path("vi_tree")
-            if path is not None and path.exists():
-                try:
-                    self._vi_tree = load_vi_tree(path, key)
-                    self.events.append(f"loaded VI-tree from {path}")
-                except CacheError as exc:
-                    self.events.append(f"discarded VI-tree cache: {exc}")
-            if self._vi_tree is None:
-                t0 = time.perf_counter()
-                self._vi_tree = build_vi_tree(self.base_scene, self.base_occluder(), self.options.vi_tree)
-                self.build_times["vi_tree"] = time.perf_counter() - t0
-                self.events.append(f"built VI-tree in {self.build_times['vi_tree']:.2f} s")
+            self._vi_tree = self._cached(
+                "vi_tree", "VI-tree", vi_tree_key(self.base_scene, self.options.vi_tree), load_vi_tree,
+                lambda: build_vi_tree(self.base_scene, self.base_occluder(), self.options.vi_tree), "vi_tree")
         return self._vi_tree
 
     def vir_clusters(self) -> VIRClusters:
-        """VIR's workspace clusters of the loaded scene: loaded from the cache when its key matches, else built
-        (with the loaded scene's occluder, like the VI-tree: runtime objects do not invalidate them)."""
+        """VIR's workspace clusters of the loaded scene (with the loaded scene's occluder, like the VI-tree: runtime
+        objects do not invalidate them)."""
         if self._vir is None:
             options = self.options.vir.clusters
-            key = vir_clusters_key(self.base_scene, options)
-            path = self._cache_path("vir_clusters")
-            if path is not None and path.exists():
-                try:
-                    self._vir = load_vir_clusters(path, key)
-                    self.events.append(f"loaded VIR clusters from {path}")
-                except CacheError as exc:
-                    self.events.append(f"discarded VIR clusters cache: {exc}")
-            if self._vir is None:
-                t0 = time.perf_counter()
-                self._vir = build_vir_clusters(self.base_scene, self.base_occluder(), options,
-                                               np.random.default_rng(options.seed))
-                self.build_times["vir"] = time.perf_counter() - t0
-                self.events.append(f"built VIR clusters in {self.build_times['vir']:.2f} s")
-            self._vir_key = key
+            self._vir_key = vir_clusters_key(self.base_scene, options)
+            self._vir = self._cached(
+                "vir_clusters", "VIR clusters", self._vir_key, load_vir_clusters,
+                lambda: build_vir_clusters(self.base_scene, self.base_occluder(), options,
+                                           np.random.default_rng(options.seed)), "vir")
         return self._vir
 
     def roadmap(self, planner: str) -> Roadmap:
