@@ -210,3 +210,19 @@ def test_a_shoulder_wound_away_from_the_stow_pose_keeps_to_its_own_sheet():
     assert lo[lift] == robot.lower[lift] and hi[lift] == pytest.approx(q[lift] + np.pi)
     others = np.arange(robot.dof) != lift
     assert np.array_equal(lo[others], robot.lower[others]) and np.array_equal(hi[others], robot.upper[others])
+
+
+def test_an_arm_the_closed_form_ik_does_not_model_is_refused_at_load(tmp_path):
+    """A UR10 URDF used to load and then give 0 IK solutions: now loading says why (the IK is the UR5's)."""
+    from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.robot.spec import RobotError
+
+    text = (config_dir() / "robots" / "ur5_fixed.yaml").read_text()
+    assert "ur5_robot.urdf" in text and "joint_limits: ur_description/ur5_joint_limits.yaml" in text
+    ur10 = tmp_path / "ur10_fixed.yaml"
+    ur10.write_text(text.replace("ur5_robot.urdf", "ur10_robot.urdf")
+                    .replace("joint_limits: ur_description/ur5_joint_limits.yaml", "velocity_limit: 2.0")
+                    .replace("name: ur5_fixed", "name: ur10_fixed"))
+    with pytest.raises(RobotError, match=r"closed-form IK .* does not match this arm: tool0 differs by up to 0\.\d+ m"):
+        load_robot(ur10)

@@ -225,3 +225,27 @@ def ik_flashlight(
     local = (inv_armbase[:, None] @ T_tool[None, :]).reshape(-1, 4, 4)  # base-major, roll-minor
     rows, pose = _arm_ik_many(robot, local, variants, arm_limits)
     return np.concatenate([bases[pose // len(T_tool)], rows], axis=1)
+
+
+IK_MODEL_TOLERANCE = 1e-6  # m and rad: the closed-form IK must reproduce the loaded chain's tool0 to this
+
+
+def ik_model_mismatch(robot, n: int = 20) -> tuple[float, float]:
+    """(largest position error m, largest rotation error rad) between the loaded chain's tool0 pose (in the arm's
+    base_link frame) and the closed-form IK's UR5 DH model (``ur_ik.forward``) over ``n`` fixed states within the
+    arm's limits. Both ~1e-12 for ur_description's UR5; a UR3/UR10 or a calibrated URDF differs by centimetres."""
+    from vistamp_ros.robot.kinematics import tool0_pose
+
+    nb = robot.n_base
+    states = np.zeros((n, robot.dof))
+    states[:, nb:] = np.random.default_rng(0).uniform(np.maximum(robot.lower[nb:], -np.pi),
+                                                      np.minimum(robot.upper[nb:], np.pi), (n, robot.dof - nb))
+    mount_inv = np.linalg.inv(robot.mount)
+    worst_p = worst_r = 0.0
+    for q in states:
+        loaded = RZ_PI @ mount_inv @ tool0_pose(robot, q)  # the DH frame ``base`` = base_link turned pi about z
+        model = ur_ik.forward(np.ascontiguousarray(q[nb:]))
+        worst_p = max(worst_p, float(np.linalg.norm(loaded[:3, 3] - model[:3, 3])))
+        # rotation: the largest entry of R_loaded - R_model (the angle, to first order; arccos loses ~1e-8 near 0)
+        worst_r = max(worst_r, float(np.abs(loaded[:3, :3] - model[:3, :3]).max()))
+    return worst_p, worst_r

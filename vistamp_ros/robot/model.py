@@ -207,6 +207,18 @@ class RobotModel:
         self.link_frame = _readonly(np.array(frames, dtype=np.int64))
         self.frame_of_link = dict(frame_of)
 
+        if len(self.arm_joint_names) != 6:
+            raise RobotError(f"{src}: the arm has {len(self.arm_joint_names)} joints; the closed-form IK "
+                             "(robot/ur_ik.py) is a 6-joint UR's")
+        from vistamp_ros.robot.ik import IK_MODEL_TOLERANCE, ik_model_mismatch
+
+        pos_err, rot_err = ik_model_mismatch(self)
+        if pos_err > IK_MODEL_TOLERANCE or rot_err > IK_MODEL_TOLERANCE:
+            raise RobotError(
+                f"{src}: arm.urdf {self.urdf_path}: the closed-form IK (robot/ur_ik.py, a nominal UR5's DH model) "
+                f"does not match this arm: tool0 differs by up to {pos_err:.4f} m / {rot_err:.4f} rad over 20 "
+                f"states (tolerance {IK_MODEL_TOLERANCE:g}); other UR models and calibrated descriptions are not "
+                "supported yet")
         attach_collision_model(self)
 
     # ------------------------------------------------------------------ limits and metric
