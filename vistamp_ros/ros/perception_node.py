@@ -305,6 +305,12 @@ class PerceptionNode:
         except (NoUsableObject, ValueError) as exc:
             self._warn("bad_message", f"cannot enclose the kept boxes: {exc}")
             return
+        if self.obstacle_pub is not None:  # an obstacle still held from an older track of an enclosed object (a
+            # re-tracked pen holder keeps its old id until hold_time) is centred in the ball: name it too
+            centre = np.asarray(sphere.center, dtype=np.float64)
+            inside = [oid for oid, (_size, pose) in sorted(self.obstacles.sent.items())
+                      if np.linalg.norm(pose[:3, 3] - centre) <= sphere.radius]
+            target_ids = tuple(dict.fromkeys((*target_ids, *inside)))
         self._publish(sphere, frame, msg.header.stamp, target_ids)
         self._maybe_plan(sphere, frame, target_ids)
 
