@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from vistamp_ros.planning.query import Query
-from vistamp_ros.planning.tree import SearchTree, steer
+from vistamp_ros.planning.tree import SearchTree, extend
 from vistamp_ros.planning.world import World
 
 # Arm-joint groups moved first by the staged chains (indices into the arm's joints).
@@ -77,9 +77,9 @@ def arm_connect(query: Query, a: np.ndarray, b: np.ndarray, max_nodes: int = 300
         q_rand = np.array(a, dtype=np.float64)
         q_rand[nb:] = query.rng.uniform(lo, hi)
         grown, other = trees
-        new = _extend(query, grown, q_rand, max_extension, greedy=False)
+        new = extend(query, grown, q_rand, max_extension, greedy=False)
         if new is not None:
-            reached = _extend(query, other, grown.node(new), max_extension, greedy=True)
+            reached = extend(query, other, grown.node(new), max_extension, greedy=True)
             if reached is not None and np.array_equal(other.node(reached), grown.node(new)):
                 from_a = grown is tree_a
                 pa = grown.path_to(new) if from_a else other.path_to(reached)
@@ -87,19 +87,3 @@ def arm_connect(query: Query, a: np.ndarray, b: np.ndarray, max_nodes: int = 300
                 return [*pa[1:], *pb[::-1][1:]]
         trees.reverse()
     return None
-
-
-def _extend(query: Query, tree: SearchTree, q: np.ndarray, step: float, greedy: bool) -> int | None:
-    """One RRT step (or, ``greedy``, steps until ``q`` is reached or blocked) from the nearest node; the last
-    node added, or None if the first step collides."""
-    near = tree.nearest(q)
-    last = None
-    while True:
-        q_near = tree.node(near)
-        dist = float(query.world.distance(q_near, q))
-        q_new = steer(q_near, q, dist, step)
-        if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
-            return last
-        near = last = tree.add(q_new, near)
-        if not greedy or dist <= step:
-            return last

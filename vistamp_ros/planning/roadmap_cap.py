@@ -31,11 +31,17 @@ class RoadmapCap:
     prune_to: float = 0.9  # share of the cap kept after a prune
 
 
+EDGE_BYTES = 24  # two int64 ids and a float64 weight
+
+
+def node_bytes(rm: Roadmap) -> int:
+    """Per node: the configuration, beam apex and axis (float64) and its validity flag."""
+    return 8 * rm.dof + 8 * 6 + 1
+
+
 def roadmap_megabytes(rm: Roadmap) -> float:
-    """Size of the arrays ``Roadmap.save`` writes, uncompressed (an upper bound of the file's size): per node the
-    configuration, beam apex and axis (float64) and its validity flag; per edge two int64 ids and a weight."""
-    per_node = 8 * rm.dof + 8 * 6 + 1
-    return (rm.n_nodes * per_node + rm.n_edges * 24) / 1e6
+    """Size of the arrays ``Roadmap.save`` writes, uncompressed (an upper bound of the file's size)."""
+    return (rm.n_nodes * node_bytes(rm) + rm.n_edges * EDGE_BYTES) / 1e6
 
 
 def usefulness_order(rm: Roadmap) -> np.ndarray:
@@ -70,7 +76,7 @@ def enforce_cap(rm: Roadmap, cap: RoadmapCap) -> tuple[Roadmap, str | None]:
     # edges kept by a prefix of k nodes: those whose later-ranked end is < k
     edges_within = np.cumsum(np.bincount(np.maximum(rank[u], rank[v]), minlength=rm.n_nodes))
     k = np.arange(1, rm.n_nodes + 1)
-    megabytes = (k * (8 * rm.dof + 8 * 6 + 1) + 24 * edges_within) / 1e6
+    megabytes = (k * node_bytes(rm) + EDGE_BYTES * edges_within) / 1e6
     fits = (k <= cap.prune_to * cap.max_nodes) & (megabytes <= cap.prune_to * cap.max_mb)
     n_keep = int(k[fits][-1]) if fits.any() else 0
     keep = np.zeros(rm.n_nodes, dtype=bool)

@@ -69,6 +69,25 @@ def steer(q_from: np.ndarray, q_to: np.ndarray, distance: float, max_extension: 
     return q_from + (q_to - q_from) * (max_extension / distance)
 
 
+def extend(query, tree: SearchTree, q: np.ndarray, step: float, greedy: bool, on_new=None):
+    """One RRT step from the node of ``tree`` nearest ``q`` (or, ``greedy``, steps until ``q`` is reached, a step
+    collides or the query expires), each step checked on ``query``. Returns the last node added (None if the first
+    step collides), or True as soon as ``on_new(node)`` (called for every node added) returns True."""
+    near = tree.nearest(q)
+    last = None
+    while True:
+        q_near = tree.node(near)
+        dist = tree.distance_to(near, q)
+        q_new = steer(q_near, q, dist, step)
+        if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
+            return last
+        near = last = tree.add(q_new, near)
+        if on_new is not None and on_new(near):
+            return True
+        if not greedy or dist <= step or query.expired():
+            return last
+
+
 @njit(cache=True)
 def _nearest_row(rows, n, x):
     """Index of the first of rows[:n] nearest to x in the Euclidean norm (rows and x already scaled)."""

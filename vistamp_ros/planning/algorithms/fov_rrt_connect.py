@@ -27,7 +27,7 @@ from vistamp_ros.planning.algorithms.vis_ik import vis_ik
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.rrt_loop import SAMPLE_BATCH
-from vistamp_ros.planning.tree import SearchTree, steer
+from vistamp_ros.planning.tree import SearchTree, extend
 
 
 @dataclass(frozen=True)
@@ -85,17 +85,17 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
         q_rand = samples[used]
         used += 1
         if grow_start or goal_trees is None:
-            new = _extend(query, start_tree, q_rand, o.max_extension, o.greedy, on_new=goal_step)
+            new = extend(query, start_tree, q_rand, o.max_extension, o.greedy, on_new=goal_step)
             if new is True:  # the goal step closed the path
                 return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
             if new is not None and goal_trees is not None:
-                met = _extend(query, goal_trees, start_tree.node(new), o.max_extension, greedy=True)
+                met = extend(query, goal_trees, start_tree.node(new), o.max_extension, greedy=True)
                 if met is not None and np.array_equal(goal_trees.node(met), start_tree.node(new)):
                     return SearchOutcome.found(_join(start_tree, new, goal_trees, met), **stats())
         else:
-            new = _extend(query, goal_trees, q_rand, o.max_extension, o.greedy)
+            new = extend(query, goal_trees, q_rand, o.max_extension, o.greedy)
             if new is not None:
-                met = _extend(query, start_tree, goal_trees.node(new), o.max_extension, greedy=True,
+                met = extend(query, start_tree, goal_trees.node(new), o.max_extension, greedy=True,
                               on_new=goal_step)
                 if met is True:
                     return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
@@ -111,21 +111,3 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
 def _join(start_tree: SearchTree, i: int, goal_trees: SearchTree, j: int) -> np.ndarray:
     """start -> start_tree node i (== goal_trees node j) -> j's goal root."""
     return np.concatenate([start_tree.path_to(i), goal_trees.path_to(j)[::-1][1:]])
-
-
-def _extend(query: Query, tree: SearchTree, q: np.ndarray, step: float, greedy: bool, on_new=None):
-    """Steps from the node of ``tree`` nearest ``q`` towards it (one, or with ``greedy`` until reached or blocked);
-    the last node added (None if the first step collides), or True when ``on_new(node)`` reported a path."""
-    near = tree.nearest(q)
-    last = None
-    while True:
-        q_near = tree.node(near)
-        dist = tree.distance_to(near, q)
-        q_new = steer(q_near, q, dist, step)
-        if not query.valid(q_new) or not query.edge_valid(q_near, q_new):
-            return last
-        near = last = tree.add(q_new, near)
-        if on_new is not None and on_new(near):
-            return True
-        if not greedy or dist <= step or query.expired():
-            return last
