@@ -13,7 +13,7 @@ arm:
     elbow_joint: [-3.141592653589793, 3.141592653589793]
   # Velocity (180 deg/s) and position limits from ur_description's config/ur5/joint_limits.yaml (vendored,
   # unchanged); it has no acceleration limits (has_acceleration_limits: false), so acceleration_limit applies.
-  joint_limits: ur_description/ur5_joint_limits.yaml
+  joint_limits: ur_description/config/ur5/joint_limits.yaml
   acceleration_limit: 3.14   # rad/s^2 (180 deg/s^2; UR publishes none)
   # Retract pose: UR home (upper arm up, forearm level, wrist down). Goals retract to it (planning/context.py).
   stow_pose: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
@@ -46,6 +46,11 @@ joint_weights:
 
 collision:
   sphere_margin: 0.001
+  excluded_pairs:  # shown not to meet: test_collision_model.py (see collision_model.self_collision_pairs)
+    - [wrist_1_link, wrist_3_link]
+    - [wrist_1_link, flashlight]
+    - [wrist_2_link, flashlight]
+    - [base_link, upper_arm_link]   # meet only with the arm swung down through the mount plane
   spheres:
     base_link: 3
     shoulder_link: 4

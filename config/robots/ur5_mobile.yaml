@@ -19,7 +19,7 @@ arm:
   # config/ur5/joint_limits.yaml (Universal_Robots_ROS2_Description, vendored unchanged). UR publishes no
   # acceleration limit (that file has has_acceleration_limits: false); 180 deg/s^2 (3.14 rad/s^2) is the usual
   # time-parameterisation value.
-  joint_limits: ur_description/ur5_joint_limits.yaml
+  joint_limits: ur_description/config/ur5/joint_limits.yaml
   acceleration_limit: 3.14
   # Travel / retract pose of the roadmap planners: upper arm and forearm vertical, wrists at 0 (the flashlight
   # 1.3 m up, 0.31 m to the side of the mount). Base motions are sampled with it and goals and starts retract to
@@ -70,6 +70,12 @@ collision:
   # Conservative sphere covers (see vistamp_ros/robot/sphere_cover.py): spheres per link, margin added to every
   # radius. The base box is covered by a grid of circumscribed cell spheres (cells per axis).
   sphere_margin: 0.001
+  excluded_pairs:  # shown not to meet: test_collision_model.py (see collision_model.self_collision_pairs)
+    - [base_box, shoulder_link]
+    - [wrist_1_link, wrist_3_link]
+    - [wrist_1_link, flashlight]
+    - [wrist_2_link, flashlight]
+    - [base_link, upper_arm_link]   # meet only with the arm swung down through the mount plane
   spheres:
     base_link: 3
     shoulder_link: 4

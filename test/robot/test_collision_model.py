@@ -116,16 +116,30 @@ def _joints_between(robot, a, b):
     return [j for j in range(fa, fb) if robot.chain_qidx[j] >= 0]
 
 
-@pytest.mark.parametrize(
-    "pair", [("base_box", "shoulder_link"), ("wrist_1_link", "wrist_3_link"), ("wrist_1_link", "flashlight"), ("wrist_2_link", "flashlight")]
-)
-def test_excluded_pairs_never_meet(mobile, pair):
+def _shipped_excluded_pairs():
+    """(robot, pair) for every shipped robot's ``collision.excluded_pairs`` that is claimed never to meet (the base -
+    upper arm pairs are the other kind: test_upper_arm_meets_base_link_only_through_the_base_box)."""
+    from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.spec import read_spec
+
+    out = []
+    for path in sorted((config_dir() / "robots").glob("*.yaml")):
+        for pair in read_spec(path).excluded_pairs:
+            if "upper_arm_link" not in pair:
+                out.append(pytest.param(path.stem, pair, id=f"{path.stem}-{pair[0]}-{pair[1]}"))
+    return out
+
+
+@pytest.mark.parametrize("name, pair", _shipped_excluded_pairs())
+def test_excluded_pairs_never_meet(name, pair):
     """Exact mesh distance over a 3-degree grid of the joints between the links stays above the most the meshes
     can move between grid points: |dq| <= h/2 per joint, a point at distance <= rho_k from joint k's axis point moves
     <= rho_k |dq_k|, rho_k <= |o_k - o_last| + max_p |p - o_last| (o_last: the last joint's axis point)."""
     import coal
 
-    robot = mobile
+    from vistamp_ros.robot import load_robot
+
+    robot = load_robot(name)
     a, b = (robot.link_names.index(n) for n in pair)
     joints = _joints_between(robot, a, b)
     assert 1 <= len(joints) <= 2

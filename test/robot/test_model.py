@@ -96,7 +96,7 @@ def _set(path, value):
 
 BAD = [
     (("arm", "urdf"), KeyError, r"arm\.urdf: missing required entry"),
-    (("arm", "urdf"), "package://no-such-package/robot.urdf", r"arm\.urdf: .*no ROS package or Python distribution named 'no-such-package'"),
+    (("arm", "urdf"), "package://no-such-package/robot.urdf", r"arm\.urdf: .*no ROS package, Python distribution or vendored package .* named 'no-such-package'"),
     (("arm", "urdf"), "/nonexistent/robot.urdf", r"arm\.urdf: URDF file not found"),
     (("arm", "tip_link"), "tool9", r"arm\.root_link/arm\.tip_link: .*no link named 'tool9'"),
     (("base", "joints", "base_x", "lower"), 6.0, r"base\.joints\.base_x: lower limit 6\.0 > upper limit 5\.0"),
@@ -162,28 +162,28 @@ def test_relative_urdf_path(tmp_path):
 
 
 def test_the_ur5_limits_come_from_ur_descriptions_joint_limits_file(tmp_path):
-    """Velocities and positions from config/robots/ur_description/ur5_joint_limits.yaml (`!degrees`, has_* flags);
+    """Velocities and positions from config/robots/ur_description/config/ur5/joint_limits.yaml (`!degrees`, has_* flags);
     its missing acceleration limits leave arm.acceleration_limit; a limit in the file narrows the URDF."""
     from vistamp_ros.paths import config_dir
     from vistamp_ros.robot.joint_limits import read_joint_limits
     from vistamp_ros.robot.model import load_robot
     from vistamp_ros.robot.spec import RobotError
 
-    limits = read_joint_limits(config_dir() / "robots" / "ur_description" / "ur5_joint_limits.yaml")
+    limits = read_joint_limits(config_dir() / "robots" / "ur_description" / "config" / "ur5" / "joint_limits.yaml")
     assert limits["elbow_joint"].upper == pytest.approx(np.pi) and limits["wrist_3_joint"].velocity == np.pi
     assert all(v.acceleration is None for v in limits.values())
     robot = load_robot("ur5_fixed")
     np.testing.assert_allclose(robot.velocity_limits, np.pi)  # the URDF says 3.15 and 3.2
     np.testing.assert_allclose(robot.acceleration_limits, 3.14)
     # a narrower file limit wins; a bad entry is named
-    text = (config_dir() / "robots" / "ur_description" / "ur5_joint_limits.yaml").read_text()
+    text = (config_dir() / "robots" / "ur_description" / "config" / "ur5" / "joint_limits.yaml").read_text()
     narrow = tmp_path / "limits.yaml"
     narrow.write_text(text.replace("max_velocity: !degrees  180.0", "max_velocity: !degrees  90.0", 1)
                       .replace("has_acceleration_limits: false", "has_acceleration_limits: true\n    "
                                "max_acceleration: 2.0", 1))
     robot_file = tmp_path / "ur5_narrow.yaml"
     robot_file.write_text((config_dir() / "robots" / "ur5_fixed.yaml").read_text()
-                          .replace("joint_limits: ur_description/ur5_joint_limits.yaml", f"joint_limits: {narrow}"))
+                          .replace("joint_limits: ur_description/config/ur5/joint_limits.yaml", f"joint_limits: {narrow}"))
     narrowed = load_robot(str(robot_file))
     assert narrowed.velocity_limits[0] == pytest.approx(np.pi / 2) and narrowed.velocity_limits[1] == np.pi
     assert narrowed.acceleration_limits[0] == 2.0 and narrowed.acceleration_limits[1] == 3.14
@@ -212,17 +212,23 @@ def test_a_shoulder_wound_away_from_the_stow_pose_keeps_to_its_own_sheet():
     assert np.array_equal(lo[others], robot.lower[others]) and np.array_equal(hi[others], robot.upper[others])
 
 
-def test_an_arm_the_closed_form_ik_does_not_model_is_refused_at_load(tmp_path):
-    """A UR10 URDF used to load and then give 0 IK solutions: now loading says why (the IK is the UR5's)."""
+def test_a_ur10_description_loads_and_gets_ik_solutions(tmp_path):
+    """example-robot-data's UR10 URDF once loaded and gave 0 IK solutions (the IK was the UR5's); the IK's lengths
+    are now fitted to the loaded arm, so its tool0 poses are solved."""
     from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.ik import arm_ik
+    from vistamp_ros.robot.kinematics import tool0_pose
     from vistamp_ros.robot.model import load_robot
-    from vistamp_ros.robot.spec import RobotError
 
     text = (config_dir() / "robots" / "ur5_fixed.yaml").read_text()
-    assert "ur5_robot.urdf" in text and "joint_limits: ur_description/ur5_joint_limits.yaml" in text
+    assert "ur5_robot.urdf" in text and "joint_limits: ur_description/config/ur5/joint_limits.yaml" in text
     ur10 = tmp_path / "ur10_fixed.yaml"
     ur10.write_text(text.replace("ur5_robot.urdf", "ur10_robot.urdf")
-                    .replace("joint_limits: ur_description/ur5_joint_limits.yaml", "velocity_limit: 2.0")
+                    .replace("joint_limits: ur_description/config/ur5/joint_limits.yaml", "velocity_limit: 2.0")
                     .replace("name: ur5_fixed", "name: ur10_fixed"))
-    with pytest.raises(RobotError, match=r"closed-form IK .* does not match this arm: tool0 differs by up to 0\.\d+ m"):
-        load_robot(ur10)
+    robot = load_robot(ur10)
+    assert robot.ur_dh.a[1] == pytest.approx(-0.612, abs=1e-9) and robot.ur_dh.exact
+    q = np.array([0.3, -1.2, 1.0, -0.5, 1.1, 0.4])
+    T = np.linalg.inv(robot.mount) @ tool0_pose(robot, q)
+    sols = arm_ik(robot, T, variants="one")
+    assert len(sols) >= 4 and np.min(np.abs(sols - q).max(axis=1)) < 1e-9

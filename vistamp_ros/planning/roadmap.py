@@ -36,9 +36,9 @@ FORMAT_VERSION = 2  # 2: no per-target caches; node validity and the scene versi
 
 
 def roadmap_key(scene, robot, extra: str = "") -> str:
-    """Cache key of a roadmap: the scene geometry, the robot (name, limits, weights) and planner-specific text
-    (e.g. the collision checker's resolution)."""
-    return cache_key("roadmap", scene.content_hash(), getattr(robot, "name", ""),
+    """Cache key of a roadmap: the scene geometry, the robot (name, limits, weights, and its kinematics and collision
+    geometry: `RobotModel.content_hash`) and planner-specific text (e.g. the collision checker's resolution)."""
+    return cache_key("roadmap", scene.content_hash(), getattr(robot, "name", ""), getattr(robot, "content_hash", ""),
                      np.asarray(robot.lower, dtype=float).tolist(), np.asarray(robot.upper, dtype=float).tolist(),
                      np.asarray(robot.joint_weights, dtype=float).tolist(), extra)
 

@@ -61,11 +61,13 @@ def _box_mesh(size):
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
-def _flashlight_mesh(radius, length):
+def _flashlight_mesh(radius, length, mount):
+    """The flashlight cylinder in the tip-link frame: along +z of its base's pose ``mount`` (4, 4)."""
     import trimesh
 
     m = trimesh.creation.cylinder(radius=radius, height=length, sections=32)
     m.apply_translation([0.0, 0.0, length / 2.0])
+    m.apply_transform(mount)
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
@@ -111,16 +113,11 @@ def self_collision_pairs(robot) -> np.ndarray:
     * kinematically adjacent links (joined by one joint, touching at it by design): base_box - base_link (the
       mount; the base_link mesh even dips 3 mm into the box top), base_link - shoulder_link, ..., wrist_3_link -
       flashlight (bolted to the flange);
-    * pairs that cannot meet, proven over a dense grid of the joints between them with exact mesh distances and a
-      Lipschitz bound on the motion between grid points (test_collision_model.py::test_excluded_pairs_never_meet):
-      base_box - shoulder_link (turns about the vertical pan axis only, >= 2.4 cm above the box top),
-      wrist_1_link - wrist_3_link (>= 1.3 cm), wrist_1_link - flashlight (>= 4.8 cm), wrist_2_link - flashlight
-      (>= 3.4 cm, the flashlight is symmetric about the wrist_3 axis);
-    * base_link - upper_arm_link: the upper arm reaches the thin base flange only when swung down through the
-      plane the arm stands on (every such state found has it >= 0.2 m below that plane), where it already meets
-      the base box (mobile; checked) or the mounting surface (fixed robot: the scene must model that surface or
-      bound the workspace there). Their conservative covers overlap in every state, so checking the pair with
-      spheres would reject everything.
+    * the robot file's ``collision.excluded_pairs``: pairs shown not to meet for that arm and tool (the UR5 files
+      list theirs with the proofs, test_collision_model.py::test_excluded_pairs_never_meet, which checks every
+      shipped robot's list) or whose sphere covers overlap in every state while the meshes meet only where another
+      checked pair already does (base_link - upper_arm_link: only with the arm swung down through the plane it
+      stands on).
     Everything else is checked, e.g. base_box - upper_arm_link (the arm swung down beside the base) and
     shoulder_link - forearm_link (forearm folded back). Note that forearm_link - wrist_2_link are only ~1.4 cm
     apart in most states, so their sphere covers overlap in ~3/4 of random states (exact meshes: ~5 %).
@@ -131,20 +128,10 @@ def self_collision_pairs(robot) -> np.ndarray:
     chain_order = [names[i] for i in np.argsort(np.asarray(robot.link_frame), kind="stable")]
     for a, b in zip(chain_order, chain_order[1:]):
         excluded.add(frozenset((a, b)))
-    for a, b in NEVER_MEET + MEET_ONLY_BELOW_MOUNT:
-        if a in idx and b in idx:
-            excluded.add(frozenset((a, b)))
+    for a, b in robot.spec.excluded_pairs:
+        excluded.add(frozenset((a, b)))
     pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names)) if frozenset((names[i], names[j])) not in excluded]
     return np.array(pairs, dtype=np.int64).reshape(-1, 2)
-
-
-NEVER_MEET = (
-    (BASE_BOX, "shoulder_link"),
-    ("wrist_1_link", "wrist_3_link"),
-    ("wrist_1_link", FLASHLIGHT),
-    ("wrist_2_link", FLASHLIGHT),
-)
-MEET_ONLY_BELOW_MOUNT = (("base_link", "upper_arm_link"),)
 
 
 def attach(robot) -> None:
@@ -160,7 +147,10 @@ def attach(robot) -> None:
             link_boxes[li] = (centre, size / 2.0)
             c, r = box_cover(centre, size, spec.base_box_cells, spec.sphere_margin)
         else:
-            v, f = _flashlight_mesh(robot.flashlight_radius, robot.flashlight_length) if name == FLASHLIGHT else _mesh_of_link(robot, name)
+            if name == FLASHLIGHT:
+                v, f = _flashlight_mesh(robot.flashlight_radius, robot.flashlight_length, robot.flashlight_mount)
+            else:
+                v, f = _mesh_of_link(robot, name)
             meshes.append((v, f))
             c, r = cached_cover(v, f, spec.sphere_counts[name], spec.sphere_margin)
         sl.append(np.full(len(r), li, dtype=np.int64)), sc.append(c), sr.append(r)

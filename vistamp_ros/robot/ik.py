@@ -1,9 +1,10 @@
-"""Inverse kinematics: analytic UR5 arm IK (``ur_ik``, compiled) and flashlight-pose IK for both robots.
+"""Inverse kinematics: analytic UR arm IK (``ur_ik``, compiled) and flashlight-pose IK for both robots.
 
 Frames. ``ur_ik`` (like ur-analytic-ik, its test reference) solves the UR DH chain from the URDF frame `base` to
 `tool0`; `base` is our arm root `base_link` turned by pi about z (URDF joint ``base_link-base_fixed_joint``, rpy
-(0, 0, -pi)), with the same joint angles. So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we
-solve ``Rz(pi) @ T_armbase_tool0``. The solver returns up to 8 solutions, angles in [-pi, pi]; each joint with
+(0, 0, -pi)). So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we solve
+``Rz(pi) @ T_armbase_tool0`` with the lengths `ur_dh.py` fitted to the loaded arm (joint angle = DH angle -
+offset), and, when the arm is not exactly a DH chain (a calibrated description), refine each solution on the URDF. The solver returns up to 8 solutions, angles in [-pi, pi]; each joint with
 limits wider than 2 pi has further equivalent values theta + 2 pi k, and `variants="all"` returns every in-limit
 combination (a UR5 with +-2 pi limits has up to 2^5 per solution; the elbow is +-pi), `variants="one"` only the
 representative closest to the middle of each joint's range.
@@ -20,11 +21,10 @@ import numpy as np
 from numba import njit
 
 from vistamp_ros.robot import ur_ik
+from vistamp_ros.robot.ur_dh import RZ_PI, refine
 
-RZ_PI = np.diag([-1.0, -1.0, 1.0, 1.0])
-# Distance from the shoulder-lift axis point to tool0, maximum over the workspace: a2 + a3 + wrist (d5, d6)
-# offsets; a generous bound used only to discard hopeless base samples (IK decides).
-UR5_REACH = 0.425 + 0.39225 + np.hypot(0.09465, 0.0823) + 0.01
+SEED_REACH_TOL = 0.05  # acos-argument slack for seeds of a model that is refined (dropped unless refinement reaches)
+REACH_SLACK = 0.01  # m added to the arm's reach when discarding hopeless base samples (IK decides)
 
 
 @njit(cache=True)
@@ -92,18 +92,24 @@ def _wrap_variants(sol, lower, upper, one):
     return out[:r], src[:r]
 
 
-def _solve_poses(T_armbase_tool0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _solve_poses(robot, T_armbase_tool0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """All solutions of tool0 poses (N, 4, 4) in base_link coordinates: rows (k, 6) and each row's pose index."""
     T = np.ascontiguousarray(RZ_PI @ T_armbase_tool0)  # base_link -> the DH frame ``base``
+    dh = robot.ur_dh
     sols = np.empty((len(T), 8, 6))
     counts = np.empty(len(T), dtype=np.int64)
-    ur_ik.solve_many(T, sols, counts)
+    # a model that is not exact may miss poses near the workspace boundary by its fit residual: seed from there
+    ur_ik.solve_many(T, dh.d, dh.a, ur_ik.REACH_TOL if dh.exact else SEED_REACH_TOL, sols, counts)
     keep = np.arange(8)[None, :] < counts[:, None]
-    return sols[keep], np.nonzero(keep)[0]
+    rows, pose = sols[keep] - dh.offset, np.nonzero(keep)[0]
+    if dh.exact or not len(rows):
+        return rows, pose
+    rows, reached = refine(robot, T[pose], rows)
+    return rows[reached], pose[reached]
 
 
 def arm_ik(robot, T_armbase_tool0: np.ndarray, variants: str = "all", arm_limits=None) -> np.ndarray:
-    """All analytic UR5 solutions (k, 6) for tool0 at `T_armbase_tool0` (4,4, in the arm's base_link frame).
+    """All analytic UR solutions (k, 6) for tool0 at `T_armbase_tool0` (4,4, in the arm's base_link frame).
 
     Solutions are wrapped into the arm joint limits, or into ``arm_limits`` = (lower, upper) (6,) if given (see
     module docstring for `variants`); k may be 0.
@@ -117,7 +123,7 @@ def _arm_ik_many(robot, T_armbase_tool0: np.ndarray, variants: str, arm_limits) 
     """``arm_ik`` of poses (N, 4, 4) in one compiled call: (solutions (k, 6), pose index of each (k,))."""
     if variants not in ("all", "one"):
         raise ValueError(f"variants must be 'all' or 'one', got {variants!r}")
-    sols, pose = _solve_poses(T_armbase_tool0)
+    sols, pose = _solve_poses(robot, T_armbase_tool0)
     if not len(sols):
         return np.zeros((0, 6)), np.zeros(0, dtype=np.int64)
     nb = robot.n_base
@@ -164,18 +170,19 @@ def _base_pose(x, y, yaw) -> np.ndarray:
 
 
 def _sample_bases(robot, tool_pos: np.ndarray, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Base states (m <= n, 3) whose shoulder (lift-axis point) is within UR5 reach of `tool_pos`.
+    """Base states (m <= n, 3) whose shoulder (lift-axis point) is within the arm's reach of `tool_pos`.
 
-    The shoulder lift point S sits at a fixed place s_b in the base frame (mount, then z up d1 = 0.089 and the
-    shoulder offset ignored, folded into the reach bound), so S_world = (x, y, 0) + Rz(yaw) s_b. We draw yaw
+    The shoulder lift point S sits at a fixed place s_b in the base frame (mount, then z up d1 and the shoulder
+    offset ignored, folded into the reach bound), so S_world = (x, y, 0) + Rz(yaw) s_b. We draw yaw
     uniformly in its limits and S's horizontal offset from tool_pos uniformly over the disc of radius
     sqrt(R^2 - dz^2), then solve for (x, y); samples outside the base limits are dropped.
     """
-    s_b = (np.asarray(robot.mount) @ np.array([0.0, 0.0, 0.089159, 1.0]))[:3]
+    s_b = (np.asarray(robot.mount) @ np.array([0.0, 0.0, robot.ur_dh.d[0], 1.0]))[:3]
     dz = tool_pos[2] - s_b[2]
-    if abs(dz) >= UR5_REACH:
+    reach = robot.ur_dh.reach + REACH_SLACK
+    if abs(dz) >= reach:
         return np.zeros((0, 3))
-    rho_max = np.sqrt(UR5_REACH**2 - dz**2)
+    rho_max = np.sqrt(reach**2 - dz**2)
     yaw = rng.uniform(robot.lower[2], robot.upper[2], n)
     rho = rho_max * np.sqrt(rng.uniform(0.0, 1.0, n))
     phi = rng.uniform(-np.pi, np.pi, n)
@@ -227,25 +234,29 @@ def ik_flashlight(
     return np.concatenate([bases[pose // len(T_tool)], rows], axis=1)
 
 
-IK_MODEL_TOLERANCE = 1e-6  # m and rad: the closed-form IK must reproduce the loaded chain's tool0 to this
+IK_MODEL_TOLERANCE = 1e-6  # m and rad: the IK must reproduce the loaded chain's tool0 to this
 
 
 def ik_model_mismatch(robot, n: int = 20) -> tuple[float, float]:
-    """(largest position error m, largest rotation error rad) between the loaded chain's tool0 pose (in the arm's
-    base_link frame) and the closed-form IK's UR5 DH model (``ur_ik.forward``) over ``n`` fixed states within the
-    arm's limits. Both ~1e-12 for ur_description's UR5; a UR3/UR10 or a calibrated URDF differs by centimetres."""
-    from vistamp_ros.robot.kinematics import tool0_pose
+    """(largest position error m, largest rotation error rad) of the IK on the loaded chain: for ``n`` fixed states
+    within the arm's limits, tool0's pose by the chain's FK, solved by `arm_ik`, and the nearest solution's FK
+    compared with it (inf when a pose gets no solution). ~1e-12 for every ur_description arm (the closed form is
+    exact), ~1e-11 for a calibrated one (refined); an arm the UR DH model does not fit gets no solutions."""
+    from vistamp_ros.robot.ur_dh import arm_frames
 
     nb = robot.n_base
-    states = np.zeros((n, robot.dof))
-    states[:, nb:] = np.random.default_rng(0).uniform(np.maximum(robot.lower[nb:], -np.pi),
-                                                      np.minimum(robot.upper[nb:], np.pi), (n, robot.dof - nb))
-    mount_inv = np.linalg.inv(robot.mount)
+    Q = np.random.default_rng(0).uniform(np.maximum(robot.lower[nb:], -np.pi), np.minimum(robot.upper[nb:], np.pi),
+                                         (n, robot.dof - nb))
+    targets = np.linalg.inv(RZ_PI) @ arm_frames(robot, Q)[:, -1]  # tool0 in base_link coordinates
     worst_p = worst_r = 0.0
-    for q in states:
-        loaded = RZ_PI @ mount_inv @ tool0_pose(robot, q)  # the DH frame ``base`` = base_link turned pi about z
-        model = ur_ik.forward(np.ascontiguousarray(q[nb:]))
-        worst_p = max(worst_p, float(np.linalg.norm(loaded[:3, 3] - model[:3, 3])))
-        # rotation: the largest entry of R_loaded - R_model (the angle, to first order; arccos loses ~1e-8 near 0)
-        worst_r = max(worst_r, float(np.abs(loaded[:3, :3] - model[:3, :3]).max()))
+    wide = (np.full(6, -4.0 * np.pi), np.full(6, 4.0 * np.pi))  # every solution: the check is of the model, not limits
+    for T in targets:
+        sols = arm_ik(robot, T, variants="one", arm_limits=wide)
+        if not len(sols):
+            return np.inf, np.inf
+        reached = np.linalg.inv(RZ_PI) @ arm_frames(robot, sols)[:, -1]
+        gap_p = np.linalg.norm(reached[:, :3, 3] - T[:3, 3], axis=1)
+        gap_r = np.abs(reached[:, :3, :3] - T[:3, :3]).max(axis=(1, 2))
+        best = int(np.argmin(gap_p + gap_r))
+        worst_p, worst_r = max(worst_p, float(gap_p[best])), max(worst_r, float(gap_r[best]))
     return worst_p, worst_r

@@ -56,7 +56,8 @@ class RobotModel:
     Attributes (contract of docs/ARCHITECTURE.md, plus):
       name, source, urdf_path, dof, n_base, joint_names, arm_joint_names, base_joint_names,
       lower, upper, velocity_limits, acceleration_limits, joint_weights (dof,),
-      fov: FieldOfView, flashlight_radius, flashlight_length, flashlight_offset (4,4) tool0 -> apex (beam = +z),
+      fov: FieldOfView, flashlight_radius, flashlight_length, flashlight_mount (4,4) tool0 -> the flashlight's
+      base (its body and beam along +z), flashlight_offset (4,4) tool0 -> apex (beam = +z),
       mount (4,4): pose of the arm root (base_link) in the base frame (mobile) or the world (fixed),
       base_box_size (3,) or None (box centred at (0, 0, size_z / 2) of the base frame),
       link_names (L,), link_frame (L,) chain frame index per collision link,
@@ -159,7 +160,9 @@ class RobotModel:
             raise RobotError(f"{src}: flashlight.fov: {exc}") from exc
         self.flashlight_radius = spec.flashlight_radius
         self.flashlight_length = spec.flashlight_length
-        self.flashlight_offset = _readonly(pose_matrix((0.0, 0.0, spec.flashlight_length)))
+        self.flashlight_mount = _readonly(_link_to_tip(urdf, chain, spec, src) @ pose_matrix(spec.flashlight_xyz,
+                                                                                               spec.flashlight_rpy))
+        self.flashlight_offset = _readonly(self.flashlight_mount @ pose_matrix((0.0, 0.0, spec.flashlight_length)))
         self.mount = _readonly(pose_matrix(spec.mount_xyz, spec.mount_rpy))
         self.base_box_size = None if spec.base_box is None else _readonly(spec.base_box.copy())
 
@@ -207,19 +210,34 @@ class RobotModel:
         self.link_frame = _readonly(np.array(frames, dtype=np.int64))
         self.frame_of_link = dict(frame_of)
 
-        if len(self.arm_joint_names) != 6:
+        if len(self.arm_joint_names) != 6 or any(j.type == "prismatic" for j in arm_joints):
             raise RobotError(f"{src}: the arm has {len(self.arm_joint_names)} joints; the closed-form IK "
-                             "(robot/ur_ik.py) is a 6-joint UR's")
+                             "(robot/ur_ik.py) is a 6-revolute-joint UR's")
         from vistamp_ros.robot.ik import IK_MODEL_TOLERANCE, ik_model_mismatch
+        from vistamp_ros.robot.ur_dh import fit_ur_dh
 
+        self.ur_dh = fit_ur_dh(self)
         pos_err, rot_err = ik_model_mismatch(self)
-        if pos_err > IK_MODEL_TOLERANCE or rot_err > IK_MODEL_TOLERANCE:
+        if not (pos_err <= IK_MODEL_TOLERANCE and rot_err <= IK_MODEL_TOLERANCE):
             raise RobotError(
-                f"{src}: arm.urdf {self.urdf_path}: the closed-form IK (robot/ur_ik.py, a nominal UR5's DH model) "
-                f"does not match this arm: tool0 differs by up to {pos_err:.4f} m / {rot_err:.4f} rad over 20 "
-                f"states (tolerance {IK_MODEL_TOLERANCE:g}); other UR models and calibrated descriptions are not "
-                "supported yet")
+                f"{src}: arm.urdf {self.urdf_path}: the UR IK (robot/ur_ik.py, the UR DH chain fitted to this arm) "
+                f"does not reach this arm's tool0 poses: off by up to {pos_err:.4g} m / {rot_err:.4g} rad over 20 "
+                f"states (tolerance {IK_MODEL_TOLERANCE:g}; the best DH fit leaves {self.ur_dh.residual_m:.4g} m / "
+                f"{self.ur_dh.residual_rad:.4g} rad): {root_link_tip(spec)} is not a UR arm")
         attach_collision_model(self)
+        self.content_hash = self._content_hash()
+
+    def _content_hash(self) -> str:
+        """sha256 of everything a stored roadmap's validity and FOVs depend on: the chain (a calibrated description
+        moves it), the collision spheres and pairs, the beam, limits and metric."""
+        import hashlib
+
+        h = hashlib.sha256(self.name.encode())
+        for a in (self.chain_type, self.chain_qidx, self.chain_origin, self.chain_axis, self.flashlight_offset,
+                  self.spheres_local, self.spheres_radius, self.spheres_frame, self.self_collision_pairs,
+                  self.lower, self.upper, self.joint_weights, np.array([self.fov.half_angle, self.fov.range])):
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()
 
     # ------------------------------------------------------------------ limits and metric
     @property
@@ -314,6 +332,24 @@ class RobotModel:
 
     def __repr__(self) -> str:
         return f"RobotModel({self.name!r}, dof={self.dof}, links={len(self.link_names)}, spheres={len(self.spheres_radius)})"
+
+
+def _link_to_tip(urdf, chain, spec: RobotSpec, src: str) -> np.ndarray:
+    """(4, 4) pose of ``flashlight.link`` in the tip link's frame; the link must be rigid with the tip (on the chain
+    after its last moving joint)."""
+    last = max(i for i, j in enumerate(chain) if j.type != "fixed")
+    rigid = [chain[last].child] + [j.child for j in chain[last + 1:]]
+    if spec.flashlight_link not in rigid:
+        raise RobotError(f"{src}: flashlight.link: {spec.flashlight_link!r} is not a link rigid with "
+                         f"{spec.tip_link!r} on the chain (one of {rigid})")
+    pose = {rigid[0]: np.eye(4)}  # in the frame of the last moving joint's child
+    for j in chain[last + 1:]:
+        pose[j.child] = pose[j.parent] @ j.origin
+    return np.linalg.inv(pose[spec.tip_link]) @ pose[spec.flashlight_link]
+
+
+def root_link_tip(spec: RobotSpec) -> str:
+    return f"the chain {spec.root_link}..{spec.tip_link}"
 
 
 def robot_path(name_or_path) -> Path:

@@ -49,6 +49,9 @@ class RobotSpec:
     mount_rpy: np.ndarray
     flashlight_radius: float
     flashlight_length: float
+    flashlight_link: str  # the link the flashlight is bolted to (default: arm.tip_link)
+    flashlight_xyz: np.ndarray  # its base's pose in that link; body and beam along its +z
+    flashlight_rpy: np.ndarray
     aperture_deg: float
     fov_range: float
     joint_weights: dict[str, float]  # already scaled
@@ -58,6 +61,7 @@ class RobotSpec:
     stow_pose: np.ndarray | None = None  # arm joints of the travel / retract pose (None: not given)
     joint_limits: dict = field(default_factory=dict)  # arm joint -> JointLimits from arm.joint_limits (a file)
     joint_limits_file: Path | None = None
+    excluded_pairs: list[tuple[str, str]] = field(default_factory=list)  # collision.excluded_pairs
     extra: dict = field(default_factory=dict)
 
 
@@ -206,6 +210,10 @@ def read_spec(path: Path) -> RobotSpec:
     if not aperture < 180.0:
         r.fail("flashlight.fov.aperture_deg", f"must be below 180, got {aperture}")
     fov_range = r.number(fov, "range", "flashlight.fov.range", positive=True)
+    fl_link = r.string(fl, "link", "flashlight.link") if "link" in fl else tip_link
+    fl_mount = r.mapping(fl, "mount", "flashlight.mount", required=False)
+    fl_xyz = r.vector(fl_mount, "xyz", "flashlight.mount.xyz", 3, default=(0.0, 0.0, 0.0))
+    fl_rpy = r.vector(fl_mount, "rpy", "flashlight.mount.rpy", 3, default=(0.0, 0.0, 0.0))
 
     w = r.mapping(doc, "joint_weights", "joint_weights")
     scale = r.number(w, "scale", "joint_weights.scale", default=1.0, positive=True)
@@ -226,6 +234,18 @@ def read_spec(path: Path) -> RobotSpec:
     for link in [*links, FLASHLIGHT]:
         if link not in counts:
             r.fail(f"collision.spheres.{link}", "missing required entry (sphere count of this link)")
+    excluded = []
+    pairs = col.get("excluded_pairs", [])
+    if not isinstance(pairs, list):
+        r.fail("collision.excluded_pairs", f"expected a list of [link, link] pairs, got {pairs!r}")
+    for i, pair in enumerate(pairs):
+        names = [*links, FLASHLIGHT, BASE_BOX]
+        if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(x, str) for x in pair)):
+            r.fail(f"collision.excluded_pairs[{i}]", f"expected [link, link], got {pair!r}")
+        unknown = [x for x in pair if x not in names]
+        if unknown:
+            r.fail(f"collision.excluded_pairs[{i}]", f"{unknown} not among the collision links {names}")
+        excluded.append((pair[0], pair[1]))
     cells = (3, 3, 2)
     if "base_box_cells" in col:
         c = r.vector(col, "base_box_cells", "collision.base_box_cells", 3)
@@ -250,6 +270,9 @@ def read_spec(path: Path) -> RobotSpec:
         mount_rpy=mount_rpy,
         flashlight_radius=radius,
         flashlight_length=length,
+        flashlight_link=fl_link,
+        flashlight_xyz=fl_xyz,
+        flashlight_rpy=fl_rpy,
         aperture_deg=aperture,
         fov_range=fov_range,
         joint_weights=weights,
@@ -259,4 +282,5 @@ def read_spec(path: Path) -> RobotSpec:
         stow_pose=stow,
         joint_limits=joint_limits,
         joint_limits_file=file,
+        excluded_pairs=excluded,
     )

@@ -1,10 +1,13 @@
-"""Closed-form UR5 inverse kinematics in numba, for batches of tool poses.
+"""Closed-form inverse kinematics of the UR arms in numba, for batches of tool poses.
 
-The arm is the standard UR DH chain (Universal Robots' published parameters), from the URDF frame ``base`` (our
-``base_link`` turned by pi about z) to ``tool0``; A_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i) with
+Every UR (UR3 ... UR30, CB3 and e-series) is the same DH chain with its own lengths, from the URDF frame ``base``
+(our ``base_link`` turned by pi about z) to ``tool0``; A_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i) with
 
-    d = (0.089159, 0, 0, 0.10915, 0.09465, 0.0823),  a = (0, -0.425, -0.39225, 0, 0, 0),
-    alpha = (pi/2, 0, 0, pi/2, -pi/2, 0).
+    d = (d1, 0, 0, d4, d5, d6),  a = (0, a2, a3, 0, 0, 0),  alpha = (pi/2, 0, 0, pi/2, -pi/2, 0)
+
+(Universal Robots' published parameters; the UR5's d = (0.089159, 0, 0, 0.10915, 0.09465, 0.0823),
+a = (0, -0.425, -0.39225, 0, 0, 0) are ``UR5_D``, ``UR5_A``). The lengths of a loaded arm are fitted to its URDF
+by `ur_dh.py`; the kernels take them as arguments.
 
 The solution (R. S. Andersen, "Kinematics of the UR5", Aalborg University, 2018; K. Hawkins, "Analytic inverse
 kinematics for the Universal Robots UR-5/UR-10 arms", Georgia Tech, 2013), for T = T_06:
@@ -27,8 +30,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])
-A = np.array([0.0, -0.425, -0.39225, 0.0, 0.0, 0.0])
+UR5_D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])
+UR5_A = np.array([0.0, -0.425, -0.39225, 0.0, 0.0, 0.0])
 ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 REACH_TOL = 1e-9
 SINGULAR_S5 = 1e-10
@@ -58,8 +61,8 @@ def _inv(T):
 
 
 @njit(cache=True)
-def forward(q):
-    """T_06 (4, 4) of the DH chain for arm angles q (6,)."""
+def forward(q, D, A):
+    """T_06 (4, 4) of the DH chain with lengths D, A (6,) for arm angles q (6,)."""
     T = np.eye(4)
     for i in range(6):
         T = T @ _dh(q[i], D[i], A[i], ALPHA[i])
@@ -67,9 +70,9 @@ def forward(q):
 
 
 @njit(cache=True)
-def _acos_branch(x):
-    """acos of x clipped to [-1, 1] when within REACH_TOL of it; NaN when unreachable."""
-    if x > 1.0 + REACH_TOL or x < -1.0 - REACH_TOL:
+def _acos_branch(x, reach_tol):
+    """acos of x clipped to [-1, 1] when within reach_tol of it; NaN when unreachable."""
+    if x > 1.0 + reach_tol or x < -1.0 - reach_tol:
         return np.nan
     return np.arccos(min(1.0, max(-1.0, x)))
 
@@ -80,14 +83,15 @@ def _wrap(x):
 
 
 @njit(cache=True)
-def solve(T, out):
-    """All solutions for T_06 (4, 4) into out (8, 6); returns how many."""
+def solve(T, D, A, reach_tol, out):
+    """All solutions for T_06 (4, 4) of the chain with lengths D, A into out (8, 6); returns how many. Branches
+    whose acos arguments leave [-1, 1] by more than reach_tol are dropped (REACH_TOL for an exact model)."""
     d1, a2, a3, d4, d5, d6 = D[0], A[1], A[2], D[3], D[4], D[5]
     px, py = T[0, 3] - d6 * T[0, 2], T[1, 3] - d6 * T[1, 2]  # wrist centre P_05
     r = np.hypot(px, py)
-    if r < d4 - REACH_TOL:
+    if r < d4 - reach_tol:
         return 0
-    phi = _acos_branch(d4 / r)  # r >= d4 - REACH_TOL > 0 here
+    phi = _acos_branch(min(d4 / r, 1.0), reach_tol)  # r > 0 here
     if np.isnan(phi):
         return 0
     psi = np.arctan2(py, px)
@@ -96,7 +100,7 @@ def solve(T, out):
     for s1 in (1.0, -1.0):
         q1 = psi + s1 * phi + 0.5 * np.pi
         c1, sn1 = np.cos(q1), np.sin(q1)
-        t5 = _acos_branch((T[0, 3] * sn1 - T[1, 3] * c1 - d4) / d6)
+        t5 = _acos_branch((T[0, 3] * sn1 - T[1, 3] * c1 - d4) / d6, reach_tol)
         if np.isnan(t5):
             continue
         for s5 in (1.0, -1.0):
@@ -112,7 +116,7 @@ def solve(T, out):
             T14 = _inv(T01) @ T @ _inv(T45 @ T56)
             x, y = T14[0, 3], T14[1, 3]  # the wrist point in the arm plane (frame 1's x-y; z is d4)
             rxy = np.hypot(x, y)
-            t3 = _acos_branch((rxy * rxy - a2 * a2 - a3 * a3) / (2.0 * a2 * a3))
+            t3 = _acos_branch((rxy * rxy - a2 * a2 - a3 * a3) / (2.0 * a2 * a3), reach_tol)
             if np.isnan(t3):
                 continue
             for s3 in (1.0, -1.0):
@@ -128,7 +132,7 @@ def solve(T, out):
 
 
 @njit(cache=True)
-def solve_many(Ts, sols, counts):
+def solve_many(Ts, D, A, reach_tol, sols, counts):
     """``solve`` for each pose of Ts (N, 4, 4): sols (N, 8, 6), counts (N,)."""
     for i in range(Ts.shape[0]):
-        counts[i] = solve(Ts[i], sols[i])
+        counts[i] = solve(Ts[i], D, A, reach_tol, sols[i])

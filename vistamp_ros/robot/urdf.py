@@ -4,7 +4,9 @@ Only what the planner needs is read: for every joint its type, parent/child link
 limits; for every link its collision elements (mesh file, scale, origin, or a box/cylinder/sphere primitive).
 `package://<pkg>/<rest>` URIs are resolved against (1) the ament index, if ROS is installed, (2) the
 `cmeel.prefix/share/<pkg>` tree of an installed Python distribution named `<pkg>` (this is where the
-`example-robot-data` wheel puts its robots), (3) an ancestor directory of the URDF file named `<pkg>`.
+`example-robot-data` wheel puts its robots), (3) an ancestor directory of the URDF file named `<pkg>`, (4) the
+packages vendored in `config/robots/<pkg>` (ur_description's URDFs and collision meshes). A mesh that none of them
+has is an error naming the mesh and the directories searched.
 
 URDF conventions used (ROS REP 103 / urdfdom): the origin of a joint is the pose of the child link frame in the
 parent link frame at q = 0, ``T = Trans(xyz) * Rz(yaw) * Ry(pitch) * Rx(roll)`` (fixed-axis roll-pitch-yaw), and
@@ -139,7 +141,13 @@ def resolve_uri(uri: str, relative_to: Path | None = None) -> Path:
                     share = parent
                     break
         if share is None:
-            raise UrdfError(f"cannot resolve {uri!r}: no ROS package or Python distribution named {package!r}")
+            from vistamp_ros.paths import config_dir
+
+            vendored = config_dir() / "robots" / package
+            share = vendored if vendored.is_dir() else None
+        if share is None:
+            raise UrdfError(f"cannot resolve {uri!r}: no ROS package, Python distribution or vendored package "
+                            f"(config/robots/<name>) named {package!r}")
         return share / rest
     if uri.startswith("file://"):
         uri = uri[len("file://") :]

@@ -1,0 +1,105 @@
+"""Every UR arm of ur_description, nominal and calibrated: the IK reproduces the requested tool0 pose on the loaded
+URDF (the chain collision checking and the verifier use), and an arm that is not a UR is refused at load."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from vistamp_ros.paths import config_dir
+from vistamp_ros.robot.ik import arm_ik
+from vistamp_ros.robot.kinematics import tool0_pose
+from vistamp_ros.robot.model import load_robot
+from vistamp_ros.robot.spec import RobotError
+
+MODELS = ("ur3", "ur3e", "ur5", "ur5e", "ur10", "ur10e", "ur16e", "ur20", "ur30")
+ARM_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+              "wrist_3_joint")
+VENDORED = config_dir() / "robots" / "ur_description"
+
+
+def perturbed_urdf(text: str, rng: np.random.Generator, xyz_m: float = 0.002, rpy_rad: float = 0.002) -> str:
+    """The URDF with every arm joint's origin moved as ur_calibration moves it (each of x, y, z by up to `xyz_m`,
+    roll, pitch, yaw by up to `rpy_rad`)."""
+    def move(match):
+        head, joint, rpy, xyz = match.group(1), match.group(2), match.group(3), match.group(4)
+        if joint not in ARM_JOINTS:
+            return match.group(0)
+        rpy = np.array(rpy.split(), dtype=float) + rng.uniform(-rpy_rad, rpy_rad, 3)
+        xyz = np.array(xyz.split(), dtype=float) + rng.uniform(-xyz_m, xyz_m, 3)
+        return f'{head}<origin rpy="{" ".join(f"{v:.17g}" for v in rpy)}" xyz="{" ".join(f"{v:.17g}" for v in xyz)}"/>'
+    pattern = r'(<joint name="([^"]+)" type="(?:revolute|continuous)">(?:(?!</joint>).)*?)<origin rpy="([^"]*)" xyz="([^"]*)"/>'
+    out, n = re.subn(pattern, move, text, flags=re.S)
+    assert n == 6
+    return out
+
+
+def fixed_robot(tmp_path, model: str, urdf_text: str | None = None):
+    """ur3e_fixed.yaml with the arm replaced by `model` (its vendored URDF, or `urdf_text` written beside)."""
+    urdf = VENDORED / "urdf" / f"{model}.urdf"
+    if urdf_text is not None:
+        urdf = tmp_path / f"{model}_calibrated.urdf"
+        urdf.write_text(urdf_text)
+    text = (config_dir() / "robots" / "ur3e_fixed.yaml").read_text()
+    text = (text.replace("name: ur3e_fixed", f"name: {model}_test")
+                .replace("urdf: ur_description/urdf/ur3e.urdf", f"urdf: {urdf}")
+                .replace("ur_description/config/ur3e/joint_limits.yaml", str(VENDORED / "config" / model / "joint_limits.yaml")))
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    return load_robot(path)
+
+
+def _assert_ik_reproduces_poses(robot, rng, n: int = 25):
+    nb, checked = robot.n_base, 0
+    for _ in range(n):
+        q = np.zeros(robot.dof)
+        q[nb:] = rng.uniform(np.maximum(robot.lower[nb:], -np.pi), np.minimum(robot.upper[nb:], np.pi))
+        T = np.linalg.inv(robot.mount) @ tool0_pose(robot, q)
+        sols = arm_ik(robot, T, variants="one", arm_limits=(np.full(6, -2 * np.pi), np.full(6, 2 * np.pi)))
+        assert len(sols)
+        for s in sols:
+            state = np.concatenate([np.zeros(nb), s])
+            reached = np.linalg.inv(robot.mount) @ tool0_pose(robot, state)
+            assert np.linalg.norm(reached[:3, 3] - T[:3, 3]) <= 1e-6
+            assert np.abs(reached[:3, :3] - T[:3, :3]).max() <= 1e-6
+        if abs(np.sin(q[nb + 4])) < 0.05 or abs(np.sin(q[nb + 2])) < 0.15:
+            continue  # near the wrist (q5 = 0) and elbow (q3 = 0, pi) singularities branches merge: any will do
+        gap = np.abs((sols - q[nb:] + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+        assert gap.min() < 1e-6, (q, sols)  # the state the pose came from is among the solutions
+        checked += 1
+    assert checked >= n // 2
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_nominal_description_ik_is_exact(tmp_path, model):
+    robot = fixed_robot(tmp_path, model)
+    assert robot.ur_dh.exact  # ur_description's arms are exactly UR DH chains (to its 9-decimal rounding)
+    _assert_ik_reproduces_poses(robot, np.random.default_rng(1))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_calibrated_description_ik_is_refined_onto_it(tmp_path, model):
+    rng = np.random.default_rng(sum(map(ord, model)))
+    nominal = (VENDORED / "urdf" / f"{model}.urdf").read_text()
+    robot = fixed_robot(tmp_path, model, perturbed_urdf(nominal, rng))
+    assert not robot.ur_dh.exact and robot.ur_dh.residual_m > 1e-5  # the six-length chain cannot express it
+    _assert_ik_reproduces_poses(robot, rng)
+
+
+def test_an_arm_that_is_not_a_ur_is_refused_at_load(tmp_path):
+    """The elbow axis turned 0.4 rad out of parallel with the shoulder's: no UR DH chain fits, the IK would give
+    wrong or no solutions, and loading says so."""
+    text = (VENDORED / "urdf" / "ur5e.urdf").read_text()
+    bent = re.sub(r'(<joint name="elbow_joint" type="revolute">(?:(?!</joint>).)*?<origin rpy=")0 0 0(")',
+                  r"\g<1>0.4 0 0\2", text, flags=re.S)
+    assert bent != text
+    with pytest.raises(RobotError, match=r"does not reach this arm's tool0 poses: .* is not a UR arm"):
+        fixed_robot(tmp_path, "ur5e", bent)
+
+
+def test_a_missing_mesh_is_named(tmp_path):
+    text = (VENDORED / "urdf" / "ur5e.urdf").read_text().replace("ur5e/collision/forearm.stl", "ur5e/collision/nope.stl")
+    with pytest.raises(RobotError, match=r"collision mesh of 'forearm_link' not found: .*nope\.stl"):
+        fixed_robot(tmp_path, "ur5e", text)
