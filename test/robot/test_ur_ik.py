@@ -62,7 +62,7 @@ def test_unreachable_and_boundary_poses():
 def test_fitted_lengths_are_universal_robots_published_ones(model):
     """The lengths `ur_dh.fit_ur_dh` finds in each vendored ur_description URDF give the reference's FK (UR's
     published DH parameters) to the 9-decimal rounding of the description."""
-    from test_ur_models import VENDORED
+    from robot.ur_descriptions import VENDORED
     from vistamp_ros.robot.model import RobotModel
     from vistamp_ros.robot.spec import read_spec
     from vistamp_ros.paths import config_dir

@@ -123,7 +123,6 @@ def self_collision_pairs(robot) -> np.ndarray:
     apart in most states, so their sphere covers overlap in ~3/4 of random states (exact meshes: ~5 %).
     """
     names = list(robot.link_names)
-    idx = {n: i for i, n in enumerate(names)}
     excluded = set()
     chain_order = [names[i] for i in np.argsort(np.asarray(robot.link_frame), kind="stable")]
     for a, b in zip(chain_order, chain_order[1:]):

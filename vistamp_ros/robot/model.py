@@ -367,18 +367,26 @@ def robot_path(name_or_path) -> Path:
 
 
 @functools.lru_cache(maxsize=16)
-def _load_cached(path: str, mtime_ns: int) -> RobotModel:
-    return RobotModel(read_spec(Path(path)))
+def _load_cached(path: str, mtime_ns: int, urdf: str | None = None) -> RobotModel:
+    spec = read_spec(Path(path))
+    if urdf is not None:
+        spec.urdf = urdf
+    return RobotModel(spec)
 
 
-def load_robot(name_or_path) -> RobotModel:
-    """Load (and cache per file and modification time) a robot by name (`ur5_mobile`, `ur5_fixed`) or yaml path."""
+def load_robot(name_or_path, urdf: str | Path | None = None) -> RobotModel:
+    """Load (and cache per file and modification time) a robot by name (`ur5_mobile`, `ur5_fixed`) or yaml path.
+
+    ``urdf``: a URDF file used instead of the robot file's ``arm.urdf`` (the description the cell publishes on
+    ``/robot_description``, calibrated; `ros/robot_description.py`); the rest of the robot file (collision links,
+    limits, flashlight, base) applies to it."""
     path = robot_path(name_or_path)
     if not path.is_file():
         raise RobotError(f"{path}: robot file not found")
-    model = _load_cached(str(path), path.stat().st_mtime_ns)
+    override = None if urdf is None else str(Path(urdf).resolve())
+    model = _load_cached(str(path), path.stat().st_mtime_ns, override)
     limits = model.spec.joint_limits_file
     if limits is not None and (not limits.is_file() or limits.stat().st_mtime_ns != model.limits_mtime_ns):
         _load_cached.cache_clear()  # the joint_limits file it read has changed since
-        model = _load_cached(str(path), path.stat().st_mtime_ns)
+        model = _load_cached(str(path), path.stat().st_mtime_ns, override)
     return model

@@ -9,7 +9,9 @@ verified path (blended and re-verified, or stopping at waypoints), and this node
 
 Parameters (defaults in brackets):
   scene [double_room] (a built-in name or a yaml path), robot [""] (= the scene's default_robot; `ur5_mobile`,
-  `ur5_fixed` or a yaml path), planning_frame [world] (targets and clouds in another frame are transformed into it
+  `ur5_fixed`, `ur10e_mobile`, `ur3e_fixed` or a yaml path), robot_description_topic [""] (e.g. /robot_description:
+  the arm's URDF, calibrated, is taken from that std_msgs/String topic, transient local, waiting up to
+  robot_description_timeout [30.0 s] at start, instead of the robot file's arm.urdf), planning_frame [world] (targets and clouds in another frame are transformed into it
   with /tf_static and /tf at the message's stamp; no transform within tf_timeout [0.5 s]:
   FRAME_TRANSFORM_FAILURE), fov_aperture_deg [0.0] / fov_range [0.0] (full beam aperture in degrees / range in
   metres; 0 = the robot's default beam), default_planner [fov_prm], default_alpha [0.75], default_time_limit [12.0 s],
@@ -138,6 +140,11 @@ class PlannerNode:
 
         scene_name = str(fixed("scene", "double_room", "built-in scene name or scene yaml path"))
         robot_name = str(fixed("robot", "", "robot name or yaml path; empty: the scene's default robot"))
+        description_topic = str(fixed("robot_description_topic", "", "take the arm's URDF from this topic "
+                                      "(std_msgs/String, transient local, e.g. /robot_description) instead of the "
+                                      "robot file's arm.urdf; empty: the file's"))
+        description_timeout = _float_param(fixed("robot_description_timeout", 30.0, "s to wait at start for the "
+                                                 "robot description", True), "robot_description_timeout")
         self.planning_frame = str(fixed("planning_frame", "world", "the frame requests must be given in"))
         aperture = _float_param(fixed("fov_aperture_deg", 0.0, "full beam aperture, deg in [0, 180); 0: the "
                                       "robot's", True), "fov_aperture_deg")
@@ -236,6 +243,8 @@ class PlannerNode:
             problems.append(f"fov_aperture_deg must be in [0, 180) deg (0 = robot default), got {aperture}")
         if not (np.isfinite(fov_range) and fov_range >= 0.0):
             problems.append(f"fov_range must be >= 0 m (0 = robot default), got {fov_range}")
+        if not description_timeout > 0:
+            problems.append(f"robot_description_timeout must be > 0 s, got {description_timeout}")
         try:
             object_msg_cls = import_message_type(
                 object_type, ("header", "id", "pose", "primitives", "primitive_poses", "meshes", "mesh_poses",
@@ -254,13 +263,28 @@ class PlannerNode:
         robot_name = robot_name or self.scene.default_robot
         if not robot_name:
             raise PlannerConfigError(f"parameter robot is empty and scene {scene_name!r} names no default_robot")
+        urdf_override = None
+        if description_topic:
+            from vistamp_ros.ros.robot_description import (RobotDescriptionTimeout, description_sha, store_description,
+                                                           wait_for_robot_description)
+
+            try:
+                text = wait_for_robot_description(node, description_topic, description_timeout)
+            except RobotDescriptionTimeout as exc:
+                raise PlannerConfigError(str(exc)) from None
+            urdf_override = store_description(text, default_cache_dir("robot", "description").parent / "robot_description")
+            log.info(f"robot description from {description_topic}: {len(text)} bytes, sha256 "
+                     f"{description_sha(text)[:16]} ({urdf_override})")
         try:
-            self.robot = load_robot(robot_name)
+            self.robot = load_robot(robot_name, urdf=urdf_override)
         except (RobotError, OSError, ValueError) as exc:
             raise PlannerConfigError(f"cannot load robot {robot_name!r}: {exc}") from None
         except Exception as exc:  # noqa: BLE001
             raise PlannerConfigError(f"cannot load robot {robot_name!r}: {type(exc).__name__}: {exc}") from None
         robot = self.robot
+        dh = robot.ur_dh
+        log.info(f"robot {robot.name} ({robot.urdf_path}): UR DH fit d1 {dh.d[0]:.5f} a2 {dh.a[1]:.5f} a3 {dh.a[2]:.5f} m, "
+                 + ("exact" if dh.exact else f"residual {dh.residual_m:.2g} m: IK solutions refined on the URDF"))
 
         fov = None
         if aperture > 0 or fov_range > 0:
