@@ -31,6 +31,7 @@ REFINED_TOLERANCE = 1e-10  # m and rad: a refined solution reaches the requested
 DAMPING = 1e-9  # Levenberg damping of J^T J (rad^-2 scale): only matters where J is singular
 MAX_STEP = 0.05  # rad per joint per step: a seed near a singular branch is not thrown to another solution
 REFINE_STEPS = 30  # steps of at most MAX_STEP: a seed 1 rad off (a nominal branch near a singularity) still arrives
+GIVE_UP_STEP, GIVE_UP_ERROR = 20, 1e-3  # still 1 mm / 1 mrad off after 20 steps (1 rad of travel): not converging
 FIT_STATES = 48
 
 
@@ -110,24 +111,31 @@ def fit_ur_dh(robot, n: int = FIT_STATES) -> UrDh:
 
 def refine(robot, T_target: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton on the URDF chain from seeds Q (N, 6) towards tool0 poses T_target (N, 4, 4) in the DH frame
-    ``base``: (refined Q (N, 6), mask of those within REFINED_TOLERANCE)."""
+    ``base``: (refined Q (N, 6), mask of those within REFINED_TOLERANCE). Only unconverged seeds are stepped, and a
+    seed still more than GIVE_UP_ERROR off after GIVE_UP_STEP steps (a branch of the nominal chain that the
+    calibrated one does not have) is abandoned."""
     Q = np.array(Q, dtype=np.float64)
     joints = [j for j in range(len(robot.chain_type)) if robot.chain_qidx[j] >= robot.n_base]
     axes = robot.chain_axis[joints]  # (6, 3) in each joint's child frame
+    done = np.zeros(len(Q), dtype=bool)
+    active = np.arange(len(Q))
     for step in range(REFINE_STEPS + 1):
-        F = arm_frames(robot, Q)
-        tool = F[:, -1]
-        err = np.concatenate([T_target[:, :3, 3] - tool[:, :3, 3], _rotation_error(T_target[:, :3, :3], tool[:, :3, :3])],
+        F = arm_frames(robot, Q[active])
+        tool, target = F[:, -1], T_target[active]
+        err = np.concatenate([target[:, :3, 3] - tool[:, :3, 3], _rotation_error(target[:, :3, :3], tool[:, :3, :3])],
                              axis=1)
-        done = np.abs(err).max(axis=1) <= REFINED_TOLERANCE
-        if done.all() or step == REFINE_STEPS:
-            return Q, done
+        worst = np.abs(err).max(axis=1)
+        reached = worst <= REFINED_TOLERANCE
+        done[active[reached]] = True
+        keep = ~reached & ((step < GIVE_UP_STEP) | (worst < GIVE_UP_ERROR))
+        if step == REFINE_STEPS or not keep.any():
+            break
+        active, F, err, tool = active[keep], F[keep], err[keep], tool[keep]
         z = np.einsum("nkij,kj->nki", F[:, :6, :3, :3], axes)  # (N, 6, 3) world joint axes
         lever = tool[:, None, :3, 3] - F[:, :6, :3, 3]
         J = np.concatenate([np.cross(z, lever), z], axis=2).transpose(0, 2, 1)  # (N, 6 rows, 6 joints)
         JT = J.transpose(0, 2, 1)
         step_q = np.linalg.solve(JT @ J + DAMPING * np.eye(6), (JT @ err[:, :, None]))[:, :, 0]
         big = np.abs(step_q).max(axis=1, keepdims=True)
-        step_q *= np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))  # stay local near singular branches
-        Q[~done] += step_q[~done]
+        Q[active] += step_q * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))  # stay local near singular branches
     return Q, done
