@@ -50,6 +50,7 @@ setup(
             "vistamp-demo = vistamp_ros.ros.demo:main",
             "vistamp-static-tf = vistamp_ros.ros.static_tf:main",
             "vistamp-ur-sim = vistamp_ros.ros.ur_controller_sim:main",
+            "vistamp-check-config = vistamp_ros.ros.check_config:main",
         ],
     },
 )

@@ -10,6 +10,10 @@ arm:
   collision_links: [base_link_inertia, shoulder_link, upper_arm_link, forearm_link, wrist_1_link, wrist_2_link,
                     wrist_3_link]
   joint_limits: ur_description/config/ur3e/joint_limits.yaml   # 180 deg/s, wrist 3 360 deg/s; elbow +-pi
+  # The UR3e's wrist 3 turns without limit (a continuous joint in its URDF): planned within two turns each way, like
+  # the other joints (the C-space metric has no wrap-around).
+  position_limits:
+    wrist_3_joint: [-6.283185307179586, 6.283185307179586]
   acceleration_limit: 3.14
   stow_pose: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 

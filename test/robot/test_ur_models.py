@@ -83,3 +83,16 @@ def test_a_missing_mesh_is_named(tmp_path):
     text = (VENDORED / "urdf" / "ur5e.urdf").read_text().replace("ur5e/collision/forearm.stl", "ur5e/collision/nope.stl")
     with pytest.raises(RobotError, match=r"collision mesh of 'forearm_link' not found: .*nope\.stl"):
         fixed_robot(tmp_path, "ur5e", text)
+
+
+def test_a_continuous_wrist_has_no_position_limits_and_must_be_given_some(tmp_path):
+    """The UR3e's wrist 3 is a continuous joint: its <limit> carries effort and velocity only. It once read as
+    [0, 0] (the wrist locked: no IK solutions); now the robot file must bound it, and says so."""
+    robot = fixed_robot(tmp_path, "ur3e")
+    assert robot.upper[5] - robot.lower[5] == pytest.approx(4 * np.pi)  # ur3e_fixed.yaml's position_limits
+    text = (config_dir() / "robots" / "ur3e_fixed.yaml").read_text()
+    unbounded = tmp_path / "unbounded.yaml"
+    unbounded.write_text(re.sub(r"  position_limits:\n    wrist_3_joint: \[[^\]]*\]\n", "", text)
+                         .replace("ur_description/", f"{VENDORED}/"))
+    with pytest.raises(RobotError, match=r"position_limits\.wrist_3_joint: the URDF gives no finite limits"):
+        load_robot(unbounded)

@@ -182,8 +182,9 @@ def load_urdf(path: Path) -> Urdf:
         lim = j.find("limit")
         lower, upper, vel = -np.inf, np.inf, np.inf
         if lim is not None:
-            lower = float(lim.get("lower", "0"))
-            upper = float(lim.get("upper", "0"))
+            if j.get("type") != "continuous":  # a continuous joint's <limit> has no position limits (URDF spec)
+                lower = float(lim.get("lower", "0"))
+                upper = float(lim.get("upper", "0"))
             vel = float(lim.get("velocity", "inf"))
         joints[name] = UrdfJoint(
             name=name,
