@@ -68,15 +68,29 @@ def test_calibrated_description_ik_is_refined_onto_it(tmp_path, model):
     _assert_ik_reproduces_poses(robot, rng)
 
 
-def test_an_arm_that_is_not_a_ur_is_refused_at_load(tmp_path):
-    """The elbow axis turned 0.4 rad out of parallel with the shoulder's: no UR DH chain fits, the IK would give
-    wrong or no solutions, and loading says so."""
+def test_an_arm_that_is_not_a_ur_gets_the_numeric_ik(tmp_path):
+    """The elbow axis turned 0.4 rad out of parallel with the shoulder's: no UR DH chain fits (the closed form is off
+    by decimetres), so the seeded numeric IK (numeric_ik.py) serves it, and its solutions reach the poses."""
     text = (VENDORED / "urdf" / "ur5e.urdf").read_text()
     bent = re.sub(r'(<joint name="elbow_joint" type="revolute">(?:(?!</joint>).)*?<origin rpy=")0 0 0(")',
                   r"\g<1>0.4 0 0\2", text, flags=re.S)
     assert bent != text
-    with pytest.raises(RobotError, match=r"does not reach this arm's tool0 poses: .* is not a UR arm"):
-        fixed_robot(tmp_path, "ur5e", bent)
+    robot = fixed_robot(tmp_path, "ur5e", bent)
+    assert robot.ur_dh.residual_m > 0.05 and robot.numeric_ik is not None
+    (tmp_path / "nominal").mkdir()
+    assert fixed_robot(tmp_path / "nominal", "ur5e").numeric_ik is None  # a UR keeps the closed form
+    rng = np.random.default_rng(3)
+    solved = 0
+    for _ in range(25):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        T = np.linalg.inv(robot.mount) @ tool0_pose(robot, q)
+        sols = arm_ik(robot, T, variants="one", arm_limits=(np.full(6, -2 * np.pi), np.full(6, 2 * np.pi)))
+        for s in sols:
+            reached = np.linalg.inv(robot.mount) @ tool0_pose(robot, s)
+            assert np.linalg.norm(reached[:3, 3] - T[:3, 3]) <= 1e-6
+            assert np.abs(reached[:3, :3] - T[:3, :3]).max() <= 1e-6
+        solved += bool(len(sols))
+    assert solved >= 24  # seeded local search: a pose may be missed, never answered wrongly
 
 
 def test_a_missing_mesh_is_named(tmp_path):

@@ -95,6 +95,8 @@ def _wrap_variants(sol, lower, upper, one):
 def _solve_poses(robot, T_armbase_tool0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """All solutions of tool0 poses (N, 4, 4) in base_link coordinates: rows (k, 6) and each row's pose index."""
     T = np.ascontiguousarray(RZ_PI @ T_armbase_tool0)  # base_link -> the DH frame ``base``
+    if robot.numeric_ik is not None:  # not a UR: seeded Gauss-Newton (numeric_ik.py)
+        return robot.numeric_ik.solve(robot, T)
     dh = robot.ur_dh
     sols = np.empty((len(T), 8, 6))
     counts = np.empty(len(T), dtype=np.int64)

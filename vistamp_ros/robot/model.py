@@ -216,14 +216,20 @@ class RobotModel:
         from vistamp_ros.robot.ik import IK_MODEL_TOLERANCE, ik_model_mismatch
         from vistamp_ros.robot.ur_dh import fit_ur_dh
 
-        self.ur_dh = fit_ur_dh(self)
+        self.ur_dh, self.numeric_ik = fit_ur_dh(self), None
         pos_err, rot_err = ik_model_mismatch(self)
         if not (pos_err <= IK_MODEL_TOLERANCE and rot_err <= IK_MODEL_TOLERANCE):
-            raise RobotError(
-                f"{src}: arm.urdf {self.urdf_path}: the UR IK (robot/ur_ik.py, the UR DH chain fitted to this arm) "
-                f"does not reach this arm's tool0 poses: off by up to {pos_err:.4g} m / {rot_err:.4g} rad over 20 "
-                f"states (tolerance {IK_MODEL_TOLERANCE:g}; the best DH fit leaves {self.ur_dh.residual_m:.4g} m / "
-                f"{self.ur_dh.residual_rad:.4g} rad): {root_link_tip(spec)} is not a UR arm")
+            # not a UR (the closed form misses its poses by more than refinement closes): the numeric fallback
+            from vistamp_ros.robot.numeric_ik import NumericIK
+
+            self.numeric_ik = NumericIK.build(self)
+            num_p, num_r = ik_model_mismatch(self)
+            if not (num_p <= IK_MODEL_TOLERANCE and num_r <= IK_MODEL_TOLERANCE):
+                raise RobotError(
+                    f"{src}: arm.urdf {self.urdf_path}: no IK reaches this arm's tool0 poses: the UR IK (the UR DH "
+                    f"chain fitted to it leaves {self.ur_dh.residual_m:.4g} m / {self.ur_dh.residual_rad:.4g} rad) "
+                    f"misses by up to {pos_err:.4g} m / {rot_err:.4g} rad over 20 states, the numeric IK by "
+                    f"{num_p:.4g} m / {num_r:.4g} rad (tolerance {IK_MODEL_TOLERANCE:g}): {root_link_tip(spec)}")
         attach_collision_model(self)
         self.content_hash = self._content_hash()
 

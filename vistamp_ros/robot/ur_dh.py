@@ -109,7 +109,8 @@ def fit_ur_dh(robot, n: int = FIT_STATES) -> UrDh:
     return UrDh(d=d, a=a, offset=offset, residual_m=gap_m, residual_rad=gap_rad)
 
 
-def refine(robot, T_target: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def refine(robot, T_target: np.ndarray, Q: np.ndarray, steps: int = REFINE_STEPS,
+           max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton on the URDF chain from seeds Q (N, 6) towards tool0 poses T_target (N, 4, 4) in the DH frame
     ``base``: (refined Q (N, 6), mask of those within REFINED_TOLERANCE). Only unconverged seeds are stepped, and a
     seed still more than GIVE_UP_ERROR off after GIVE_UP_STEP steps (a branch of the nominal chain that the
@@ -119,7 +120,7 @@ def refine(robot, T_target: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.n
     axes = robot.chain_axis[joints]  # (6, 3) in each joint's child frame
     done = np.zeros(len(Q), dtype=bool)
     active = np.arange(len(Q))
-    for step in range(REFINE_STEPS + 1):
+    for step in range(steps + 1):
         F = arm_frames(robot, Q[active])
         tool, target = F[:, -1], T_target[active]
         err = np.concatenate([target[:, :3, 3] - tool[:, :3, 3], _rotation_error(target[:, :3, :3], tool[:, :3, :3])],
@@ -127,8 +128,8 @@ def refine(robot, T_target: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.n
         worst = np.abs(err).max(axis=1)
         reached = worst <= REFINED_TOLERANCE
         done[active[reached]] = True
-        keep = ~reached & ((step < GIVE_UP_STEP) | (worst < GIVE_UP_ERROR))
-        if step == REFINE_STEPS or not keep.any():
+        keep = ~reached & ((step < max(GIVE_UP_STEP, steps // 2)) | (worst < GIVE_UP_ERROR))
+        if step == steps or not keep.any():
             break
         active, F, err, tool = active[keep], F[keep], err[keep], tool[keep]
         z = np.einsum("nkij,kj->nki", F[:, :6, :3, :3], axes)  # (N, 6, 3) world joint axes
@@ -137,5 +138,5 @@ def refine(robot, T_target: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.n
         JT = J.transpose(0, 2, 1)
         step_q = np.linalg.solve(JT @ J + DAMPING * np.eye(6), (JT @ err[:, :, None]))[:, :, 0]
         big = np.abs(step_q).max(axis=1, keepdims=True)
-        Q[active] += step_q * np.minimum(1.0, MAX_STEP / np.maximum(big, 1e-300))  # stay local near singular branches
+        Q[active] += step_q * np.minimum(1.0, max_step / np.maximum(big, 1e-300))  # stay local near singular branches
     return Q, done
