@@ -25,7 +25,7 @@ base:
   mount: {xyz: [0.0, 0.0, 0.4], rpy: [0.0, 0.0, 0.0]}
 
 flashlight:
-  radius: 0.025
+  radius: 0.025   # a cylinder; or box: [x, y, z] (standing on its base face), or mesh: {file: ..., scale: [1, 1, 1]}
   length: 0.12
   link: tool0
   # 3 cm off the flange axis and tilted 0.3 rad (17 deg) about tool0's y: the beam is not tool0's z.

@@ -27,13 +27,27 @@ def pin_model(robot):
     return full, pin.SE3.Identity(), jid
 
 
-@pytest.mark.parametrize("name", ["ur5_mobile", "ur5_fixed"])
+def pin_configuration(model, q):
+    """Our joint values as pinocchio's configuration: a continuous joint (RevoluteUnbounded) is (cos q, sin q)."""
+    out, k = [], 0
+    for joint in model.joints[1:]:
+        if joint.nq == 2 and joint.nv == 1:
+            out += [np.cos(q[k]), np.sin(q[k])]
+        else:
+            out += list(q[k:k + joint.nv])
+        k += joint.nv
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["ur5_mobile", "ur5_fixed", "ur10e_mobile", "ur3e_fixed"])
 def test_fk_matches_pinocchio(name, rng):
+    """Our URDF reader + FK kernels against pinocchio's own URDF parser and FK on the shipped robots (the UR5 of
+    example-robot-data; ur_description's UR10e and UR3e, whose wrist 3 is continuous, with tilted tools)."""
     from vistamp_ros.robot import load_robot
 
     robot = load_robot(name)
     model, world_M, base_jid = pin_model(robot)
-    assert model.nq == robot.dof
+    assert model.nv == robot.dof
     data = model.createData()
     Q = robot.sample(rng, 1200)
     P = K.link_poses_batch(robot, Q)
@@ -41,7 +55,7 @@ def test_fk_matches_pinocchio(name, rng):
     apex, axis = K.flashlight_rays(robot, Q)
     worst_t, worst_R = 0.0, 0.0
     for n, q in enumerate(Q):
-        pin.framesForwardKinematics(model, data, q)
+        pin.framesForwardKinematics(model, data, pin_configuration(model, q))
         for li, ln in enumerate(robot.link_names):
             if ln == "base_box":
                 ref = data.oMi[base_jid]
@@ -51,8 +65,9 @@ def test_fk_matches_pinocchio(name, rng):
             worst_R = max(worst_R, np.abs(P[n, li, :3, :3] - ref.rotation).max())
         T0 = (world_M * data.oMf[model.getFrameId("tool0")]).homogeneous
         assert np.abs(tool[n] - T0).max() < 1e-9
-        assert np.allclose(apex[n], T0[:3, 3] + robot.flashlight_length * T0[:3, 2], atol=1e-9)
-        assert np.allclose(axis[n], T0[:3, 2], atol=1e-12)
+        beam = T0 @ robot.flashlight_mount  # the flashlight's base; its beam along +z, the apex at its length
+        assert np.allclose(apex[n], beam[:3, 3] + robot.flashlight_length * beam[:3, 2], atol=1e-9)
+        assert np.allclose(axis[n], beam[:3, 2], atol=1e-12)
     assert worst_t <= 1e-9, worst_t
     assert worst_R <= 1e-9, worst_R
     assert np.allclose(P[:, :, 3], [0, 0, 0, 1])
@@ -110,5 +125,5 @@ def test_fk_matches_pinocchio_with_tilted_mount(tmp_path, rng):
     data = model.createData()
     fid = model.getFrameId("tool0")
     for q in robot.sample(rng, 200):
-        pin.framesForwardKinematics(model, data, q)
+        pin.framesForwardKinematics(model, data, pin_configuration(model, q))
         assert np.abs(K.tool0_pose(robot, q) - (world_M * data.oMf[fid]).homogeneous).max() < 1e-9

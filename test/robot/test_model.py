@@ -111,7 +111,7 @@ BAD = [
     (("base", "box", "size"), [0.6, 0.6], r"base\.box\.size: expected a list of 3 finite numbers"),
     (("base", "mount", "xyz"), KeyError, r"base\.mount\.xyz: missing required entry"),
     (("flashlight", "fov", "aperture_deg"), 200.0, r"flashlight\.fov\.aperture_deg: must be below 180"),
-    (("flashlight", "radius"), KeyError, r"flashlight\.radius: missing required entry"),
+    (("flashlight", "radius"), KeyError, r"flashlight: give the tool.s geometry as exactly one of radius .* got none"),
     (("joint_weights", "wrist_3_joint"), KeyError, r"joint_weights: missing weights for \['wrist_3_joint'\]"),
     (("collision", "spheres", "forearm_link"), 0, r"collision\.spheres\.forearm_link: expected a positive integer"),
     (("arm", "collision_links"), ["base_link", "tool9_link"], r"collision\.spheres\.tool9_link: missing required entry"),
@@ -232,3 +232,51 @@ def test_a_ur10_description_loads_and_gets_ik_solutions(tmp_path):
     T = np.linalg.inv(robot.mount) @ tool0_pose(robot, q)
     sols = arm_ik(robot, T, variants="one")
     assert len(sols) >= 4 and np.min(np.abs(sols - q).max(axis=1)) < 1e-9
+
+
+@pytest.mark.parametrize("geometry, extent", [
+    ("box: [0.06, 0.04, 0.1]", ([-0.03, -0.02, 0.0], [0.03, 0.02, 0.1])),
+    ("mesh: {file: TETRA, scale: [0.1, 0.1, 0.1]}", None),
+])
+def test_the_tool_can_be_a_box_or_a_mesh(tmp_path, geometry, extent):
+    """flashlight.box / flashlight.mesh instead of the cylinder: the flashlight link's mesh and sphere cover are that
+    geometry, placed by flashlight.mount in tool0; the beam apex stays at `length` along the tool's z."""
+    import trimesh
+
+    from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.robot.spec import FLASHLIGHT
+
+    text = (config_dir() / "robots" / "ur3e_fixed.yaml").read_text()
+    assert "  radius: 0.025\n" in text
+    path = tmp_path / "tool.yaml"
+    geometry = geometry.replace("TETRA", str(config_dir() / "scenes" / "meshes" / "tetra.stl"))
+    path.write_text(text.replace("  radius: 0.025\n", f"  {geometry}\n").replace("name: ur3e_fixed", "name: tool_test")
+                    .replace("ur_description/", f"{config_dir() / 'robots' / 'ur_description'}/"))
+    robot = load_robot(path)
+    v, _ = robot.link_meshes[robot.link_names.index(FLASHLIGHT)]
+    local = (v - robot.flashlight_mount[:3, 3]) @ robot.flashlight_mount[:3, :3]  # in the tool's base frame
+    if extent is not None:
+        np.testing.assert_allclose(local.min(axis=0), extent[0], atol=1e-12)
+        np.testing.assert_allclose(local.max(axis=0), extent[1], atol=1e-12)
+    else:
+        tetra = trimesh.load(config_dir() / "scenes" / "meshes" / "tetra.stl", force="mesh")
+        np.testing.assert_allclose(local.max(axis=0), 0.1 * tetra.vertices.max(axis=0), atol=1e-12)
+    assert robot.flashlight_radius is None
+    np.testing.assert_allclose(robot.flashlight_offset, robot.flashlight_mount @ np.array(
+        [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, robot.flashlight_length], [0, 0, 0, 1.0]]), atol=1e-15)
+    spheres = robot.spheres_link == robot.link_names.index(FLASHLIGHT)
+    c, rad = robot.spheres_local[spheres], robot.spheres_radius[spheres]
+    assert np.all(np.min(np.linalg.norm(v[:, None] - c[None], axis=2) - rad[None], axis=1) <= 1e-9)  # covered
+
+
+def test_two_tool_geometries_are_refused(tmp_path):
+    from vistamp_ros.paths import config_dir
+    from vistamp_ros.robot.model import load_robot
+    from vistamp_ros.robot.spec import RobotError
+
+    text = (config_dir() / "robots" / "ur3e_fixed.yaml").read_text()
+    path = tmp_path / "two.yaml"
+    path.write_text(text.replace("  radius: 0.025\n", "  radius: 0.025\n  box: [0.1, 0.1, 0.1]\n"))
+    with pytest.raises(RobotError, match=r"flashlight: give the tool's geometry as exactly one of .* got \['radius', 'box'\]"):
+        load_robot(path)

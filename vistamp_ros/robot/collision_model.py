@@ -1,9 +1,9 @@
 """The robot's collision geometry, per collision link, in link frames.
 
 * `link_meshes[l] = (vertices (V,3), faces (F,3))`: the URDF collision meshes (STL via trimesh, URDF collision
-  origin and scale applied; URDF box/cylinder/sphere primitives are meshed), the base box (mobile) and the
-  flashlight cylinder (a 32-sided prism inscribed in the cylinder: 0.12 mm inside it at most, well below the
-  sphere margin).
+  origin and scale applied; URDF box/cylinder/sphere primitives are meshed), the base box (mobile) and the tool:
+  the flashlight cylinder (a 32-sided prism inscribed in the cylinder: 0.12 mm inside it at most, well below the
+  sphere margin), or its box or mesh (robot file `flashlight.box` / `flashlight.mesh`).
 * A conservative sphere cover of every link (`sphere_cover.py`: every surface point of the mesh is inside the union
   of the link's spheres): `spheres_link (S,)`, `spheres_local (S,3)` (link frame), `spheres_radius (S,)`,
   `spheres_frame (S,)` (chain frame, for the kernels). Covers are computed once and cached on disk
@@ -61,13 +61,22 @@ def _box_mesh(size):
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
-def _flashlight_mesh(radius, length, mount):
-    """The flashlight cylinder in the tip-link frame: along +z of its base's pose ``mount`` (4, 4)."""
+def _flashlight_mesh(robot):
+    """The tool's geometry in the tip-link frame, placed by ``robot.flashlight_mount`` (its base; +z the beam): a
+    cylinder of the flashlight's radius and length, a box standing on its base face, or a mesh file."""
     import trimesh
 
-    m = trimesh.creation.cylinder(radius=radius, height=length, sections=32)
-    m.apply_translation([0.0, 0.0, length / 2.0])
-    m.apply_transform(mount)
+    spec = robot.spec
+    if spec.flashlight_mesh is not None:
+        m = trimesh.load(spec.flashlight_mesh, force="mesh", process=False)
+        m.apply_transform(np.diag([*spec.flashlight_mesh_scale, 1.0]))
+    elif spec.flashlight_box is not None:
+        m = trimesh.creation.box(extents=spec.flashlight_box)
+        m.apply_translation([0.0, 0.0, spec.flashlight_box[2] / 2.0])
+    else:
+        m = trimesh.creation.cylinder(radius=spec.flashlight_radius, height=spec.flashlight_length, sections=32)
+        m.apply_translation([0.0, 0.0, spec.flashlight_length / 2.0])
+    m.apply_transform(robot.flashlight_mount)
     return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
 
 
@@ -147,7 +156,7 @@ def attach(robot) -> None:
             c, r = box_cover(centre, size, spec.base_box_cells, spec.sphere_margin)
         else:
             if name == FLASHLIGHT:
-                v, f = _flashlight_mesh(robot.flashlight_radius, robot.flashlight_length, robot.flashlight_mount)
+                v, f = _flashlight_mesh(robot)
             else:
                 v, f = _mesh_of_link(robot, name)
             meshes.append((v, f))

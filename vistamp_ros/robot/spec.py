@@ -47,8 +47,8 @@ class RobotSpec:
     base_box: np.ndarray | None  # (3,) size
     mount_xyz: np.ndarray
     mount_rpy: np.ndarray
-    flashlight_radius: float
-    flashlight_length: float
+    flashlight_radius: float | None  # a cylinder's radius, or None for a box / mesh
+    flashlight_length: float  # the apex's distance from the flashlight's base along its +z
     flashlight_link: str  # the link the flashlight is bolted to (default: arm.tip_link)
     flashlight_xyz: np.ndarray  # its base's pose in that link; body and beam along its +z
     flashlight_rpy: np.ndarray
@@ -62,6 +62,9 @@ class RobotSpec:
     joint_limits: dict = field(default_factory=dict)  # arm joint -> JointLimits from arm.joint_limits (a file)
     joint_limits_file: Path | None = None
     excluded_pairs: list[tuple[str, str]] = field(default_factory=list)  # collision.excluded_pairs
+    flashlight_box: np.ndarray | None = None  # (3,) size; its base face centred on the flashlight's base
+    flashlight_mesh: Path | None = None  # a mesh in the flashlight's base frame
+    flashlight_mesh_scale: np.ndarray = field(default_factory=lambda: np.ones(3))
     extra: dict = field(default_factory=dict)
 
 
@@ -203,7 +206,28 @@ def read_spec(path: Path) -> RobotSpec:
             r.fail("base.box.size", f"sizes must be positive, got {box.tolist()}")
 
     fl = r.mapping(doc, "flashlight", "flashlight")
-    radius = r.number(fl, "radius", "flashlight.radius", positive=True)
+    shapes = [k for k in ("radius", "box", "mesh") if k in fl]
+    if len(shapes) != 1:
+        r.fail("flashlight", f"give the tool's geometry as exactly one of radius (a cylinder of that radius and the "
+                             f"length), box ([x, y, z]) or mesh ({{file, scale}}); got {shapes or 'none'}")
+    radius = r.number(fl, "radius", "flashlight.radius", positive=True) if "radius" in fl else None
+    fl_box, fl_mesh, fl_scale = None, None, np.ones(3)
+    if "box" in fl:
+        fl_box = r.vector(fl, "box", "flashlight.box", 3)
+        if not np.all(fl_box > 0):
+            r.fail("flashlight.box", f"sizes must be positive, got {fl_box.tolist()}")
+    if "mesh" in fl:
+        from vistamp_ros.robot.urdf import resolve_uri
+
+        m = r.mapping(fl, "mesh", "flashlight.mesh")
+        ref = r.string(m, "file", "flashlight.mesh.file")
+        try:
+            fl_mesh = resolve_uri(ref, relative_to=Path(path))
+        except Exception as exc:  # noqa: BLE001 - UrdfError: a package that cannot be resolved
+            r.fail("flashlight.mesh.file", f"cannot resolve {ref!r}: {exc}")
+        if not fl_mesh.is_file():
+            r.fail("flashlight.mesh.file", f"mesh not found: {fl_mesh}")
+        fl_scale = r.vector(m, "scale", "flashlight.mesh.scale", 3, default=(1.0, 1.0, 1.0))
     length = r.number(fl, "length", "flashlight.length", positive=True)
     fov = r.mapping(fl, "fov", "flashlight.fov")
     aperture = r.number(fov, "aperture_deg", "flashlight.fov.aperture_deg", positive=True)
@@ -283,4 +307,7 @@ def read_spec(path: Path) -> RobotSpec:
         joint_limits=joint_limits,
         joint_limits_file=file,
         excluded_pairs=excluded,
+        flashlight_box=fl_box,
+        flashlight_mesh=fl_mesh,
+        flashlight_mesh_scale=fl_scale,
     )
