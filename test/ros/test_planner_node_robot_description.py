@@ -17,6 +17,7 @@ def test_a_calibrated_description_on_the_topic_is_the_model_planned_and_verified
     from std_msgs.msg import String
 
     from robot.ur_descriptions import VENDORED, perturbed_urdf
+    from vistamp_ros.collision.exact import ExactChecker
     from vistamp_ros.geometry.primitives import Sphere
     from vistamp_ros.planning.verify import reference_visible_fraction
     from vistamp_ros.robot.kinematics import flashlight_ray
@@ -42,7 +43,9 @@ def test_a_calibrated_description_on_the_topic_is_the_model_planned_and_verified
         proc, peer = H.start_and_connect(ros, tmp_path / "planner.log", params, "test_robot_description")
         try:
             resp = peer.call(H.make_request(center=TARGET, start=H.START, planner="fov_rrt", seed=1, time_limit=30.0))
-            H.check_trajectory(resp, model, scene, H.START, TARGET, 0.1)  # on its FK: the fraction agrees to 1e-9
+            _, positions, _ = H.check_trajectory(resp, model, scene, H.START, TARGET, 0.1)  # its FK: to 1e-9
+            exact = ExactChecker(model, scene)  # its meshes: every waypoint and segment collision-free
+            assert exact.first_invalid_segment(positions) == -1
             goal = conv.joint_state_to_config(resp.goal_state, tuple(model.joint_names))
             nominal = load_robot("ur10e_mobile")
             apex, axis = flashlight_ray(nominal, goal)
