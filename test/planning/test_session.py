@@ -122,10 +122,11 @@ def test_unseeable_target_fails_cleanly_at_the_time_limit():
         assert "no beam tried lit even 0.60 of the target" in result.message, result.message
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_a_start_wound_away_from_the_stow_pose_is_planned_in_its_own_sheet(double_room_session, seed):
+@pytest.mark.parametrize("planner, seed", [("fov_rrt", 0), ("fov_rrt", 1), ("fov_prm", 1), ("fov_prm", 2)])
+def test_a_start_wound_away_from_the_stow_pose_is_planned_in_its_own_sheet(double_room_session, planner, seed):
     """Starts with the shoulder lift near -2 pi (inside the limits, collision-free) cannot reach the stow pose's
-    winding (the upper arm would pass through the base): FOV-RRT's goals are found in the start's winding."""
+    winding (the upper arm would pass through the base): FOV-RRT's goals are found in the start's winding, and
+    FOV-PRM grows its roadmap there (roadmap_search.grow samples within the query's node box)."""
     session = double_room_session
     robot = session.robot
     start = np.array(next(iter(session.scene.start_states.values())).q, dtype=float)
@@ -138,7 +139,7 @@ def test_a_start_wound_away_from_the_stow_pose_is_planned_in_its_own_sheet(doubl
             break
     assert robot.sheet_window(q - robot.winding_offset(q)) is not None
     target = Sphere([3.6, 1.5, 0.8], 0.1)
-    result = session.plan(q, target, "fov_rrt", 0.75, time_limit=20.0, seed=seed)
+    result = session.plan(q, target, planner, 0.75, time_limit=20.0, seed=seed)
     _assert_verified(session, result, target, q)
     assert result.stats["sheet_joints"] >= 1
 

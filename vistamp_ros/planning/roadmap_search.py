@@ -32,7 +32,7 @@ from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_connect import (ConnectOptions, accepted, add_states, connect_nodes,
                                                   connected_to_any, path_to_goals)
 from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, StowSlice,
-                                                connect_retracted, connect_start_to_goal, join_stow_slice,
+                                                connect_retracted, connect_start_to_goal, join_start_in_box, join_stow_slice,
                                                 reachable_bases, stow_arm, stow_joined)
 
 # (query, base_ok) -> goal states (m, dof); base_ok masks (m, 3) base placements (None: any base).
@@ -75,6 +75,7 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
     iterations = 0
     retract_tried: set[int] = {s}
     direct_tried: set[int] = set()
+    box_tried: set[int] = set()
     while (found := path_to_goals(query, roadmap, s, goals)) is None:
         if query.expired():
             return _timed_out(query, roadmap, s, goals, n_before, m_before, iterations)
@@ -91,6 +92,8 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
         new_ids = grow(query, roadmap, o)  # H <- sample_c_space(n_batch); connect(H, G)
         if len(roadmap.neighbors(s)[0]) == 0:  # connect(s, G) while s has no edge
             connect_nodes(query, roadmap, np.array([s]), o.connect)
+            if o.direct_connect:  # a start confined to its winding: retraction cannot join it
+                join_start_in_box(query, roadmap, s, box_tried, o.direct_connect, o.connect)
         if o.retraction:
             join_stow_slice(query, roadmap, s, retract_tried, o.retraction, o.connect)
         if o.check_batch_fovs:
@@ -109,10 +112,23 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
 
 def grow(query: Query, roadmap: Roadmap, options: RoadmapOptions) -> np.ndarray:
     """A batch of valid samples added and connected to their k nearest; with ``stow_slice``, a share of them in
-    the stow slice. Returns the new ids."""
+    the stow slice. Returns the new ids.
+
+    A query that may use only nodes in a joint box (``query.node_ok``: a start planned from another winding, see
+    `PlanningSession._search_unwound`) samples within that box, and uses the stow slice only if the stow pose is
+    in it: a start wound where the stow pose's sheet is out of reach (a shoulder near -2 pi) would otherwise grow
+    the roadmap mostly where it cannot use it."""
     slice_ = options.stow_slice
-    batch = query.world.sample(query.rng, options.n_batch, stow_arm(query) if slice_ else None,
-                               slice_.fraction if slice_ else 0.0)
+    arm = stow_arm(query) if slice_ else None
+    box = query.node_ok
+    if box is not None and arm is not None and not box(np.concatenate([query.start[:query.robot.n_base], arm])):
+        arm = None
+    batch = query.world.sample(query.rng, options.n_batch, arm, slice_.fraction if slice_ and arm is not None else 0.0)
+    if box is not None:
+        world, nb = query.world, query.robot.n_base
+        lo, hi = np.maximum(world.sample_lower, box.lo)[nb:], np.minimum(world.sample_upper, box.hi)[nb:]
+        free = ~np.all(batch[:, nb:] == arm, axis=1) if arm is not None else np.ones(len(batch), dtype=bool)
+        batch[free, nb:] = query.rng.uniform(lo, hi, size=(int(free.sum()), len(lo)))
     batch = batch[query.valid_many(batch)]
     new_ids = add_states(query, roadmap, batch)
     connect_nodes(query, roadmap, new_ids, options.connect)

@@ -27,7 +27,7 @@ import numpy as np
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import Roadmap
-from vistamp_ros.planning.roadmap_connect import ConnectOptions, add_chain, node_at
+from vistamp_ros.planning.roadmap_connect import ConnectOptions, add_chain, add_states, connect_nodes, node_at
 
 
 @dataclass(frozen=True)
@@ -78,6 +78,8 @@ def connect_retracted(query: Query, roadmap: Roadmap, ids, options: Retraction, 
         r = query.world.retracted(q)
         if r is None or np.array_equal(r, q) or not query.valid(r):
             continue
+        if query.node_ok is not None and not query.node_ok(r[None])[0]:
+            continue  # a twin this query may not use (the start's winding cannot reach the stow pose's)
         j = node_at(query, roadmap, r, connect)
         if roadmap.has_edge(int(i), j):  # (a k-nearest path to the twin may leave a narrowed window)
             continue
@@ -174,3 +176,33 @@ def connect_start_to_goal(query: Query, roadmap: Roadmap, s: int, goals: list[in
         return False
     add_chain(query, roadmap, s, chain, g)
     return True
+
+
+def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], options: DirectConnect,
+                      connect: ConnectOptions) -> bool:
+    """For a query confined to a joint box (``query.node_ok``: a start wound where the stow pose is out of reach,
+    so retraction cannot join it) whose start still has no edge: a bounded arm-only RRT-Connect (``arm_connect``)
+    from s to the arm of the box's roadmap node nearest in arm space, on s's base, then that state's k-nearest
+    edges. Each node is tried once (``tried``), ``options.goals`` times per query. True when s got an edge."""
+    box, nb = query.node_ok, query.robot.n_base
+    if box is None or options.rrt_nodes <= 0 or len(tried) >= options.goals or len(roadmap.neighbors(s)[0]):
+        return False
+    q_s = roadmap.nodes[s]
+    inside = np.flatnonzero(box(roadmap.nodes[:roadmap.n_nodes]))
+    inside = inside[(inside != s) & ~np.isin(inside, list(tried))]
+    if not len(inside):
+        return False
+    arm_gap = roadmap.nodes[inside, nb:] - q_s[nb:]
+    node = int(inside[np.argmin(np.einsum("ij,ij->i", arm_gap, arm_gap))])
+    tried.add(node)
+    via = np.concatenate([q_s[:nb], roadmap.nodes[node, nb:]])
+    if not query.valid_many(via[None])[0]:
+        return False
+    chain = arm_connect(query, q_s.copy(), via, options.rrt_nodes)
+    if chain is None:
+        return False
+    end = int(add_states(query, roadmap, np.asarray(chain[-1])[None])[0])
+    add_chain(query, roadmap, s, chain, end)
+    connect_nodes(query, roadmap, np.array([end]), connect)
+    return True
+
