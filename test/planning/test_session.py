@@ -353,3 +353,21 @@ def test_a_runtime_obstacle_is_avoided_and_the_roadmap_repaired_not_rebuilt(tmp_
     assert roadmap.n_nodes == session.roadmap("fov_prm").n_nodes and roadmap.node_ok.all()
     assert any("another version of the scene" in e for e in reloaded.events), reloaded.events
     assert reloaded.plan(start, target, "fov_prm", 0.75, 30.0, seed=1).status == Status.SUCCESS
+
+
+@pytest.mark.parametrize("planner", ["fov_prm", "fov_rrt"])
+@pytest.mark.parametrize("center, radius", [((0.876, 0.132, 1.105), 0.114), ((0.935, -0.274, 1.105), 0.117)])
+def test_views_from_behind_the_base_are_found(planner, center, radius):
+    """A UR3e on the cell's platform with a 10 deg beam (ur3e_fixed): the apex must stand >= r / sin 5 deg ~ 1.3 m
+    from these shelf balls while the arm reaches ~0.5 m from its shoulder, so every view scripts/brute_force_goals.py
+    finds has the apex behind the arm's base, the beam pointing forward over the arm (trials 2 and 8 of the cell
+    benchmark, docs/results/robot_models/). Both planners find one from home."""
+    scene = load_scene("ur5_cell")
+    robot = load_robot("ur3e_fixed")
+    session = PlanningSession(robot, scene, options=SessionOptions(vi_tree=FAST_TREE))
+    start = scene.start_states["home"].q
+    target = Sphere(center, radius)
+    result = session.plan(start, target, planner, 0.75, time_limit=30.0, seed=2)
+    _assert_verified(session, result, target, start)
+    apex, _ = flashlight_ray(robot, result.goal)
+    assert apex[0] < robot.mount[0, 3], apex  # behind the base (the arm faces +x, the table)
