@@ -12,6 +12,10 @@ each goal apex p:
   share of the segment's positions that are goals differs (reported: goals / positions).
 
     .venv/bin/python scripts/measure_goal_coverage.py ur5_fixed 20000 20 > docs/results/goal_coverage/ur5_fixed.json
+    .venv/bin/python scripts/measure_goal_coverage.py ur3e_fixed 20000 20 ur5_cell 2 docs/results/goal_coverage/ur3e_trial2.png
+
+With a trial index and a PNG path after the scene: also draw that trial's goal apexes (side and top view) with the
+arm's mount, the target and the beam's minimum-distance circle.
 """
 
 from __future__ import annotations
@@ -41,6 +45,31 @@ def reference_positions(world, target, n_pos, rng):
     return P[keep & reach.contains(P)]
 
 
+def plot(path, robot, world, target, positions, apex, title) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5))
+    d_min = target.radius / np.sin(world.fov.half_angle)
+    behind = apex[:, 0] < robot.mount[0, 3]
+    for ax, (i, j, name) in zip(axes, [(0, 2, "side view (x-z)"), (0, 1, "top view (x-y)")]):
+        ax.scatter(positions[:, i], positions[:, j], s=1, c="0.85", label="reference positions (reach, distance shell)")
+        ax.scatter(apex[~behind, i], apex[~behind, j], s=4, c="tab:blue", label="goal apexes in front of the base")
+        ax.scatter(apex[behind, i], apex[behind, j], s=4, c="tab:red", label="goal apexes behind the base")
+        ax.add_patch(plt.Circle((target.center[i], target.center[j]), target.radius, color="tab:orange"))
+        ax.add_patch(plt.Circle((target.center[i], target.center[j]), d_min, fill=False, ls="--", color="tab:orange"))
+        ax.plot(robot.mount[i, 3], robot.mount[j, 3], "k^", ms=10, label="arm mount (base_link)")
+        ax.set_aspect("equal")
+        ax.set_title(name)
+        ax.set_xlabel("xyz"[i] + " [m]"), ax.set_ylabel("xyz"[j] + " [m]")
+    axes[0].legend(loc="lower left", fontsize=7)
+    fig.suptitle(f"{title}: dashed = r / sin(theta), the beam's minimum apex distance")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv) -> int:
     robot_name, n_pos, n_trials = argv[0], int(argv[1]), int(argv[2])
     scene = load_scene(argv[3] if len(argv) > 3 else "ur5_cell")
@@ -65,6 +94,8 @@ def main(argv) -> int:
             covered = int(np.sum(inside & band))
             rows.append(dict(trial=t.index, region=t.region, positions=int(len(P)), goals=int(len(goals)),
                              vi_tree_covered=covered, behind_base=int(np.sum(apex[:, 0] < robot.mount[0, 3]))))
+            if len(argv) > 5 and t.index == int(argv[4]):
+                plot(argv[5], robot, world, target, P, apex, f"{robot_name}, {scene.name} trial {t.index}")
     total = sum(r["goals"] for r in rows)
     print(json.dumps(dict(robot=robot_name, scene=scene.name, positions=n_pos, trials=rows, goals=total,
                           vi_tree_covered=sum(r["vi_tree_covered"] for r in rows),
