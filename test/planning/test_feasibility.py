@@ -18,7 +18,7 @@ from vistamp_ros.scene.model import Scene
 from vistamp_ros.scene.solids import SolidTester
 
 
-@pytest.mark.parametrize("name", ["ur5_fixed", "ur5_mobile"])
+@pytest.mark.parametrize("name", ["ur5_fixed", "ur5_mobile", "ur10e_mobile", "ur3e_fixed"])
 def test_every_apex_the_robot_reaches_is_within_the_bound(name):
     robot = load_robot(name)
     reach = apex_reach(robot)
