@@ -79,8 +79,10 @@ def test_summary_equals_direct_computation(tiny_run):
                                                                       abs=0.05)
         t = np.array([r["planning_time"] for r in mine if r["success"]])
         if len(t) == 0:
-            assert row["Med. (s)"] == "–"
+            assert row["Med. (s)"] == "–" and row["Cost / success (s)"] == "–"
             continue
+        paid = sum(r["planning_time"] if r["success"] else max(r["planning_time"], r["time_limit"]) for r in mine)
+        assert float(row["Cost / success (s)"]) == pytest.approx(paid / len(t), abs=0.006)
         mean, std = (float(x) for x in row["Mean ± std (s)"].split("±"))
         assert mean == pytest.approx(t.mean(), abs=0.006)
         assert std == pytest.approx(t.std(ddof=1) if len(t) > 1 else 0.0, abs=0.006)
@@ -189,3 +191,19 @@ def test_sigterm_stops_the_worker_processes(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_headline_results_need_a_clean_tree(tmp_path, monkeypatch):
+    """Writing into docs/results from a tree with modified or untracked files is refused (exit 2, the files
+    named) unless --allow-dirty; other output directories are never refused."""
+    from vistamp_ros.benchmark import cli, machine
+
+    monkeypatch.setattr(machine, "_git", lambda *a: " M vistamp_ros/planning/session.py\n?? notes.txt" if a[0] == "status"
+                        else "0" * 40)
+    assert machine.headline_problem(tmp_path / "anywhere") is None
+    problem = machine.headline_problem(machine.REPO / "docs" / "results" / "new_run")
+    assert "2 files are modified or untracked (vistamp_ros/planning/session.py, notes.txt)" in problem
+    assert cli.main(["--experiment", "sim", "--out", str(machine.REPO / "docs" / "results" / "new_run")]) == 2
+    assert not (machine.REPO / "docs" / "results" / "new_run").exists()
+    monkeypatch.setattr(machine, "_git", lambda *a: "" if a[0] == "status" else "0" * 40)
+    assert machine.headline_problem(machine.REPO / "docs" / "results" / "new_run") is None

@@ -63,6 +63,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                    help="share VI-trees across runs in this dir (their build is then not in trial 0's time)")
     p.add_argument("--inline", action="store_true", help="run tasks in this process (debugging)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="write into docs/results from a tree with modified or untracked files (refused otherwise)")
     args = p.parse_args(argv)
     if args.paper and args.quick:
         p.error("--paper and --quick are exclusive")
@@ -112,6 +114,12 @@ def main(argv: list[str] | None = None) -> int:
         for path in write_reports(args.out):
             print(path)
         return 0
+    from vistamp_ros.benchmark.machine import headline_problem
+
+    problem = None if args.allow_dirty or args.out is None else headline_problem(args.out)
+    if problem:
+        print(f"vistamp-bench: {problem}", file=sys.stderr)
+        return 2
     if args.experiment in ("dynamic", "trajectory"):
         from vistamp_ros.benchmark import dynamic, trajectory_timing
 

@@ -55,3 +55,22 @@ def machine_info(light: bool = False) -> dict:
         "git_dirty_files": None if status is None else len([ln for ln in status.splitlines() if ln.strip()]),
     })
     return info
+
+
+def headline_problem(out: Path) -> str | None:
+    """Why results must not be written to ``out`` now, or None: a directory under the repository's docs/results
+    (the committed, headline results) from a tree with modified or untracked files, or outside git."""
+    results = (REPO / "docs" / "results").resolve()
+    target = Path(out).resolve()
+    if target != results and results not in target.parents:
+        return None
+    status = _git("status", "--porcelain")
+    if status is None:
+        return f"{out}: headline results need a git checkout (the commit goes into run.json); none found at {REPO}"
+    dirty = [ln[3:] for ln in status.splitlines() if ln.strip()]
+    if dirty:
+        shown = ", ".join(dirty[:5]) + (f" and {len(dirty) - 5} more" if len(dirty) > 5 else "")
+        return (f"{out}: headline results come from a clean tree of a named commit; {len(dirty)} files are modified "
+                f"or untracked ({shown}). Commit them, or pass --allow-dirty (run.json then records them)")
+    return None
+

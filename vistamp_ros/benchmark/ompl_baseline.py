@@ -21,7 +21,9 @@ path simplifier, the exact verification):
 3. ``PathSimplifier.simplify`` for at most min(1 s, half the remaining time), then ``verify_plan`` with the exact
    checker - the same verification as ``PlanningSession``.
 
-OMPL's own RNG cannot be seeded from these bindings; our goal sampling uses ``np.random.default_rng(seed)``.
+OMPL's own RNG is not seeded (its process-wide ``ompl.util.RNG.setSeed`` exists in these bindings, but acts only
+before OMPL's first random number in the process, so one seed per worker, not per trial); our goal sampling uses
+``np.random.default_rng(seed)``.
 """
 
 from __future__ import annotations

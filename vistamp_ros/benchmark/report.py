@@ -54,7 +54,7 @@ def table2(records: list[dict], experiment: str) -> list[str]:
     per = S.by_planner(records, experiment, ORDER.get(experiment))
     names = S.groups([r for v in per.values() for r in v])
     head = ["Algorithm", "n", "All %"] + [f"{g.capitalize()} %" for g in names] + [
-        "Mean ± std (s)", "Med. (s)", "Min. (s)", "Max. (s)", f"Med. after {S.AMORTIZE_AFTER} (s)"]
+        "Mean ± std (s)", "Med. (s)", "Min. (s)", "Max. (s)", "Cost / success (s)", f"Med. after {S.AMORTIZE_AFTER} (s)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for planner, recs in per.items():
         row = S.planner_row(recs, names)
@@ -63,7 +63,7 @@ def table2(records: list[dict], experiment: str) -> list[str]:
         amort = _f(row["median_after"]) if is_roadmap_planner(planner) else ""
         cells = [planner, str(row["n"]), _f(row["success_all"], 1)]
         cells += [f"{_f(row['success_groups'][g], 1)} ({row['n_groups'][g]})" for g in names]
-        cells += [mean, _f(t["median"]), _f(t["min"]), _f(t["max"]), amort]
+        cells += [mean, _f(t["median"]), _f(t["min"]), _f(t["max"]), _f(row["cost_per_success"]), amort]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -78,6 +78,8 @@ def table3(records: list[dict], experiment: str) -> list[str]:
         f"{sum(r['success'] for r in per[p])} / {len(per[p])}" for p in planners) + " |")
     lines.append("| median time of successes (s) | " + " | ".join(
         _f(S.time_stats(per[p])["median"]) for p in planners) + " |")
+    lines.append("| cost per success (s; failures at the cap) | " + " | ".join(
+        _f(S.cost_per_success(per[p])) for p in planners) + " |")
     return lines
 
 

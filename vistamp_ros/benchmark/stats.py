@@ -54,6 +54,17 @@ def time_stats(records: list[dict]) -> dict:
             "median": float(np.median(t)), "min": float(t.min()), "max": float(t.max())}
 
 
+def cost_per_success(records: list[dict]) -> float | None:
+    """What a user pays per solved query: the planning time of every trial, a failure counted at its cap
+    (``time_limit``), over the number of successes (None without one)."""
+    solved = sum(bool(r["success"]) for r in records)
+    if not solved:
+        return None
+    total = sum(r["planning_time"] if r["success"] else max(r["planning_time"], r.get("time_limit", 0.0))
+                for r in records)
+    return float(total) / solved
+
+
 def median_after(records: list[dict], k: int = AMORTIZE_AFTER) -> float | None:
     seq = sorted(records, key=lambda r: r["trial"])
     if len(seq) <= k:
@@ -70,6 +81,7 @@ def planner_row(records: list[dict], group_names: list[str]) -> dict:
         "success_groups": {g: rate([r for r in records if r["group"] == g]) for g in group_names},
         "n_groups": {g: sum(r["group"] == g for r in records) for g in group_names},
         "time": time_stats(records),
+        "cost_per_success": cost_per_success(records),
         "median_after": median_after(records),
     }
 
