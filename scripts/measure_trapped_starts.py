@@ -12,24 +12,13 @@ import time
 
 import numpy as np
 
+from vistamp_ros.benchmark.problems import shoulder_wound_start
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.session import PlanningSession
 from vistamp_ros.robot import load_robot
 from vistamp_ros.scene.loader import load_scene
 
 TARGETS = (Sphere([3.6, 1.5, 0.8], 0.1), Sphere([1.0, 2.0, 1.0], 0.1))
-
-
-def trapped_start(session, seed: int) -> np.ndarray:
-    robot = session.robot
-    start = np.array(next(iter(session.scene.start_states.values())).q, dtype=float)
-    rng = np.random.default_rng(seed)
-    while True:
-        q = start.copy()
-        q[robot.n_base:] = rng.uniform(robot.lower[robot.n_base:], robot.upper[robot.n_base:])
-        q[4] = rng.uniform(-2 * np.pi, -5.6)
-        if session.world.exact.state_valid(q):
-            return q
 
 
 def main(argv) -> int:
@@ -40,7 +29,8 @@ def main(argv) -> int:
         session.prebuild(planner)
         solved = 0
         for seed in range(6):
-            q = trapped_start(session, seed)
+            start = np.array(next(iter(scene.start_states.values())).q, dtype=float)
+            q = shoulder_wound_start(session.robot, start, session.world.exact, np.random.default_rng(seed))
             for target in TARGETS:
                 t = time.perf_counter()
                 result = session.plan(q, target, planner, 0.75, time_limit=20.0, seed=seed)

@@ -129,14 +129,10 @@ def test_a_start_wound_away_from_the_stow_pose_is_planned_in_its_own_sheet(doubl
     FOV-PRM grows its roadmap there (roadmap_search.grow samples within the query's node box)."""
     session = double_room_session
     robot = session.robot
+    from vistamp_ros.benchmark.problems import shoulder_wound_start
+
     start = np.array(next(iter(session.scene.start_states.values())).q, dtype=float)
-    rng = np.random.default_rng(seed)
-    while True:
-        q = start.copy()
-        q[robot.n_base:] = rng.uniform(robot.lower[robot.n_base:], robot.upper[robot.n_base:])
-        q[4] = rng.uniform(-2 * np.pi, -5.6)
-        if session.world.exact.state_valid(q):
-            break
+    q = shoulder_wound_start(robot, start, session.world.exact, np.random.default_rng(seed))
     assert robot.sheet_window(q - robot.winding_offset(q)) is not None
     target = Sphere([3.6, 1.5, 0.8], 0.1)
     result = session.plan(q, target, planner, 0.75, time_limit=20.0, seed=seed)

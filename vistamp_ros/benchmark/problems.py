@@ -151,6 +151,19 @@ def sample_prm_start(robot, scene, fast, exact, rng, exclude_xy=None, batch: int
     raise RuntimeError(f"no valid PRM start found in {scene.name}")
 
 
+def shoulder_wound_start(robot, base_state: np.ndarray, exact, rng, lift_range=(-2 * np.pi, -5.6)) -> np.ndarray:
+    """A start with the arm uniform in its limits but the shoulder lift in ``lift_range`` (near -2 pi: inside the
+    limits, wound where the upper arm cannot swing through the base to the stow pose's winding), the base of
+    ``base_state``, collision-free by ``exact`` (issue 21's "stuck-shoulder" starts)."""
+    lift = robot.joint_names.index("shoulder_lift_joint")
+    while True:
+        q = np.array(base_state, dtype=np.float64)
+        q[robot.n_base:] = rng.uniform(robot.lower[robot.n_base:], robot.upper[robot.n_base:])
+        q[lift] = rng.uniform(*lift_range)
+        if exact.state_valid(q):
+            return q
+
+
 def generate_sim_problems(robot, scene, n: int, seed: int, radius_cap: float = 0.15, radius_floor: float = 0.02,
                           exclude_xy="auto", rrt_start: str | None = None, fast=None, exact=None) -> ProblemSet:
     """``n`` simulated-room trials (see the module docstring); checkers are built when not given."""
