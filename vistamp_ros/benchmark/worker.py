@@ -27,7 +27,9 @@ import numpy as np
 from vistamp_ros.benchmark.problems import ProblemSet
 from vistamp_ros.planning.registry import is_roadmap_planner
 
-OMPL = "ompl_rrtconnect"
+OMPL = "ompl_rrtconnect"  # ompl_baseline: OMPL RRTConnect with rejection-sampled goals (without the paper)
+OMPL_OURS = "ompl_ours"  # ompl_samplers: the same search fed by our goal samplers, drawn while the trees grow
+OMPL_PEERS = (OMPL, OMPL_OURS)
 
 
 @dataclass
@@ -98,7 +100,7 @@ def _record(task: Task, trial, start, result, wall: float, new_builds: dict, ver
 def _plan_one(task: Task, session, ompl, trial, start):
     base, _deg = split_planner(task.planner)
     seed = task.seed + trial.index
-    if base == OMPL:
+    if base in OMPL_PEERS:
         return ompl.plan(start, trial.target, task.alpha, task.time_limit, seed)
     return session.plan(start, trial.target, base, task.alpha, task.time_limit, seed)
 
@@ -118,6 +120,10 @@ def run_task(task: Task, emit) -> None:
         from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect
 
         ompl = OMPLRRTConnect(session)
+    elif split_planner(task.planner)[0] == OMPL_OURS:
+        from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
+
+        ompl = OMPLWithOurSamplers(session)
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
     base = split_planner(task.planner)[0]
     saved_once = False
