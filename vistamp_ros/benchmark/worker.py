@@ -51,6 +51,12 @@ class Task:
         return f"{self.experiment}/{self.planner}"
 
 
+def ompl_peer(base: str) -> tuple[str, float | None]:
+    """``"ompl_ours~1.5"`` -> ("ompl_ours", 1.5): an OMPL peer with RRTConnect's range set; no "~": OMPL's default."""
+    peer, _, value = base.partition("~")
+    return peer, (float(value) if value else None)
+
+
 def split_planner(name: str) -> tuple[str, float | None]:
     """``"prm@30"`` -> ("prm", 30.0); ``"fov_rrt"`` -> ("fov_rrt", None)."""
     base, _, deg = name.partition("@")
@@ -100,7 +106,7 @@ def _record(task: Task, trial, start, result, wall: float, new_builds: dict, ver
 def _plan_one(task: Task, session, ompl, trial, start):
     base, _deg = split_planner(task.planner)
     seed = task.seed + trial.index
-    if base in OMPL_PEERS:
+    if ompl_peer(base)[0] in OMPL_PEERS:
         return ompl.plan(start, trial.target, task.alpha, task.time_limit, seed)
     return session.plan(start, trial.target, base, task.alpha, task.time_limit, seed)
 
@@ -120,10 +126,10 @@ def run_task(task: Task, emit) -> None:
         from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect
 
         ompl = OMPLRRTConnect(session)
-    elif split_planner(task.planner)[0] == OMPL_OURS:
+    elif ompl_peer(split_planner(task.planner)[0])[0] == OMPL_OURS:
         from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
 
-        ompl = OMPLWithOurSamplers(session)
+        ompl = OMPLWithOurSamplers(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
     base = split_planner(task.planner)[0]
     saved_once = False
