@@ -114,11 +114,11 @@ class OMPLRRTConnect:
         space.setBounds(bounds)
         return space
 
-    def _connect(self, query: Query, goals: list[np.ndarray], deadline: float):
-        """RRTConnect start -> any goal; the path (K, dof) or None."""
-        ob, og = _ompl()
-        dof, w, start = self.robot.dof, self.w, query.start
-        trusted = query.trusted_start
+    def space_information(self, query: Query):
+        """(SpaceInformation, its MotionValidator) of the weighted joint space: states by ``query.valid`` (the
+        trusted start too), motions by ``query.edge_valid``. The validator is returned to keep it alive."""
+        ob, _ = _ompl()
+        dof, w, trusted = self.robot.dof, self.w, query.trusted_start
 
         def state_ok(s) -> bool:
             q = np.asarray(s[0:dof]) / w
@@ -133,6 +133,13 @@ class OMPLRRTConnect:
         mv = EdgeValidator(si)
         si.setMotionValidator(mv)
         si.setup()
+        return si, mv
+
+    def _connect(self, query: Query, goals: list[np.ndarray], deadline: float):
+        """RRTConnect start -> any goal; the path (K, dof) or None."""
+        ob, og = _ompl()
+        dof, w, start = self.robot.dof, self.w, query.start
+        si, mv = self.space_information(query)
         pdef = ob.ProblemDefinition(si)
         s0 = si.allocState()
         s0[0:dof] = (w * start).tolist()

@@ -83,23 +83,9 @@ class OMPLWithOurSamplers(OMPLRRTConnect):
         deadline, hard = t0 + time_limit - reserve, t0 + time_limit
         query = Query.make(world, start, target, alpha, np.random.default_rng(seed), deadline)
         sampler = OurGoalSampler(query, self.session)
-        trusted = query.trusted_start
         outside = (w * world.sample_upper + 1.0).tolist()  # a state OMPL discards (out of bounds)
         sampled = []
-
-        def state_ok(s) -> bool:
-            q = np.asarray(s[0:dof]) / w
-            return query.valid(q) or (trusted is not None and np.allclose(q, trusted, atol=1e-12))
-
-        class EdgeValidator(ob.MotionValidator):
-            def checkMotion(self, s1, s2):  # noqa: N802 (OMPL's name)
-                return query.edge_valid(np.asarray(s1[0:dof]) / w, np.asarray(s2[0:dof]) / w)
-
-        si = ob.SpaceInformation(self._space(ob))
-        si.setStateValidityChecker(state_ok)
-        mv = EdgeValidator(si)
-        si.setMotionValidator(mv)
-        si.setup()
+        si, _validator = self.space_information(query)
 
         class Goals(ob.GoalSampleableRegion):
             def sampleGoal(self, state):  # noqa: N802
