@@ -4,6 +4,7 @@ file (`PlannerProcess`), `start_and_connect`, `wait_until`, plan requests and th
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -115,6 +116,24 @@ class Peer(BackgroundNode):
 
     def collector(self, msg_type, topic: str, latched: bool = False) -> Collector:
         return Collector(self.node, msg_type, topic, latched)
+
+
+@contextlib.contextmanager
+def joint_states_published(peer, names, positions, period: float = 0.02):
+    """Publish a JointState (names, positions) on /joint_states every ``period`` s from ``peer`` while the block
+    runs, starting only once the node's subscription is matched and a few messages have gone out (a request sent
+    at once could reach the node before any of them)."""
+    from sensor_msgs.msg import JointState
+
+    pub = peer.publisher(JointState, "/joint_states")
+    assert wait_until(lambda: pub.get_subscription_count() >= 1, DISCOVERY), "the node's /joint_states not matched"
+    msg = JointState(name=list(names), position=[float(v) for v in positions])
+    timer = peer.node.create_timer(period, lambda: pub.publish(msg))
+    try:
+        time.sleep(10 * period)
+        yield pub
+    finally:
+        timer.cancel()
 
 
 def ros_args(params: dict) -> list[str]:

@@ -23,6 +23,7 @@ from ros.helpers import (
     START,
     UR,
     check_trajectory,
+    joint_states_published,
     make_request,
     start_and_connect,
     wait_until,
@@ -190,7 +191,6 @@ def test_execute_sends_the_arm_and_the_base_to_their_topics_with_one_start_stamp
     """The topic interface (controllers without an action server): the six prefixed arm joints to the arm's topic,
     the base joints to base_controller, one header stamp (they start together), after the start check against
     /joint_states (published here, fresh)."""
-    from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
     from visualization_msgs.msg import Marker, MarkerArray
 
@@ -205,18 +205,13 @@ def test_execute_sends_the_arm_and_the_base_to_their_topics_with_one_start_stamp
     markers = peer.collector(MarkerArray, MARKER_TOPIC, latched=True)
     assert wait_until(lambda: driver.sub.get_publisher_count() >= 1 and full.sub.get_publisher_count() >= 1
                       and base.sub.get_publisher_count() >= 1, DISCOVERY), "trajectory publishers not discovered"
-    states = peer.publisher(JointState, "/joint_states")
     ros_names = [*("base_x", "base_y", "base_yaw"), *("ur_" + n for n in UR)]
-    timer = peer.node.create_timer(0.02, lambda: states.publish(JointState(name=ros_names,
-                                                                           position=[float(v) for v in START])))
-    try:
+    with joint_states_published(peer, ros_names, START):
         # a shuffled start state with an extra joint: read by name
         order = [4, 0, 8, 2, 6, 1, 3, 7, 5]
         req = make_request(start=[START[i] for i in order] + [0.3], names=[MOBILE[i] for i in order] + ["gripper"],
                            planner="fov_rrt", seed=2, time_limit=30.0, execute=True)
         resp = peer.call(req)
-    finally:
-        timer.cancel()
     times, pos, goal = check_trajectory(resp, robot, scene, START, SIDE_TARGET, 0.1)
     assert "executed: sent to" in resp.message, resp.message
     assert wait_until(lambda: driver.count() >= 1 and full.count() >= 1 and base.count() >= 1, 10.0)
@@ -249,7 +244,6 @@ def test_execute_sends_the_arm_and_the_base_to_their_topics_with_one_start_stamp
 def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(tmp_path, models):
     """A second node, without base_controller, on a domain of its own (the module's node serves the same service
     name): the arm must not move alone (nothing on the arm's topic)."""
-    from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
     from ros.helpers import ModuleRos
@@ -263,13 +257,8 @@ def test_a_plan_moving_the_base_is_not_executed_without_a_base_controller(tmp_pa
     proc, peer = start_and_connect(ros, tmp_path / "planner.log", params, "test_no_base_controller")
     try:
         driver = peer.collector(JointTrajectory, DRIVER_TOPIC)
-        states = peer.publisher(JointState, "/joint_states")
-        timer = peer.node.create_timer(0.02, lambda: states.publish(JointState(name=list(MOBILE),
-                                                                               position=[float(v) for v in START])))
-        try:
+        with joint_states_published(peer, MOBILE, START):
             resp = peer.call(make_request(start=START, planner="fov_rrt", seed=2, time_limit=30.0, execute=True))
-        finally:
-            timer.cancel()
         times, pos, _goal = check_trajectory_or_refusal(resp)
         assert resp.result_code == Status.BASE_NOT_CONFIGURED, resp.message
         assert np.ptp(pos[:, :3], axis=0).max() > 1e-6, "this plan was expected to move the base"
