@@ -32,8 +32,8 @@ from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_connect import (ConnectOptions, accepted, add_states, connect_nodes,
                                                   connected_to_any, path_to_goals)
 from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, StowSlice,
-                                                connect_retracted, connect_start_to_goal, join_start_in_box, join_stow_slice,
-                                                reachable_bases, stow_arm, stow_joined)
+                                                connect_retracted, connect_start_to_goal, join_start_in_box,
+                                                join_stow_slice, reachable_bases, stow_arm, stow_joined)
 
 # (query, base_ok) -> goal states (m, dof); base_ok masks (m, 3) base placements (None: any base).
 GoalSampler = Callable[[Query, Callable | None], np.ndarray]
@@ -123,12 +123,7 @@ def grow(query: Query, roadmap: Roadmap, options: RoadmapOptions) -> np.ndarray:
     box = query.node_ok
     if box is not None and arm is not None and not box(np.concatenate([query.start[:query.robot.n_base], arm])):
         arm = None
-    batch = query.world.sample(query.rng, options.n_batch, arm, slice_.fraction if slice_ and arm is not None else 0.0)
-    if box is not None:
-        world, nb = query.world, query.robot.n_base
-        lo, hi = np.maximum(world.sample_lower, box.lo)[nb:], np.minimum(world.sample_upper, box.hi)[nb:]
-        free = ~np.all(batch[:, nb:] == arm, axis=1) if arm is not None else np.ones(len(batch), dtype=bool)
-        batch[free, nb:] = query.rng.uniform(lo, hi, size=(int(free.sum()), len(lo)))
+    batch = query.world.sample(query.rng, options.n_batch, arm, slice_.fraction if slice_ else 0.0, within=box)
     batch = batch[query.valid_many(batch)]
     new_ids = add_states(query, roadmap, batch)
     connect_nodes(query, roadmap, new_ids, options.connect)

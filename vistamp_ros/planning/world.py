@@ -99,11 +99,14 @@ class World:
 
     # ----- C-space -----------------------------------------------------------------------------------------------
     def sample(self, rng: np.random.Generator, n: int, arm: np.ndarray | None = None,
-               arm_share: float = 0.0) -> np.ndarray:
-        """``n`` uniform states of the sampling box; for a mobile robot, a share ``arm_share`` of them keeps the
-        arm joints at ``arm`` (a slice of C-space where only the base moves; None: plain uniform sampling). Fixed
-        robots always sample uniformly."""
-        q = rng.uniform(self.sample_lower, self.sample_upper, size=(n, self.robot.dof))
+               arm_share: float = 0.0, within=None) -> np.ndarray:
+        """``n`` uniform states of the sampling box (intersected with ``within``, a ``JointBox``, if given); for a
+        mobile robot, a share ``arm_share`` of them keeps the arm joints at ``arm`` (a slice of C-space where only the
+        base moves; None: plain uniform sampling). Fixed robots always sample uniformly."""
+        lo, hi = self.sample_lower, self.sample_upper
+        if within is not None:
+            lo, hi = np.maximum(lo, within.lo), np.minimum(hi, within.hi)
+        q = rng.uniform(lo, hi, size=(n, self.robot.dof))
         if self.robot.n_base and arm is not None and arm_share > 0:
             keep = rng.random(n) < arm_share
             q[keep, self.robot.n_base:] = arm
