@@ -1,8 +1,8 @@
 """Which feasible beam-apex placements can each goal sampler produce? (issue 21 item 1)
 
-Reference: brute-force goals of the cell benchmark's trials (as scripts/brute_force_goals.py: apex positions
-uniform in the apex reach cylinder within the beam's distance shell, lifted with 8 rolls, every goal kept). For
-each goal apex p:
+Reference: brute-force goals of the cell benchmark's trials (seed 0): 20,000 apex positions uniform in the apex
+reach cylinder, kept in the beam's distance shell, each lifted with 8 rolls, every goal kept. A trial without any
+goal is called infeasible here: evidence, not a proof. For each goal apex p:
 
 * VI-tree sampler (FOV-PRM, `vi_tree.sample_goal_positions`): can produce p iff p lies in the box of a VI-tree node
   the target's query returns (fraction > 0) and in the apex reach's z band (the sampler's ``z_range``);

@@ -355,9 +355,9 @@ def test_a_runtime_obstacle_is_avoided_and_the_roadmap_repaired_not_rebuilt(tmp_
 @pytest.mark.parametrize("center, radius", [((0.876, 0.132, 1.105), 0.114), ((0.935, -0.274, 1.105), 0.117)])
 def test_views_from_behind_the_base_are_found(planner, center, radius):
     """A UR3e on the cell's platform with a 10 deg beam (ur3e_fixed): the apex must stand >= r / sin 5 deg ~ 1.3 m
-    from these shelf balls while the arm reaches ~0.5 m from its shoulder, so every view scripts/brute_force_goals.py
-    finds has the apex behind the arm's base, the beam pointing forward over the arm (trials 2 and 8 of the cell
-    benchmark, docs/results/robot_models/). Both planners find one from home."""
+    from these shelf balls while the arm reaches ~0.5 m from its shoulder, so nearly every view the brute force of
+    scripts/measure_goal_coverage.py finds (659 of 661, 865 of 903) has the apex behind the arm's base, the beam
+    pointing forward over the arm (cell trials 2 and 8, docs/results/goal_coverage/). Both planners find one."""
     scene = load_scene("ur5_cell")
     robot = load_robot("ur3e_fixed")
     session = PlanningSession(robot, scene, options=SessionOptions(vi_tree=FAST_TREE))

@@ -4,7 +4,9 @@ Frames. ``ur_ik`` (like ur-analytic-ik, its test reference) solves the UR DH cha
 `tool0`; `base` is our arm root `base_link` turned by pi about z (URDF joint ``base_link-base_fixed_joint``, rpy
 (0, 0, -pi)). So for a target ``T_armbase_tool0`` (tool0 in base_link coordinates) we solve
 ``Rz(pi) @ T_armbase_tool0`` with the lengths `ur_dh.py` fitted to the loaded arm (joint angle = DH angle -
-offset), and, when the arm is not exactly a DH chain (a calibrated description), refine each solution on the URDF. The solver returns up to 8 solutions, angles in [-pi, pi]; each joint with
+offset), and, when the arm is not exactly a DH chain (a calibrated description), refine each solution on the URDF;
+an arm no UR chain fits is solved numerically (`numeric_ik.py`). The solver returns up to 8 solutions, angles in
+[-pi, pi]; each joint with
 limits wider than 2 pi has further equivalent values theta + 2 pi k, and `variants="all"` returns every in-limit
 combination (a UR5 with +-2 pi limits has up to 2^5 per solution; the elbow is +-pi), `variants="one"` only the
 representative closest to the middle of each joint's range.
@@ -243,7 +245,8 @@ def ik_model_mismatch(robot, n: int = 20) -> tuple[float, float]:
     """(largest position error m, largest rotation error rad) of the IK on the loaded chain: for ``n`` fixed states
     within the arm's limits, tool0's pose by the chain's FK, solved by `arm_ik`, and the nearest solution's FK
     compared with it (inf when a pose gets no solution). ~1e-12 for every ur_description arm (the closed form is
-    exact), ~1e-11 for a calibrated one (refined); an arm the UR DH model does not fit gets no solutions."""
+    exact), ~1e-11 for a calibrated one (refined); the closed form gets no or wrong solutions for an arm the UR DH
+    model does not fit (the model then falls back to `numeric_ik`)."""
     from vistamp_ros.robot.ur_dh import arm_frames
 
     nb = robot.n_base

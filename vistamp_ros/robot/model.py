@@ -233,6 +233,20 @@ class RobotModel:
         attach_collision_model(self)
         self.content_hash = self._content_hash()
 
+    @property
+    def ik_summary(self) -> str:
+        """Which IK serves this arm, in words (logs, vistamp-check-config): the UR closed form exact on the URDF,
+        the closed form refined on it (a calibrated description), or the numeric fallback."""
+        dh = self.ur_dh
+        lengths = (f"UR DH fit d1 {dh.d[0]:.5f} a2 {dh.a[1]:.5f} a3 {dh.a[2]:.5f} d4 {dh.d[3]:.5f} d5 {dh.d[4]:.5f} "
+                   f"d6 {dh.d[5]:.5f} m")
+        if self.numeric_ik is not None:
+            return f"numeric IK (no UR chain fits: the best leaves {dh.residual_m:.2g} m / {dh.residual_rad:.2g} rad)"
+        if dh.exact:
+            return f"{lengths}, exact: the closed-form IK as is"
+        return (f"{lengths}, residual {dh.residual_m:.2g} m / {dh.residual_rad:.2g} rad: IK solutions refined on the "
+                "URDF")
+
     def _content_hash(self) -> str:
         """sha256 of everything a stored roadmap's validity and FOVs depend on: the chain (a calibrated description
         moves it), the collision spheres and pairs, the beam, limits and metric."""

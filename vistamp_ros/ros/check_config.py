@@ -36,13 +36,9 @@ def parse_args(argv):
 def describe_robot(robot) -> list[str]:
     from vistamp_ros.planning.feasibility import apex_reach
 
-    dh = robot.ur_dh
     apex = robot.flashlight_offset
     lines = [f"robot {robot.name}: {robot.dof} joints ({', '.join(robot.joint_names)}), URDF {robot.urdf_path}",
-             f"  UR DH lengths d1 {dh.d[0]:.5f} a2 {dh.a[1]:.5f} a3 {dh.a[2]:.5f} d4 {dh.d[3]:.5f} d5 {dh.d[4]:.5f} "
-             f"d6 {dh.d[5]:.5f} m; " + ("the closed-form IK is exact on this URDF" if dh.exact else
-                                        f"fit residual {dh.residual_m:.2g} m / {dh.residual_rad:.2g} rad: IK "
-                                        "solutions are refined on the URDF")]
+             f"  {robot.ik_summary}"]
     for name, lo, hi, v in zip(robot.joint_names, robot.lower, robot.upper, robot.velocity_limits):
         lines.append(f"  {name}: [{lo:.4f}, {hi:.4f}], {v:.3f}/s")
     z = apex[:3, 2]

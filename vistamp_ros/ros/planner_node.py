@@ -282,9 +282,7 @@ class PlannerNode:
         except Exception as exc:  # noqa: BLE001
             raise PlannerConfigError(f"cannot load robot {robot_name!r}: {type(exc).__name__}: {exc}") from None
         robot = self.robot
-        dh = robot.ur_dh
-        log.info(f"robot {robot.name} ({robot.urdf_path}): UR DH fit d1 {dh.d[0]:.5f} a2 {dh.a[1]:.5f} a3 {dh.a[2]:.5f} m, "
-                 + ("exact" if dh.exact else f"residual {dh.residual_m:.2g} m: IK solutions refined on the URDF"))
+        log.info(f"robot {robot.name} ({robot.urdf_path}): {robot.ik_summary}")
 
         fov = None
         if aperture > 0 or fov_range > 0:
