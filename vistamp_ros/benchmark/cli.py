@@ -62,6 +62,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--cell-robot", default="ur5_fixed")
     p.add_argument("--structures", type=Path, default=None,
                    help="share VI-trees across runs in this dir (their build is then not in trial 0's time)")
+    p.add_argument("--same-starts", action="store_true",
+                   help="every planner starts each trial from the same state (the random valid start the protocol "
+                        "gives the roadmap planners); default: the paper's protocol, the RRTs from the fixed start")
     p.add_argument("--inline", action="store_true", help="run tasks in this process (debugging)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--allow-dirty", action="store_true",
@@ -70,6 +73,22 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     if args.paper and args.quick:
         p.error("--paper and --quick are exclusive")
     return args
+
+
+def _check_planner_name(name: str) -> None:
+    """An unknown planner or variant ends the run before anything is generated, with the known names."""
+    from vistamp_ros.benchmark.ablations import session_options, split_variant
+    from vistamp_ros.benchmark.worker import OMPL_PEERS, ompl_peer
+
+    base = name.split("@")[0]
+    if ompl_peer(base)[0] in OMPL_PEERS:
+        return
+    if split_variant(base)[0] not in planner_names():
+        raise SystemExit(f"unknown planner '{name}' (known: {PLANNERS}, and planner/variant ablations)")
+    try:
+        session_options(base)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
 
 
 def build_config(args: argparse.Namespace, argv: list[str]):
@@ -91,6 +110,8 @@ def build_config(args: argparse.Namespace, argv: list[str]):
         cell_planners = [x.strip() for x in args.cell_planners.split(",") if x.strip()]
     else:
         cell_planners = planners + (["prm@30"] if "prm" in planners and "prm@30" not in planners else [])
+    for name in {*planners, *cell_planners}:
+        _check_planner_name(name)
     exps = []
     if args.experiment in ("sim", "all"):
         exps.append(ExperimentSpec("sim", "sim", args.sim_robot, args.sim_scene, planners, sim_n, sim_t, balanced))
@@ -98,7 +119,8 @@ def build_config(args: argparse.Namespace, argv: list[str]):
         exps.append(ExperimentSpec("cell", "cell", args.cell_robot, args.cell_scene, cell_planners, cell_n, cell_t))
     out = args.out or Path("out/bench") / time.strftime("%Y%m%d-%H%M%S")
     return RunConfig(out=out, experiments=exps, alpha=args.alpha, seed=args.seed, workers=args.workers,
-                     resume=args.resume, kernels=args.experiment in ("kernels", "all"), inline=args.inline,
+                     resume=args.resume, same_starts=args.same_starts,
+                     kernels=args.experiment in ("kernels", "all"), inline=args.inline,
                      structures=args.structures,
                      progress=not args.no_progress, argv=["vistamp-bench", *argv])
 

@@ -66,9 +66,11 @@ class Trial:
     def target(self) -> Sphere:
         return Sphere(np.asarray(self.center), self.radius)
 
-    def start_for(self, planner: str) -> np.ndarray:
-        """The start this planner family gets: PRM variants (roadmap planners) the random one, others the fixed."""
-        return np.asarray(self.start_prm if is_roadmap_planner(planner) else self.start_rrt, dtype=np.float64)
+    def start_for(self, planner: str, same: bool = False) -> np.ndarray:
+        """The start this planner family gets: PRM variants (roadmap planners) the random one, others the fixed
+        (the paper's protocol); ``same``: every planner the random one (paired comparisons)."""
+        random_start = same or is_roadmap_planner(planner)
+        return np.asarray(self.start_prm if random_start else self.start_rrt, dtype=np.float64)
 
 
 @dataclass

@@ -198,6 +198,10 @@ def summary_markdown(out: Path, records: list[dict]) -> str:
                   f"python {start.get('python')}, numpy {start.get('numpy')}, ompl {start.get('ompl')}; "
                   f"commit {str(start.get('git_commit'))[:10]} ({start.get('git_dirty_files')} files modified).",
                   f"Command: `{' '.join(run.get('argv', []))}`; wall time {_f(run.get('wall_time'), 0)} s.", ""]
+    lines += [("Starts: every planner the same start state per trial (`--same-starts`: the random valid start)."
+               if run.get("same_starts") else
+               "Starts (the paper's protocol): roadmap planners from random valid states, with the roadmap "
+               "aggregated over the trials; the RRTs and OMPL peers from the scene's fixed start."), ""]
     lines += ["Success = verified SUCCESS (exact meshes + reference visibility, re-checked by the harness) within "
               "the cap. Times in seconds over successful trials (sample std). Groups show rate (trials).", ""]
     for exp in experiments_in(records):

@@ -30,7 +30,8 @@ from pathlib import Path
 from vistamp_ros.benchmark import machine, report
 from vistamp_ros.benchmark.problems import ProblemSet, balanced_indices
 from vistamp_ros.benchmark.report import read_records
-from vistamp_ros.benchmark.worker import Task, run_task, split_planner
+from vistamp_ros.benchmark.ablations import split_variant
+from vistamp_ros.benchmark.worker import Task, run_task
 
 
 @dataclass
@@ -55,6 +56,7 @@ class RunConfig:
     seed: int = 0
     workers: int = 2
     resume: bool = False
+    same_starts: bool = False  # every planner gets the same start per trial (default: the paper's protocol)
     kernels: bool = False
     inline: bool = False  # run tasks in this process (debugging); no crash isolation
     structures: Path | None = None  # VI-trees shared across runs (<dir>/<scene>/vi_tree.npz); builds then not timed
@@ -115,9 +117,10 @@ def build_tasks(cfg: RunConfig, prepared: dict, done: set) -> list[Task]:
         for planner in spec.planners:
             todo = [i for i in indices if (spec.name, planner, i) not in done]
             if todo:
-                tag = f"{spec.name}_{planner.replace('@', '_at')}"
+                tag = f"{spec.name}_{planner.replace('@', '_at').replace('/', '_')}"
                 tasks.append(Task(spec.name, planner, spec.robot, spec.scene, str(path), todo, spec.time_limit,
-                                  cfg.alpha, cfg.seed, state_dir=str(cfg.out / "state" / tag)))
+                                  cfg.alpha, cfg.seed, state_dir=str(cfg.out / "state" / tag),
+                                  same_starts=cfg.same_starts))
     return tasks
 
 
@@ -129,7 +132,7 @@ def share_structures(tasks: list[Task], cfg: RunConfig, before: bool) -> None:
     import shutil
 
     for t in tasks:
-        if split_planner(t.planner)[0] != "fov_prm" or not t.state_dir:
+        if split_variant(t.planner)[0] != "fov_prm" or not t.state_dir:
             continue
         shared, local = Path(cfg.structures) / t.scene / "vi_tree.npz", Path(t.state_dir) / "vi_tree.npz"
         src, dst = (shared, local) if before else (local, shared)
@@ -275,6 +278,7 @@ def run(cfg: RunConfig) -> dict:
     prev_run = _read_json(cfg.out / "run.json") if cfg.resume else {}
     run_info = {
         "argv": cfg.argv, "alpha": cfg.alpha, "seed": cfg.seed, "workers": cfg.workers,
+        "same_starts": cfg.same_starts,
         "experiments": [{**asdict(s), "problems": str(prepared[s.name][0]), "indices": prepared[s.name][1]}
                         for s in cfg.experiments],
         "tasks": {**prev_run.get("tasks", {}), **sink.tasks},

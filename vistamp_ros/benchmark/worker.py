@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vistamp_ros.benchmark.ablations import is_cold, session_options, split_variant
 from vistamp_ros.benchmark.problems import ProblemSet
 from vistamp_ros.planning.registry import is_roadmap_planner
 
@@ -45,6 +46,7 @@ class Task:
     seed: int
     state_dir: str | None = None
     options: dict = field(default_factory=dict)
+    same_starts: bool = False  # every planner the roadmap planners' start (``ProblemTrial.start_for``)
 
     @property
     def key(self) -> str:
@@ -77,7 +79,7 @@ def _session(task: Task):
     _base, deg = split_planner(task.planner)
     fov = FieldOfView.from_aperture_deg(deg, robot.fov.range) if deg else None
     cache = task.state_dir if task.state_dir and is_roadmap_planner(task.planner) else None
-    return PlanningSession(robot, scene, fov, cache_dir=cache)
+    return PlanningSession(robot, scene, fov, cache_dir=cache, options=session_options(task.planner))
 
 
 def _record(task: Task, trial, start, result, wall: float, new_builds: dict, verdict, roadmap) -> dict:
@@ -108,7 +110,10 @@ def _plan_one(task: Task, session, ompl, trial, start):
     seed = task.seed + trial.index
     if ompl_peer(base)[0] in OMPL_PEERS:
         return ompl.plan(start, trial.target, task.alpha, task.time_limit, seed)
-    return session.plan(start, trial.target, base, task.alpha, task.time_limit, seed)
+    planner = split_variant(base)[0]
+    if is_cold(base):  # a fresh roadmap for every trial (the structures, e.g. the VI-tree, are kept)
+        session.roadmaps.pop(planner, None)
+    return session.plan(start, trial.target, planner, task.alpha, task.time_limit, seed)
 
 
 def run_task(task: Task, emit) -> None:
@@ -131,11 +136,11 @@ def run_task(task: Task, emit) -> None:
 
         ompl = OMPLWithOurSamplers(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
-    base = split_planner(task.planner)[0]
+    base = split_variant(task.planner)[0]
     saved_once = False
     for index in task.indices:
         trial = by_index[index]
-        start = trial.start_for(task.planner)
+        start = trial.start_for(task.planner, same=task.same_starts)
         builds_before = dict(session.build_times)
         tw = time.perf_counter()
         try:
@@ -151,7 +156,7 @@ def run_task(task: Task, emit) -> None:
             verdict = verify_plan(session.robot, session.scene, session.world.exact, result.path, trial.target,
                                   task.alpha, session.fov, session.options.verify_resolution)
         roadmap = session.stats().get(base)
-        if task.state_dir and is_roadmap_planner(task.planner):
+        if task.state_dir and is_roadmap_planner(task.planner) and not is_cold(task.planner):
             _save_state(session, base, Path(task.state_dir), full=not saved_once or bool(new_builds))
             saved_once = True
         emit("trial", _record(task, trial, start, result, wall, new_builds, verdict, roadmap))

@@ -56,6 +56,7 @@ def roadmap_planners() -> tuple[str, ...]:
 
 
 def is_roadmap_planner(name: str) -> bool:
-    """True for a registered planner that keeps a roadmap (``name@...`` variants of the benchmark included)."""
-    spec = PLANNERS.get(name.split("@")[0])
+    """True for a registered planner that keeps a roadmap (the benchmark's ``name@deg`` and ``name/variant``
+    included)."""
+    spec = PLANNERS.get(name.split("@")[0].split("/")[0])
     return bool(spec and spec.roadmap)

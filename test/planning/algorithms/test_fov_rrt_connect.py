@@ -53,3 +53,21 @@ def test_it_times_out_saying_what_it_grew(mobile_world):
                        deadline=time.perf_counter() + 0.3)
     outcome = plan_fov_rrt_connect(query)
     assert outcome.status == Status.TIMED_OUT and "goal trees" in outcome.message and "VisIK calls" in outcome.message
+
+
+def test_shell_goals_root_goal_trees_where_the_start_tree_has_no_line_of_sight(mobile_world):
+    """A ball deep in a door-room container (the corridor start sees nothing of it): the distance-shell goals give
+    the goal trees their roots; without them (``shell_goals=None``) no shell attempt is made at all."""
+    from dataclasses import replace
+
+    from vistamp_ros.planning.algorithms.fov_rrt_connect import FOVRRTConnectOptions
+
+    target = Sphere(np.array([-0.31, -1.85, 0.85]), 0.08)
+    query = make_query(mobile_world, start=DOOR_START, target=target, seed=3, deadline=time.perf_counter() + 20)
+    outcome = plan_fov_rrt_connect(query)
+    assert outcome.status == Status.SUCCESS
+    assert_checked_path(query, outcome.path, DOOR_START)
+    assert outcome.stats["shell_attempts"] >= 1
+    off = replace(FOVRRTConnectOptions(), shell_goals=None)
+    quick = make_query(mobile_world, start=DOOR_START, target=target, seed=3, deadline=time.perf_counter() + 0.5)
+    assert plan_fov_rrt_connect(quick, off).stats["shell_attempts"] == 0

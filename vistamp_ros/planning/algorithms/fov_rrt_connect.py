@@ -13,6 +13,15 @@ the trees swap roles every iteration. The goal trees grow out of the narrow plac
 tree explores. A path is found when the trees meet (start -> meeting node -> the goal root), or, as in FOV-RRT,
 when the edge c' -> t is free. Until the first goal exists only the start tree grows (FOV-RRT's loop). The VI-tree
 is not used (as FOV-RRT).
+
+Two further options, both ours:
+
+* ``shell_goals``: goals also come from one bounded attempt of `shell_goals.shell_goal_attempt` (apex positions
+  drawn in the target's distance shell, lifted by IK) whenever fewer goal roots exist than half the goal trees'
+  nodes (OMPL RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line
+  of sight (a target in a container seen only from above its opening). None: goals from the start tree alone.
+* ``max_extension``: the step of both trees. Measured on the double room (docs/results/fov_rrt_connect): the goal
+  trees must creep out of a container, and FOV-RRT's 1.5 makes most of their first steps collide.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ from vistamp_ros.planning.algorithms.vis_ik import vis_ik
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.rrt_loop import SAMPLE_BATCH
+from vistamp_ros.planning.shell_goals import ShellGoals, shell_goal_attempt
 from vistamp_ros.planning.tree import SearchTree, extend
 
 
@@ -36,15 +46,18 @@ class FOVRRTConnectOptions:
     fov_rrt: FOVRRTOptions = field(default_factory=FOVRRTOptions)
     max_goal_roots: int = 64  # ours: goal trees kept (later goals are dropped: the forest's nearest scans grow)
     max_nodes: int = 200_000  # both trees together
+    shell_goals: ShellGoals | None = field(default_factory=ShellGoals)  # ours (module docstring)
+    max_extension: float | None = 0.75  # ours; None would be FOV-RRT's (module docstring)
 
 
 def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTConnectOptions()) -> SearchOutcome:
     o = options.fov_rrt
+    step = o.max_extension if options.max_extension is None else options.max_extension
     t0 = time.perf_counter()
     weights = query.robot.joint_weights
     start_tree = SearchTree(query.start, weights)
     goal_trees: SearchTree | None = None  # the forest, made with the first goal root
-    counts = {"vis_ik_calls": 0, "goal_roots": 0}
+    counts = {"vis_ik_calls": 0, "goal_roots": 0, "shell_attempts": 0}
 
     def stats() -> dict:
         return {"tree_nodes": start_tree.size, "goal_tree_nodes": 0 if goal_trees is None else goal_trees.size,
@@ -52,7 +65,6 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
 
     def goal_step(i: int) -> bool:
         """FOV-RRT's step at start-tree node i; True when the edge to its VisIK goal closed the path."""
-        nonlocal goal_trees
         c = start_tree.node(i)
         eye = first_glance(query, c, o)
         if eye is None:
@@ -64,13 +76,33 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
         if query.edge_valid(c, t):
             start_tree.add(t, i)
             return True
-        if counts["goal_roots"] < options.max_goal_roots and query.valid(t):
-            if goal_trees is None:
-                goal_trees = SearchTree(t, weights)
-            else:
-                goal_trees.add(t, -1)
-            counts["goal_roots"] += 1
+        if query.valid(t):
+            add_goal_root(t)
         return False
+
+    def add_goal_root(t: np.ndarray) -> None:
+        nonlocal goal_trees
+        if counts["goal_roots"] >= options.max_goal_roots:
+            return
+        if goal_trees is None:
+            goal_trees = SearchTree(t, weights)
+        else:
+            goal_trees.add(t, -1)
+        counts["goal_roots"] += 1
+
+    def shell_goal_due() -> bool:
+        if options.shell_goals is None or counts["goal_roots"] >= options.max_goal_roots:
+            return False
+        return goal_trees is None or counts["goal_roots"] < goal_trees.size / 2
+
+    def try_shell_goal() -> int | None:
+        """A shell goal as a new goal root; its index, or None."""
+        counts["shell_attempts"] += 1
+        t = shell_goal_attempt(query, options.shell_goals)
+        if t is None:
+            return None
+        add_goal_root(t)
+        return goal_trees.size - 1
 
     if query.sees(query.start):
         return SearchOutcome.found(start_tree.path_to(0), **stats())
@@ -84,18 +116,26 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             samples, used = sample(SAMPLE_BATCH), 0
         q_rand = samples[used]
         used += 1
+        if shell_goal_due():
+            root = try_shell_goal()
+            if root is not None:  # try to connect the start tree to the new goal at once (RRT-Connect's CONNECT)
+                met = extend(query, start_tree, goal_trees.node(root), step, greedy=True, on_new=goal_step)
+                if met is True:
+                    return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
+                if met is not None and np.array_equal(start_tree.node(met), goal_trees.node(root)):
+                    return SearchOutcome.found(_join(start_tree, met, goal_trees, root), **stats())
         if grow_start or goal_trees is None:
-            new = extend(query, start_tree, q_rand, o.max_extension, o.greedy, on_new=goal_step)
+            new = extend(query, start_tree, q_rand, step, o.greedy, on_new=goal_step)
             if new is True:  # the goal step closed the path
                 return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
             if new is not None and goal_trees is not None:
-                met = extend(query, goal_trees, start_tree.node(new), o.max_extension, greedy=True)
+                met = extend(query, goal_trees, start_tree.node(new), step, greedy=True)
                 if met is not None and np.array_equal(goal_trees.node(met), start_tree.node(new)):
                     return SearchOutcome.found(_join(start_tree, new, goal_trees, met), **stats())
         else:
-            new = extend(query, goal_trees, q_rand, o.max_extension, o.greedy)
+            new = extend(query, goal_trees, q_rand, step, o.greedy)
             if new is not None:
-                met = extend(query, start_tree, goal_trees.node(new), o.max_extension, greedy=True,
+                met = extend(query, start_tree, goal_trees.node(new), step, greedy=True,
                               on_new=goal_step)
                 if met is True:
                     return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
@@ -105,7 +145,7 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
     return SearchOutcome.timed_out(
         f"FOV-RRT-Connect found no path to a state that sees the target in time ({start_tree.size} start-tree "
         f"nodes, {counts['goal_roots']} goal trees with {stats()['goal_tree_nodes']} nodes, "
-        f"{counts['vis_ik_calls']} VisIK calls)", **stats())
+        f"{counts['vis_ik_calls']} VisIK calls, {counts['shell_attempts']} shell goal attempts)", **stats())
 
 
 def _join(start_tree: SearchTree, i: int, goal_trees: SearchTree, j: int) -> np.ndarray:

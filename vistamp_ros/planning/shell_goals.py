@@ -1,0 +1,58 @@
+"""Goal states from beam-apex positions drawn in the target's distance shell, without the VI-tree.
+
+A cone of half-angle theta and range h contains the whole ball (c, r) only if its apex p satisfies
+r / sin(theta) <= |p - c| <= h - r: the *distance shell*. Positions are drawn uniformly in the shell's volume
+(direction uniform on the sphere, |p - c|^3 uniform between the bounds), kept where the apex can be (the world's
+apex reach: height band, and for a fixed arm the radius about its mount) and outside obstacles. The positions whose
+beam aimed at c sees the target (one vectorised goal test, ``Query.seeing_beams``) are lifted to states by
+`lift.lift_positions` (IK with sampled rolls and bases, collision, the state's own beam).
+
+This is the brute-force reference of `scripts/measure_goal_coverage.py` made into a sampler: every apex placement
+the arm can reach is drawn with positive density, over the shoulder and behind the base included. It is cheaper
+per goal than it looks where the target is open (most of the shell sees it) and dearer in containers (only the
+cone above the opening does); ``GoalAttempts`` bounds each attempt so a planner can interleave it with growth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vistamp_ros.planning.lift import LiftOptions, lift_positions
+from vistamp_ros.planning.query import Query
+
+
+@dataclass(frozen=True)
+class ShellGoals:
+    # Positions drawn per attempt (one vectorised reach/solid/visibility filter) and lifted at most (the IK calls).
+    positions_per_attempt: int = 64
+    lifts_per_attempt: int = 2
+    lift: LiftOptions = LiftOptions(goals_per_position=1, stop_after_goals=1)
+
+
+def shell_positions(query: Query, n: int) -> np.ndarray:
+    """``n`` apex positions uniform in the target's distance shell, filtered by reach and obstacles (k <= n rows)."""
+    world, target, rng = query.world, query.target, query.rng
+    d_min = target.radius / np.sin(world.fov.half_angle)
+    d_max = world.fov.range - target.radius
+    if d_max < d_min or n <= 0:
+        return np.zeros((0, 3))
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    d = np.cbrt(d_min ** 3 + rng.random(n) * (d_max ** 3 - d_min ** 3))
+    p = target.center + d[:, None] * u
+    p = p[world.reach.contains(p)]
+    return p[~world.solids.contains(p)] if len(p) else p
+
+
+def shell_goal_attempt(query: Query, options: ShellGoals = ShellGoals()) -> np.ndarray | None:
+    """One bounded attempt: a goal state lifted from a shell position whose aimed beam sees the target, or None."""
+    p = shell_positions(query, options.positions_per_attempt)
+    if len(p) == 0:
+        return None
+    axes = query.target.center - p
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    seeing = query.seeing_beams(p, axes, options.lifts_per_attempt)
+    goals = lift_positions(query, p[seeing], options.lift)
+    return goals[0] if len(goals) else None
