@@ -1,29 +1,32 @@
-"""The alternative a user would pick: sample visibility goals by IK, then OMPL's RRTConnect (ompl 2.0.1, Python).
+"""OMPL without the paper: what a competent OMPL user writes for a visibility goal (ompl 2.0.1, Python bindings).
 
-For each trial, within the same time cap as our planners (everything counts: goal sampling, RRTConnect, OMPL's
-path simplifier, the exact verification):
+Everything within the same time cap as our planners (goal sampling, RRTConnect, OMPL's path simplifier, the exact
+verification), on the same checkers:
 
-1. **Goals by rejection sampling.** Apex positions at distance ``[d_lo, range]`` from the target centre,
-   ``d_lo = max(r + 0.05, 0.7 r / tan(theta))`` (closer than ~0.75 r / tan(theta) the beam cannot cover 75 % of the
-   ball), beam axis towards the centre. Mobile robot: uniform in direction and distance around the target, skipping
-   apexes outside the arm's height band (``world.reach``); fixed robot: the apex of a random configuration (the
-   only reachable places), kept when within that distance range; the beam is tested with our planners' goal test
-   (``GoalTest.seeing_beams``: the 100-point alpha test, then the dense exact one, both stopping once the answer
-   is known), but accepting at alpha itself (``accept_margin = 0``, where our planners accept at alpha + 0.02) -
-   once per apex, as the cone does not depend on the roll or the base; ``ik_flashlight`` then gives all joint
-   solutions (sampled base poses and rolls) and one of those valid for the same ``FastChecker`` (random) becomes a
-   goal. Sampling stops after ``max_goals`` goals or
-   ``goal_share`` of the budget (if it has at least one goal).
-2. **RRTConnect** from the start to all those goals (``ob.GoalStates``; RRTConnect grows a tree from each), in
-   joint-weighted coordinates ``y = w * q`` so that OMPL's Euclidean metric is our C-space metric; states checked
-   by the ``FastChecker``, motions by a Python ``MotionValidator`` calling ``Query.edge_valid`` (bisection at 0.01,
-   the paper's resolution, like every planner here). OMPL's default range (0.2 x the space's extent).
+1. **Goals drawn while the trees grow.** A ``GoalSampleableRegion`` whose ``sampleGoal`` makes one bounded
+   attempt per call (`RejectionGoalSampler`): ``apex_batch`` candidate apexes at distance ``[d_lo, range]`` from
+   the target centre, ``d_lo = max(r + 0.05, 0.7 r / tan(theta))`` (closer than ~0.75 r / tan(theta) the beam
+   cannot cover 75 % of the ball), beam axis towards the centre. Mobile robot: uniform around the target, kept in
+   the arm's height band (``world.reach``); fixed robot: the apexes of random configurations (the reachable
+   places). The first candidate whose aimed beam passes our goal test (``Query.seeing_beams``, accepting at
+   alpha + 0.02 like our planners) is solved by ``ik_flashlight`` (sampled rolls and base poses); one valid
+   solution at random becomes the goal. Mobile robot: only solutions whose base lies where the base can drive to
+   from the start (`base_reach.DrivableBases`: a flood fill of the base's free cells, as a navigation costmap gives) - a
+   goal behind a wall the base cannot get around is never drawn. A failed attempt returns a state outside the
+   bounds, which OMPL's ``PlannerInputStates`` discards; RRTConnect asks for a new goal whenever it has sampled
+   fewer than half its goal tree's size, so sampling and growth interleave (no up-front sampling phase).
+   (``GoalLazySamples`` cannot be used from these bindings: ``solve()`` holds the interpreter lock, so its
+   sampling thread never runs and ``stopSampling`` hangs - measured.)
+2. **RRTConnect** in joint-weighted coordinates ``y = w * q`` (OMPL's Euclidean metric is our C-space metric);
+   states by the ``FastChecker`` (``Query.valid``), motions by a Python ``MotionValidator`` calling
+   ``Query.edge_valid`` (bisection at 0.01, the paper's resolution, like every planner here). Range: OMPL's
+   default (0.2 x the space's extent) unless given (``ompl_rrtconnect~R``; docs/results/ompl_peers measures 4).
 3. ``PathSimplifier.simplify`` for at most min(1 s, half the remaining time), then ``verify_plan`` with the exact
-   checker - the same verification as ``PlanningSession``.
+   checker (the unsimplified path when a shortcut grazed), as ``PlanningSession`` does.
 
-OMPL's own RNG is not seeded (its process-wide ``ompl.util.RNG.setSeed`` exists in these bindings, but acts only
-before OMPL's first random number in the process, so one seed per worker, not per trial); our goal sampling uses
-``np.random.default_rng(seed)``.
+OMPL's RNG is seeded once per process (``ompl.util.RNG.setSeed``, with the first plan's seed: the bindings allow it
+only before OMPL's first random number), our goal sampling per trial by ``np.random.default_rng(seed)``. Timed
+termination still makes runs differ where the trees' sizes at the deadline differ.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import time
 import numpy as np
 
 from vistamp_ros.geometry.primitives import Sphere
+from vistamp_ros.planning.base_reach import DrivableBases
 from vistamp_ros.planning.problem import PlanResult
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.shortcut import path_length
@@ -41,67 +45,93 @@ from vistamp_ros.planning.verify import verify_plan
 from vistamp_ros.robot.ik import ik_flashlight
 
 NAME = "ompl_rrtconnect"
+_SEEDED: list[int] = []  # the process's OMPL seed, once set (OMPL's RNG is process-wide)
 
 
 def _ompl():
     from ompl import base as ob, geometric as og, util as ou
 
-    ou.setLogLevel(ou.LOG_WARN)
+    ou.setLogLevel(ou.LOG_ERROR)  # every failed goal attempt would be a "skipping invalid goal state" warning
     return ob, og
 
 
-class OMPLRRTConnect:
-    """Goal sampling + OMPL RRTConnect on the checkers of a ``PlanningSession`` (``plan`` mirrors its signature)."""
+def seed_ompl(seed: int) -> int:
+    """Seed OMPL's process-wide RNG the first time (later calls keep the first seed); the seed in use."""
+    if not _SEEDED:
+        from ompl import util as ou
 
-    def __init__(self, session, max_goals: int = 8, goal_share: float = 0.25, apex_batch: int = 4):
+        ou.RNG.setSeed(int(seed) & 0x7FFF_FFFF or 1)  # OMPL takes a positive 32-bit seed
+        _SEEDED.append(int(ou.RNG.getSeed()))
+    return _SEEDED[0]
+
+
+class RejectionGoalSampler:
+    """One bounded goal attempt per call (see the module docstring); counts attempts, goals and its time."""
+
+    def __init__(self, query: Query, apex_batch: int = 8):
+        self.query, self.apex_batch = query, apex_batch
+        world, target = query.world, query.target
+        self.d_lo = min(world.fov.range, max(target.radius + 0.05, 0.7 * target.radius / np.tan(world.fov.half_angle)))
+        t = time.perf_counter()
+        self.base_ok = DrivableBases(query) if world.robot.n_base else None
+        self.calls = self.goals = 0
+        self.time = time.perf_counter() - t
+
+    def _apexes(self) -> np.ndarray:
+        query, world = self.query, self.query.world
+        c, rng, n = query.target.center, query.rng, self.apex_batch
+        if world.robot.n_base:  # around the target; the IK samples the base
+            u = rng.normal(size=(n, 3))
+            p = c + rng.uniform(self.d_lo, world.fov.range, (n, 1)) * u / np.linalg.norm(u, axis=1, keepdims=True)
+            return p[world.reach.contains(p)]
+        apexes, _ = world.beams(world.sample(rng, n))  # fixed base: apexes of random configurations
+        d = np.linalg.norm(apexes - c, axis=1)
+        return apexes[(d >= self.d_lo) & (d <= world.fov.range)]
+
+    def attempt(self) -> np.ndarray | None:
+        t = time.perf_counter()
+        try:
+            return self._attempt()
+        finally:
+            self.time += time.perf_counter() - t
+
+    def _attempt(self) -> np.ndarray | None:
+        query, robot = self.query, self.query.robot
+        self.calls += 1
+        apexes = self._apexes()
+        if len(apexes) == 0:
+            return None
+        axes = query.target.center - apexes
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        seeing = query.seeing_beams(apexes, axes, 1)  # one cone per apex: any roll and base gives the same beam
+        if len(seeing) == 0:
+            return None
+        k = int(seeing[0])
+        query.counters.ik_calls += 1
+        sols = ik_flashlight(robot, apexes[k], axes[k], query.rng, base_filter=self.base_ok)
+        if len(sols):
+            sols = sols[query.valid_many(sols)]
+        if len(sols) == 0:
+            return None
+        self.goals += 1
+        return sols[query.rng.integers(len(sols))]
+
+
+class OMPLRRTConnect:
+    """RRTConnect on the checkers of a ``PlanningSession`` with lazily drawn goals (``plan`` mirrors the session's);
+    ``new_goal_sampler`` is the one thing the peers differ in."""
+
+    name = NAME
+
+    def __init__(self, session, range_: float | None = None):
         self.session = session
         self.world = session.world
         self.robot = session.robot
-        self.max_goals = max_goals
-        self.goal_share = goal_share
-        self.apex_batch = apex_batch
+        self.range = range_
         self.w = np.asarray(self.robot.joint_weights, dtype=np.float64)
 
-    # ----- goals -------------------------------------------------------------------------------------------------
-    def _apex(self, target: Sphere, d_lo: float, rng: np.random.Generator) -> np.ndarray | None:
-        """One candidate apex within [d_lo, range] of the target centre, or None (rejected)."""
-        fov, c = self.world.fov, target.center
-        if self.robot.n_base:  # around the target; the IK samples the base
-            u = rng.normal(size=3)
-            apex = c + rng.uniform(d_lo, fov.range) * u / np.linalg.norm(u)
-            return apex if bool(self.world.reach.contains(apex[None])[0]) else None
-        # fixed base: the apex of a random configuration (reachable by construction)
-        apex = self.world.beam(self.world.sample(rng, 1)[0]).apex
-        d = np.linalg.norm(apex - c)
-        return apex if d_lo <= d <= fov.range else None
-
-    def sample_goals(self, query: Query, soft_deadline: float, hard_deadline: float,
-                     stats: dict) -> list[np.ndarray]:
-        """Visibility goals by rejection sampling (see the module docstring)."""
-        target, rng = query.target, query.rng
-        fov, r = self.world.fov, target.radius
-        d_lo = min(fov.range, max(r + 0.05, 0.7 * r / np.tan(fov.half_angle)))
-        goals: list[np.ndarray] = []
-        while len(goals) < self.max_goals:
-            now = time.perf_counter()
-            if now > hard_deadline or (goals and now > soft_deadline):
-                break
-            stats["apex_samples"] += 1
-            apex = self._apex(target, d_lo, rng)
-            if apex is None:
-                continue
-            axis = (target.center - apex) / np.linalg.norm(target.center - apex)
-            # The beam is symmetric about its axis: every IK solution (any roll, any base) of this apex and axis
-            # has the same cone, so the visibility test is done once per apex, before the IK.
-            if not query.beam_sees(apex, axis):
-                continue
-            sols = ik_flashlight(self.robot, apex, axis, rng)
-            stats["ik_calls"] += 1
-            if len(sols):
-                sols = sols[query.valid_many(sols)]
-            if len(sols):
-                goals.append(sols[rng.integers(len(sols))])
-        return goals
+    def new_goal_sampler(self, query: Query):
+        return RejectionGoalSampler(query)
 
     # ----- OMPL --------------------------------------------------------------------------------------------------
     def _space(self, ob):
@@ -135,44 +165,56 @@ class OMPLRRTConnect:
         si.setup()
         return si, mv
 
-    def _connect(self, query: Query, goals: list[np.ndarray], deadline: float):
-        """RRTConnect start -> any goal; the path (K, dof) or None."""
-        ob, og = _ompl()
-        dof, w, start = self.robot.dof, self.w, query.start
-        si, mv = self.space_information(query)
-        pdef = ob.ProblemDefinition(si)
-        s0 = si.allocState()
-        s0[0:dof] = (w * start).tolist()
-        pdef.addStartState(s0)
-        goal = ob.GoalStates(si)
-        for g in goals:
-            st = si.allocState()
-            st[0:dof] = (w * g).tolist()
-            goal.addState(st)
-        pdef.setGoal(goal)
-        planner = og.RRTConnect(si)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        status = planner.solve(ob.timedPlannerTerminationCondition(max(0.0, deadline - time.perf_counter())))
-        if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
-            return None, None
-        return pdef.getSolutionPath(), (si, og, mv)
-
     def _to_array(self, path) -> np.ndarray:
         dof = self.robot.dof
         return np.array([path.getState(i)[0:dof] for i in range(path.getStateCount())]) / self.w
 
     # ----- a query -----------------------------------------------------------------------------------------------
     def plan(self, start_q, target: Sphere, alpha: float, time_limit: float, seed: int = 0) -> PlanResult:
+        ob, og = _ompl()
         t0 = time.perf_counter()
-        dof, world, options = self.robot.dof, self.world, self.session.options
+        dof, world, options, w = self.robot.dof, self.world, self.session.options, self.w
+        stats = {"ompl_seed": seed_ompl(seed)}
         start = self.robot.clamp(np.asarray(start_q, dtype=np.float64))
         reserve = min(options.reserve_max, options.reserve_share * time_limit)
         deadline, hard = t0 + time_limit - reserve, t0 + time_limit
-        query = Query.make(world, start, target, alpha, np.random.default_rng(seed), deadline, accept_margin=0.0)
-        stats = {"apex_samples": 0, "ik_calls": 0}
+        query = Query.make(world, start, target, alpha, np.random.default_rng(seed), deadline)
+        sampler = self.new_goal_sampler(query)
+        outside = (w * world.sample_upper + 1.0).tolist()  # a state OMPL discards (out of bounds)
+        sampled = []
+        si, _validator = self.space_information(query)
+
+        class Goals(ob.GoalSampleableRegion):
+            def sampleGoal(self, state):  # noqa: N802
+                goal = None if time.perf_counter() > deadline else sampler.attempt()
+                values = outside if goal is None else (w * goal).tolist()
+                if goal is not None:
+                    sampled.append(goal)
+                for i in range(dof):
+                    state[i] = values[i]
+
+            def maxSampleCount(self):  # noqa: N802 - unbounded: one more attempt is always allowed
+                return 1 << 30
+
+            def distanceGoal(self, state):  # noqa: N802 - 0 at a sampled goal
+                q = np.asarray(state[0:dof]) / w
+                return 0.0 if any(np.allclose(q, g, atol=1e-9) for g in sampled) else float("inf")
+
+        pdef = ob.ProblemDefinition(si)
+        s0 = si.allocState()
+        s0[0:dof] = (w * start).tolist()
+        pdef.addStartState(s0)
+        pdef.setGoal(Goals(si))
+        planner = og.RRTConnect(si)
+        if self.range is not None:
+            planner.setRange(float(self.range))
+        planner.setProblemDefinition(pdef)
+        planner.setup()
 
         def done(status, message, path=None, fraction=float("nan")) -> PlanResult:
+            stats.update(goal_attempts=sampler.calls, goals_found=sampler.goals, range=planner.getRange())
+            if hasattr(sampler, "time"):
+                stats["time_goal_sampling"] = sampler.time
             stats.update({k: v for k, v in query.counters.as_dict().items() if k not in stats})
             if path is None:
                 res = PlanResult.failure(status, message, dof, **stats)
@@ -183,25 +225,27 @@ class OMPLRRTConnect:
             res.planning_time = time.perf_counter() - t0
             return res
 
-        goals = self.sample_goals(query, t0 + self.goal_share * time_limit, deadline, stats)
-        stats["time_goal_sampling"] = time.perf_counter() - t0
-        stats["goals_found"] = len(goals)
-        if not goals:
-            return done(Status.TIMED_OUT, "no visibility goal found by IK rejection sampling")
         ts = time.perf_counter()
-        path, handles = self._connect(query, goals, deadline)
+        status = planner.solve(ob.timedPlannerTerminationCondition(max(0.0, deadline - time.perf_counter())))
         stats["time_search"] = time.perf_counter() - ts
-        if path is None:
-            return done(Status.TIMED_OUT, f"RRTConnect found no path to any of {len(goals)} goals")
+        if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
+            return done(Status.TIMED_OUT, f"RRTConnect found no path to any of {sampler.goals} goals "
+                                          f"({sampler.calls} goal attempts)")
+        path = pdef.getSolutionPath()
+        raw = self._to_array(path)
         ts = time.perf_counter()
-        si, og, _mv = handles
         og.PathSimplifier(si).simplify(path, max(0.0, min(1.0, 0.5 * (hard - ts))), False)
         stats["time_shortcut"] = time.perf_counter() - ts
         q = self._to_array(path)
-        q[0] = start
+        q[0] = raw[0] = start
         tv = time.perf_counter()
         verdict = verify_plan(self.robot, world.scene, world.exact, q, target, alpha, world.fov,
                               options.verify_resolution)
+        if not verdict.ok:  # as PlanningSession does: the unshortened path may pass where a shortcut grazed
+            raw_verdict = verify_plan(self.robot, world.scene, world.exact, raw, target, alpha, world.fov,
+                                      options.verify_resolution)
+            if raw_verdict.ok:
+                q, verdict = raw, raw_verdict
         stats["time_verify"] = time.perf_counter() - tv
         if not verdict.ok:
             return done(Status.INVALID_MOTION_PLAN, f"the plan failed independent verification: {verdict.message}")

@@ -127,10 +127,10 @@ def run_task(task: Task, emit) -> None:
     by_index = {t.index: t for t in problems.trials}
     session = _session(task)
     ompl = None
-    if split_planner(task.planner)[0] == OMPL:
+    if ompl_peer(split_planner(task.planner)[0])[0] == OMPL:
         from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect
 
-        ompl = OMPLRRTConnect(session)
+        ompl = OMPLRRTConnect(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
     elif ompl_peer(split_planner(task.planner)[0])[0] == OMPL_OURS:
         from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
 

@@ -29,6 +29,9 @@ class ShellGoals:
     positions_per_attempt: int = 64
     lifts_per_attempt: int = 2
     lift: LiftOptions = LiftOptions(goals_per_position=1, stop_after_goals=1)
+    # Mobile robot: only bases the base can drive to from the start (`base_reach.DrivableBases`); a goal behind a
+    # wall would take a goal-tree slot and never be joined (double room, seed 4242: 64 such goals in trial 62).
+    drivable_bases: bool = True
 
 
 def shell_positions(query: Query, n: int) -> np.ndarray:
@@ -46,13 +49,14 @@ def shell_positions(query: Query, n: int) -> np.ndarray:
     return p[~world.solids.contains(p)] if len(p) else p
 
 
-def shell_goal_attempt(query: Query, options: ShellGoals = ShellGoals()) -> np.ndarray | None:
-    """One bounded attempt: a goal state lifted from a shell position whose aimed beam sees the target, or None."""
+def shell_goal_attempt(query: Query, options: ShellGoals = ShellGoals(), base_ok=None) -> np.ndarray | None:
+    """One bounded attempt: a goal state lifted from a shell position whose aimed beam sees the target, or None;
+    ``base_ok`` (mobile robot, e.g. `base_reach.DrivableBases`) masks the base placements IK may use."""
     p = shell_positions(query, options.positions_per_attempt)
     if len(p) == 0:
         return None
     axes = query.target.center - p
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     seeing = query.seeing_beams(p, axes, options.lifts_per_attempt)
-    goals = lift_positions(query, p[seeing], options.lift)
+    goals = lift_positions(query, p[seeing], options.lift, base_ok)
     return goals[0] if len(goals) else None

@@ -17,9 +17,10 @@ is not used (as FOV-RRT).
 Two further options, both ours:
 
 * ``shell_goals``: goals also come from one bounded attempt of `shell_goals.shell_goal_attempt` (apex positions
-  drawn in the target's distance shell, lifted by IK) whenever fewer goal roots exist than half the goal trees'
-  nodes (OMPL RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line
-  of sight (a target in a container seen only from above its opening). None: goals from the start tree alone.
+  drawn in the target's distance shell, lifted by IK; a mobile robot's bases only where it can drive from the
+  start, `base_reach.DrivableBases`) whenever fewer goal roots exist than half the goal trees' nodes (OMPL
+  RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line of sight
+  (a target in a container seen only from above its opening). None: goals from the start tree alone.
 * ``max_extension``: the step of both trees. Measured on the double room (docs/results/fov_rrt_connect): the goal
   trees must creep out of a container, and FOV-RRT's 1.5 makes most of their first steps collide.
 """
@@ -33,6 +34,7 @@ import numpy as np
 
 from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions, first_glance, start_arm_sampler
 from vistamp_ros.planning.algorithms.vis_ik import vis_ik
+from vistamp_ros.planning.base_reach import DrivableBases
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.rrt_loop import SAMPLE_BATCH
@@ -95,10 +97,15 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             return False
         return goal_trees is None or counts["goal_roots"] < goal_trees.size / 2
 
+    drivable: list = []  # the base's reach, made with the first shell attempt (mobile robot)
+
     def try_shell_goal() -> int | None:
         """A shell goal as a new goal root; its index, or None."""
         counts["shell_attempts"] += 1
-        t = shell_goal_attempt(query, options.shell_goals)
+        if not drivable:
+            use = options.shell_goals.drivable_bases and query.robot.n_base
+            drivable.append(DrivableBases(query) if use else None)
+        t = shell_goal_attempt(query, options.shell_goals, drivable[0])
         if t is None:
             return None
         add_goal_root(t)
