@@ -76,3 +76,13 @@ def test_same_starts_gives_every_planner_the_same_start(tmp_path):
         assert same == bool(flag)
         assert json.loads((out / "run.json").read_text())["same_starts"] == bool(flag)
         assert ("every planner the same start" in (out / "summary.md").read_text()) == bool(flag)
+
+
+def test_paper_runs_fov_prm_with_the_papers_vi_tree():
+    from vistamp_ros.benchmark.cli import build_config, parse_args
+
+    argv = ["--paper", "--planners", "fov_prm,fov_rrt,prm@30"]
+    cfg = build_config(parse_args(argv), argv)
+    sim = next(e for e in cfg.experiments if e.name == "sim")
+    assert sim.planners == ["fov_prm/min_side_0.1", "fov_rrt", "prm@30"] and sim.time_limit == 120.0
+    assert session_options(sim.planners[0]).vi_tree.min_side == 0.1

@@ -97,7 +97,14 @@ def test_speedup_table_equals_direct_computation(tiny_run):
     summary = (tiny_run / "summary.md").read_text().splitlines()
     start = next(i for i, ln in enumerate(summary) if ln.startswith("Speed-up over ompl_rrtconnect"))
     row = next(ln for ln in summary[start:] if ln.startswith("| fov_rrt | "))
-    n, med, ref_med, ratio = [c.strip() for c in row.strip("|").split("|")][1:]
+    n, med, ref_med, ratio, cost, ref_cost, cost_ratio = [c.strip() for c in row.strip("|").split("|")][1:]
+    by = {p: [r for r in recs if r["planner"] == p] for p in ("fov_rrt", "ompl_rrtconnect")}
+    paid = {p: sum(r["planning_time"] if r["success"] else max(r["planning_time"], r["time_limit"]) for r in rs)
+            / max(1, sum(r["success"] for r in rs)) for p, rs in by.items()}
+    if any(r["success"] for r in by["fov_rrt"]) and any(r["success"] for r in by["ompl_rrtconnect"]):
+        assert float(cost) == pytest.approx(paid["fov_rrt"], abs=6e-4)
+        assert float(ref_cost) == pytest.approx(paid["ompl_rrtconnect"], abs=6e-4)
+        assert float(cost_ratio.rstrip("×")) == pytest.approx(paid["ompl_rrtconnect"] / paid["fov_rrt"], abs=0.051)
     solved = {p: {r["trial"]: r["planning_time"] for r in recs if r["planner"] == p and r["success"]}
               for p in ("fov_rrt", "ompl_rrtconnect")}
     both = sorted(set(solved["fov_rrt"]) & set(solved["ompl_rrtconnect"]))

@@ -11,7 +11,7 @@ Examples::
     vistamp-bench --experiment trajectory --trials 20 --out docs/results/trajectory  # executed motion duration
 
 Defaults: 200 sim trials at 12 s, 20 cell trials at 60 s. ``--paper``: 200 sim trials at the paper's 120 s, 20
-cell trials at 60 s. ``--quick``: 20 sim trials (10 per room, the first of each room in the 200-trial set) at
+cell trials at 60 s, FOV-PRM with the paper's VI-tree (``fov_prm/min_side_0.1``). ``--quick``: 20 sim trials (10 per room, the first of each room in the 200-trial set) at
 12 s and 6 cell trials at 20 s (the paper's 60 s would not fit). ``--time-limit`` / ``--trials`` override
 both experiments, ``--cell-time-limit`` / ``--cell-trials`` the cell only. The cell runs the ``--planners`` plus
 ``prm@30`` (PRM with a 30 deg beam, Table III) unless ``--cell-planners`` is given.
@@ -91,6 +91,12 @@ def _check_planner_name(name: str) -> None:
         raise SystemExit(str(exc)) from None
 
 
+def _paper_name(name: str) -> str:
+    """``fov_prm`` (and ``fov_prm@deg``) -> ``fov_prm/min_side_0.1``: ``--paper``'s VI-tree; others unchanged."""
+    base, at, deg = name.partition("@")
+    return f"fov_prm/min_side_0.1{at}{deg}" if base == "fov_prm" else name
+
+
 def build_config(args: argparse.Namespace, argv: list[str]):
     from vistamp_ros.benchmark.runner import ExperimentSpec, RunConfig
 
@@ -110,6 +116,8 @@ def build_config(args: argparse.Namespace, argv: list[str]):
         cell_planners = [x.strip() for x in args.cell_planners.split(",") if x.strip()]
     else:
         cell_planners = planners + (["prm@30"] if "prm" in planners and "prm@30" not in planners else [])
+    if args.paper:  # the paper's VI-tree resolution (min_side 0.1 m) for FOV-PRM
+        planners, cell_planners = ([_paper_name(n) for n in names] for names in (planners, cell_planners))
     for name in {*planners, *cell_planners}:
         _check_planner_name(name)
     exps = []

@@ -9,7 +9,7 @@ verification), on the same checkers:
    cannot cover 75 % of the ball), beam axis towards the centre. Mobile robot: uniform around the target, kept in
    the arm's height band (``world.reach``); fixed robot: the apexes of random configurations (the reachable
    places). The first candidate whose aimed beam passes our goal test (``Query.seeing_beams``, accepting at
-   alpha + 0.02 like our planners) is solved by ``ik_flashlight`` (sampled rolls and base poses); one valid
+   alpha + 0.02 like our planners) is solved by ``ik_flashlight`` (12 sampled bases, 4 rolls); one valid
    solution at random becomes the goal. Mobile robot: only solutions whose base lies where the base can drive to
    from the start (`base_reach.DrivableBases`: a flood fill of the base's free cells, as a navigation costmap gives) - a
    goal behind a wall the base cannot get around is never drawn. A failed attempt returns a state outside the
@@ -108,7 +108,10 @@ class RejectionGoalSampler:
             return None
         k = int(seeing[0])
         query.counters.ik_calls += 1
-        sols = ik_flashlight(robot, apexes[k], axes[k], query.rng, base_filter=self.base_ok)
+        # the lift's IK budget (12 bases, 4 rolls, one 2 pi variant): every solution of an apex has the same cone,
+        # and all variants (the default) cost ~10^4 state checks per call without adding a view
+        sols = ik_flashlight(robot, apexes[k], axes[k], query.rng, n_base_samples=12, n_roll=4, variants="one",
+                             base_filter=self.base_ok)
         if len(sols):
             sols = sols[query.valid_many(sols)]
         if len(sols) == 0:

@@ -102,19 +102,31 @@ def phase_table(records: list[dict], experiment: str) -> list[str]:
 
 
 def speedup_table(records: list[dict], experiment: str, reference: str = "ompl_rrtconnect") -> list[str]:
-    """Each planner's median against ``reference``'s on the trials both solved (empty without the reference)."""
+    """Each planner's median against ``reference``'s on the trials both solved, and the ratio of their costs per
+    success over all trials (empty without the reference)."""
     per = S.by_planner(records, experiment, ORDER.get(experiment))
     if reference not in per:
         return []
-    lines = [f"Speed-up over {reference} (median time on the trials both solved):", "",
-             f"| planner | trials both solved | median (s) | {reference} median (s) | speed-up |", "|---|---|---|---|---|"]
+    ref_cost = S.cost_per_success(per[reference])
+    lines = [f"Speed-up over {reference} (median time on the trials both solved; cost per success over all "
+             "trials, failures at the cap):", "",
+             f"| planner | trials both solved | median (s) | {reference} median (s) | speed-up | cost / success (s) | "
+             f"{reference} cost / success (s) | cost ratio |", "|---|---|---|---|---|---|---|---|"]
     for p, recs in per.items():
         if p == reference:
             continue
         s = S.paired_speedup(recs, per[reference])
         ratio = "–" if s["speedup"] is None else f"{s['speedup']:.1f}×"
-        lines.append(f"| {p} | {s['n']} | {_f(s['median'], 3)} | {_f(s['reference_median'], 3)} | {ratio} |")
+        cost = S.cost_per_success(recs)
+        cost_ratio = "–" if cost is None or ref_cost is None or cost <= 0 else f"{ref_cost / cost:.1f}×"
+        lines.append(f"| {p} | {s['n']} | {_f(s['median'], 3)} | {_f(s['reference_median'], 3)} | {ratio} | "
+                     f"{_f(cost, 3)} | {_f(ref_cost, 3)} | {cost_ratio} |")
     return lines + [""]
+
+
+def ompl_references(records: list[dict], experiment: str) -> list[str]:
+    """The OMPL peers of an experiment (``ompl_*`` names, ranges included), the speed-up tables' references."""
+    return [p for p in S.by_planner(records, experiment, ORDER.get(experiment)) if p.startswith("ompl_")]
 
 
 def status_table(records: list[dict], experiment: str) -> list[str]:
@@ -209,7 +221,9 @@ def summary_markdown(out: Path, records: list[dict]) -> str:
         lines += [f"## {exp}: {spec.get('scene', '')} / {spec.get('robot', '')}, cap "
                   f"{spec.get('time_limit', '')} s, alpha {run.get('alpha', '')}", ""]
         lines += (table3(records, exp) if spec.get("kind") == "cell" else []) + [""]
-        lines += table2(records, exp) + [""] + speedup_table(records, exp)
+        lines += table2(records, exp) + [""]
+        for reference in ompl_references(records, exp):
+            lines += speedup_table(records, exp, reference)
         lines += ["Statuses:", ""] + status_table(records, exp) + ["", "Where the time "
                   "goes (mean s per trial; build_* = VI-tree / VIR construction, counted in the trial that "
                   "built it):", ""] + phase_table(records, exp) + [""]
