@@ -220,7 +220,7 @@ def double_room_session():
 # In front of the door room's door (south corridor, facing +y into the room), arm folded as in the corridor start.
 DOOR_START = np.array([-1.125, -3.2, np.pi / 2, 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0])
 # A ball above the door room's passage, 4.4 m from the start (beyond the beam's 3 m range): the robot must drive
-# through the door. And a ball in the first east container, 15 cm below its rim, seen only from above it.
+# to the door. And a ball in the first east container, 15 cm below its rim, seen only from above it.
 PASSAGE_TARGET = Sphere([-1.125, 1.2, 1.2], 0.12)
 BIN_TARGET = Sphere([-0.31, -1.85, 0.85], 0.1)
 
@@ -234,7 +234,9 @@ def test_every_planner_solves_a_door_room_query(double_room_session, planner):
     session.prebuild(planner)  # VI-tree / VIR clusters (~30 s in this room) outside the query's 40 s
     result = session.plan(DOOR_START, PASSAGE_TARGET, planner, 0.75, time_limit=40.0, seed=2)
     _assert_verified(session, result, PASSAGE_TARGET, DOOR_START)
-    assert result.goal[1] > -2.15  # out of range from the corridor: the base went through the door
+    # out of range from the corridor: the base went into the doorway (the apex ~2.9 m away lights 77 % of the ball,
+    # part of it beyond the 3 m range) or through the door
+    assert result.goal[1] > -2.45 and -1.625 < result.goal[0] < -0.625
 
 
 @pytest.mark.slow

@@ -17,10 +17,13 @@ def test_positions_are_in_the_shell_in_reach_and_outside_obstacles(cell_world):
     target = Sphere(np.array([0.3, 0.55, 0.35]), 0.06)
     query = make_query(cell_world, target=target, seed=1)
     p = shell_positions(query, 4000)
+    from vistamp_ros.visibility.fov import aimed_distance_bounds
+
     d = np.linalg.norm(p - target.center, axis=1)
-    fov = cell_world.fov
+    d_lo, d_hi = aimed_distance_bounds(target.radius, cell_world.fov, query.goal.threshold)
     assert len(p) > 200
-    assert np.all(d >= target.radius / np.sin(fov.half_angle) - 1e-9) and np.all(d <= fov.range - target.radius)
+    assert np.all(d >= d_lo - 1e-9) and np.all(d <= d_hi + 1e-9) and d.min() < target.radius / np.sin(
+        cell_world.fov.half_angle)  # closer than the whole-ball distance: alpha < 1 needs less
     assert np.all(cell_world.reach.contains(p)) and not np.any(cell_world.solids.contains(p))
     # every horizontal direction from the target is drawn, towards the arm's mount and beyond it
     mount = cell_world.reach.anchor
@@ -36,9 +39,14 @@ def test_a_narrow_beam_shell_starts_far_from_the_target(cell_world):
 
     narrow = World(cell_world.robot, cell_world.scene, FieldOfView.from_aperture_deg(10.0, cell_world.fov.range),
                    fast=cell_world.fast, exact=cell_world.exact, occluder=cell_world.occluder)
+    from vistamp_ros.visibility.fov import aimed_distance_bounds
+
     target = Sphere(np.array([0.3, 0.55, 0.35]), 0.08)
-    p = shell_positions(make_query(narrow, target=target, seed=2), 2000)
-    assert len(p) and np.linalg.norm(p - target.center, axis=1).min() >= 0.08 / np.sin(np.radians(5.0)) - 1e-9
+    query = make_query(narrow, target=target, seed=2)
+    d_lo, _ = aimed_distance_bounds(0.08, narrow.fov, query.goal.threshold)
+    p = shell_positions(query, 2000)
+    assert d_lo > 0.75 * 0.08 / np.sin(np.radians(5.0))  # ~0.8 of the whole-ball distance, 0.7 m
+    assert len(p) and np.linalg.norm(p - target.center, axis=1).min() >= d_lo - 1e-9
 
 
 def test_an_attempt_gives_a_valid_state_that_sees_the_target_or_nothing(cell_world):

@@ -314,3 +314,33 @@ def test_counts_with_shadow_candidates_match_brute_force_in_sparse_scenes(seed):
     scene = random_scene(rng, n_boxes=6, n_spheres=2, n_uv=1, n_loose=4, extent=2.5)
     fractions = _fractions_checked_against_brute_force(rng, scene, 6, True)
     assert (fractions == 1).any() and ((fractions > 0) & (fractions < 1)).any()
+
+
+@pytest.mark.parametrize("aperture, radius, threshold", [(30.0, 0.09, 0.77), (10.0, 0.1, 0.77), (30.0, 0.05, 0.99),
+                                                         (60.0, 0.4, 0.5)])
+def test_aimed_distance_bounds_are_where_an_aimed_beam_starts_and_stops_lighting_the_share(aperture, radius,
+                                                                                         threshold):
+    """Aimed beams (in an empty scene, the verifier's dense sample, any axis) never light the share from outside
+    [d_lo, d_hi], and do from a little inside; for a share below 1 the bounds are wider than the whole-ball ones."""
+    from vistamp_ros.visibility.fov import aimed_distance_bounds
+
+    fov = FieldOfView.from_aperture_deg(aperture, 3.0)
+    occ = Occluder(EMPTY)
+    ball = Sphere(np.array([0.0, 0.0, 1.0]), radius)
+    d_lo, d_hi = aimed_distance_bounds(radius, fov, threshold)
+    if threshold < 0.98:
+        assert d_lo < radius / np.sin(fov.half_angle) and d_hi > fov.range - radius
+    axes = np.vstack([np.eye(3), np.random.default_rng(0).normal(size=(12, 3))])
+    for axis in axes / np.linalg.norm(axes, axis=1, keepdims=True):
+        def lit(d):
+            return visible_fraction_exact(Cone(ball.center - d * axis, axis, fov), ball, occ)
+
+        assert lit(d_lo * 0.999) < threshold and lit(d_hi * 1.001) < threshold
+        assert lit(d_lo * 1.05) >= threshold and lit(d_hi * 0.995) >= threshold
+
+
+def test_aimed_distance_bounds_are_empty_when_the_ball_is_too_big_for_the_range():
+    from vistamp_ros.visibility.fov import aimed_distance_bounds
+
+    d_lo, d_hi = aimed_distance_bounds(2.0, FieldOfView.from_aperture_deg(30.0, 3.0), 0.9)
+    assert d_lo > d_hi

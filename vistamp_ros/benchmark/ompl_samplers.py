@@ -29,6 +29,7 @@ from vistamp_ros.planning.algorithms.vi_tree import query as vi_query, sample_go
 from vistamp_ros.planning.base_reach import DrivableBases
 from vistamp_ros.planning.lift import LiftOptions, lift_positions
 from vistamp_ros.planning.query import Query
+from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 NAME = "ompl_ours"
 
@@ -61,10 +62,10 @@ class OurGoalSampler:
                 self.goals += 1
                 return goal
         target, reach = query.target, world.reach
+        d_lo, d_hi = aimed_distance_bounds(target.radius, world.fov, query.goal.threshold)
         positions = sample_goal_positions(self.tree, target, 1, query.rng, world.fov.range, solids=world.solids,
-                                          z_range=(reach.z_min, reach.z_max),
-                                          min_distance=target.radius / np.sin(world.fov.half_angle),
-                                          result=self.tree_query)
+                                          z_range=(reach.z_min, reach.z_max), min_distance=d_lo,
+                                          max_distance=d_hi, result=self.tree_query)
         goals = lift_positions(query, positions, LiftOptions(goals_per_position=1, stop_after_goals=1), self.base_ok)
         if len(goals):
             self.goals += 1

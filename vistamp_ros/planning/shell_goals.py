@@ -1,7 +1,8 @@
 """Goal states from beam-apex positions drawn in the target's distance shell, without the VI-tree.
 
-A cone of half-angle theta and range h contains the whole ball (c, r) only if its apex p satisfies
-r / sin(theta) <= |p - c| <= h - r: the *distance shell*. Positions are drawn uniformly in the shell's volume
+A beam aimed at the ball's centre can light the share a goal needs only from apex distances in
+[d_lo, d_hi] (`visibility.fov.aimed_distance_bounds`; for alpha < 1 wider than [r / sin(theta), h - r], where
+the whole ball fits): the *distance shell*. Positions are drawn uniformly in the shell's volume
 (direction uniform on the sphere, |p - c|^3 uniform between the bounds), kept where the apex can be (the world's
 apex reach: height band, and for a fixed arm the radius about its mount) and outside obstacles. The positions whose
 beam aimed at c sees the target (one vectorised goal test, ``Query.seeing_beams``) are lifted to states by
@@ -21,6 +22,7 @@ import numpy as np
 
 from vistamp_ros.planning.lift import LiftOptions, lift_positions
 from vistamp_ros.planning.query import Query
+from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 
 @dataclass(frozen=True)
@@ -37,8 +39,7 @@ class ShellGoals:
 def shell_positions(query: Query, n: int) -> np.ndarray:
     """``n`` apex positions uniform in the target's distance shell, filtered by reach and obstacles (k <= n rows)."""
     world, target, rng = query.world, query.target, query.rng
-    d_min = target.radius / np.sin(world.fov.half_angle)
-    d_max = world.fov.range - target.radius
+    d_min, d_max = aimed_distance_bounds(target.radius, world.fov, query.goal.threshold)
     if d_max < d_min or n <= 0:
         return np.zeros((0, 3))
     u = rng.normal(size=(n, 3))

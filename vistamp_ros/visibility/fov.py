@@ -181,3 +181,54 @@ def visible_fraction_exact(cone: Cone, sphere: Sphere, occluder: Occluder, n: in
     if n < 2000:
         raise ValueError(f"visible_fraction_exact needs n >= 2000 points, got {n}")
     return visible_fraction(cone, sphere, occluder, exact_samples(n))
+
+
+# The dense sample is not rotation-invariant: the share an aimed beam lights at one distance varies with the axis by
+# up to ~0.005 (measured over random axes); the bounds are taken at threshold - this slack so they hold for any axis.
+AIMED_BOUNDS_SLACK = 0.01
+
+
+def aimed_distance_bounds(radius: float, fov: FieldOfView, threshold: float, n: int = 4096) -> tuple[float, float]:
+    """[d_lo, d_hi]: the apex distances from the ball's centre at which a beam *aimed at the centre* can light
+    ``threshold`` of the ball under the verifier's definition (the dense fixed sample of ``visible_fraction_exact``),
+    ignoring occlusion. (d_lo, d_hi) with d_lo > d_hi when no distance can.
+
+    With the apex at distance d on the -z side, a sample point r * u is in the cone when r u_z + d > 0 and
+    |r u_xy| <= (r u_z + d) tan(theta), and in range when |r u + d z| <= h. The share in the cone grows with d and
+    the share in range shrinks, so d_lo (the least d with ``threshold`` in the cone) and d_hi (the greatest with
+    ``threshold`` in range) are found by bisection, computed with the axis along z and ``AIMED_BOUNDS_SLACK`` off the
+    threshold (the sample is not rotation-invariant); any aimed beam that sees the target has d in [d_lo, d_hi].
+    For alpha < 1 this is wider than [r / sin(theta), h - r], the distances at which the whole ball fits: a 30 deg
+    beam lights 77 % of a ball from 0.87 r / sin(theta) (double room, seed 5151, trial 30: solved only from there).
+    """
+    return _aimed_bounds(float(radius), float(fov.half_angle), float(fov.range),
+                         max(0.0, float(threshold) - AIMED_BOUNDS_SLACK), int(n))
+
+
+@lru_cache(maxsize=4096)
+def _aimed_bounds(r: float, half_angle: float, beam_range: float, threshold: float, n: int) -> tuple[float, float]:
+    u = exact_samples(n)
+    need = int(np.ceil(threshold * n - 1e-9))
+    tan = np.tan(half_angle)
+    lateral, along = r * np.hypot(u[:, 0], u[:, 1]), r * u[:, 2]
+
+    def in_cone(d: float) -> int:
+        return int(np.count_nonzero((along + d > 0) & (lateral <= (along + d) * tan)))
+
+    def in_range(d: float) -> int:
+        return int(np.count_nonzero(lateral ** 2 + (along + d) ** 2 <= beam_range ** 2))
+
+    if r <= 0.0:
+        return 0.0, beam_range
+    lo, hi = 0.0, r / np.sin(half_angle) + r  # the whole ball is in the cone from r / sin(theta)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if in_cone(mid) >= need else (mid, hi)
+    d_lo = float(hi)
+    lo, hi = 0.0, beam_range + r  # nothing is in range beyond h + r
+    if in_range(0.0) < need:
+        return d_lo, -1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if in_range(mid) >= need else (lo, mid)
+    return d_lo, float(lo)

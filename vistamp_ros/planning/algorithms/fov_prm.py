@@ -33,6 +33,7 @@ from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_search import RoadmapOptions, search_roadmap
 from vistamp_ros.planning.roadmap_steps import DirectConnect, ReachableBases, Retraction, StowSlice
+from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 
 @dataclass(frozen=True)
@@ -73,10 +74,10 @@ def vi_tree_goal_sampler(tree: VITree, options: FOVPRMOptions):
                 if near is not None and base_ok is not None and not base_ok(near[None, :nb])[0]:
                     near = None
         reach = world.reach
+        d_lo, d_hi = aimed_distance_bounds(target.radius, world.fov, query.goal.threshold)
         positions = sample_goal_positions(
             tree, target, options.n_goal_positions, query.rng, world.fov.range, solids=world.solids,
-            z_range=(reach.z_min, reach.z_max), min_distance=target.radius / np.sin(world.fov.half_angle),
-            result=tree_query["result"])
+            z_range=(reach.z_min, reach.z_max), min_distance=d_lo, max_distance=d_hi, result=tree_query["result"])
         positions = positions[reach.contains(positions)] if len(positions) else positions
         goals = lift_positions(query, positions, options.lift, base_ok)
         return goals if near is None else np.concatenate([near[None], goals.reshape(-1, len(near))])

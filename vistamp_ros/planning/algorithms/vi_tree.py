@@ -447,12 +447,13 @@ def query(tree: VITree, sphere: Sphere, n_grid: int = 128) -> dict[int, float]:
 def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.Generator, fov_range: float,
                           *, solids: SolidTester, z_range: tuple[float, float] | None = None,
                           min_distance: float | None = None, result: dict[int, float] | None = None,
-                          max_rounds: int = 20) -> np.ndarray:
+                          max_rounds: int = 20, max_distance: float | None = None) -> np.ndarray:
     """Up to ``n`` candidate beam apex positions (k,3), k <= n, from the regions that see the target.
 
     A node is drawn with probability proportional to its query fraction, then a point uniformly in its box; the point
-    is kept if ``min_distance <= |p - c| <= fov_range - r`` (so the whole ball is within range; ``min_distance``
-    defaults to r - pass r / sin(theta) to require that the cone can contain the ball), if its z lies in ``z_range``
+    is kept if ``min_distance <= |p - c| <= max_distance`` (``max_distance`` defaults to fov_range - r, so the whole
+    ball is within range; ``min_distance`` to r; `visibility.fov.aimed_distance_bounds` gives the distances from
+    which an aimed beam can light alpha of the ball), if its z lies in ``z_range``
     (e.g. the robot's reachable band) and if it is not inside an obstacle (``solids``, the scene's tester).
     Returns fewer than n points when rejection keeps failing for ``max_rounds`` rounds, (0,3) if nothing sees the
     target.
@@ -465,7 +466,7 @@ def sample_goal_positions(tree: VITree, sphere: Sphere, n: int, rng: np.random.G
     p = w / w.sum()
     c, r = sphere.center, sphere.radius
     d_min = r if min_distance is None else float(min_distance)
-    d_max = float(fov_range) - r
+    d_max = float(fov_range) - r if max_distance is None else float(max_distance)
     if d_max < d_min:
         return np.zeros((0, 3))
     out, total = [], 0

@@ -17,6 +17,7 @@ from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_search import RoadmapOptions, search_roadmap
 from vistamp_ros.planning.roadmap_steps import DirectConnect, ReachableBases, Retraction, StowSlice
+from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 
 @dataclass(frozen=True)
@@ -32,8 +33,10 @@ class VIRPlannerOptions:
 def plan_vir(query: Query, roadmap: Roadmap, clusters: VIRClusters,
              options: VIRPlannerOptions = VIRPlannerOptions()) -> SearchOutcome:
     def goal_sampler(query: Query, base_ok=None):
+        # the same distance filter as FOV-PRM's VI-tree positions (shared engineering, not the paper's VIR)
+        distances = aimed_distance_bounds(query.target.radius, query.world.fov, query.goal.threshold)
         positions = sample_goal_positions(clusters, query.target, options.n_goal_positions, query.rng,
-                                          options.clusters, query.world.fov.range)
+                                          options.clusters, query.world.fov.range, distances)
         if len(positions):
             positions = positions[query.world.reach.contains(positions)]
         return lift_positions(query, positions, options.lift, base_ok)

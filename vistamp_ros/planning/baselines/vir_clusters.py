@@ -135,14 +135,18 @@ def _link_clusters(points, labels, n_clusters, occluder, options, rng) -> np.nda
 
 
 def sample_goal_positions(clusters: VIRClusters, target: Sphere, n: int, rng: np.random.Generator,
-                          options: VIROptions, beam_range: float) -> np.ndarray:
-    """Apex positions from clusters linked to the clusters voted for by the target's 7 nearest samples."""
+                          options: VIROptions, beam_range: float,
+                          distances: tuple[float, float] | None = None) -> np.ndarray:
+    """Apex positions from clusters linked to the clusters voted for by the target's 7 nearest samples, within
+    ``distances`` (d_lo, d_hi) of its centre (default: [0, range - r])."""
     _, nearest = clusters.kdtree.query(target.center, k=options.vote_k)
     votes = np.bincount(clusters.labels[np.atleast_1d(nearest)], minlength=clusters.n_clusters)
     target_clusters = np.flatnonzero(votes == votes.max())
     seeing = np.flatnonzero(clusters.links[target_clusters].any(axis=0))
     member = np.isin(clusters.labels, seeing)
-    member &= np.linalg.norm(clusters.points - target.center, axis=1) <= beam_range - target.radius
+    d_lo, d_hi = (0.0, beam_range - target.radius) if distances is None else distances
+    dist = np.linalg.norm(clusters.points - target.center, axis=1)
+    member &= (dist >= d_lo) & (dist <= d_hi)
     candidates = clusters.points[member]
     if len(candidates) == 0:
         return np.zeros((0, 3))
