@@ -122,7 +122,8 @@ def test_unseeable_target_fails_cleanly_at_the_time_limit():
         assert "no beam tried lit even 0.60 of the target" in result.message, result.message
 
 
-@pytest.mark.parametrize("planner, seed", [("fov_rrt", 0), ("fov_rrt", 1), ("fov_prm", 1), ("fov_prm", 2)])
+@pytest.mark.parametrize("planner, seed", [("fov_rrt", 0), ("fov_rrt", 1), ("fov_prm", 1), ("fov_prm", 2),
+                                           ("fov_rrt_connect", 0), ("fov_rrt_connect", 1)])
 def test_a_start_wound_away_from_the_stow_pose_is_planned_in_its_own_sheet(double_room_session, planner, seed):
     """Starts with the shoulder lift near -2 pi (inside the limits, collision-free) cannot reach the stow pose's
     winding (the upper arm would pass through the base): FOV-RRT's goals are found in the start's winding, and

@@ -71,3 +71,23 @@ def test_shell_goals_root_goal_trees_where_the_start_tree_has_no_line_of_sight(m
     off = replace(FOVRRTConnectOptions(), shell_goals=None)
     quick = make_query(mobile_world, start=DOOR_START, target=target, seed=3, deadline=time.perf_counter() + 0.5)
     assert plan_fov_rrt_connect(quick, off).stats["shell_attempts"] == 0
+
+
+def test_samples_stay_in_a_wound_starts_joint_box_and_a_share_folds_the_arm(mobile_world):
+    """A wound start's search is confined to ``query.node_ok`` (its path is shifted back by whole turns): every
+    sample lies in that box, and with ``stow`` about its share of them has the arm at the stow pose."""
+    from vistamp_ros.planning.algorithms.fov_rrt_connect import StowFolding, _sampler
+    from vistamp_ros.planning.roadmap import JointBox
+
+    robot = mobile_world.robot
+    lo, hi = mobile_world.sample_lower.copy(), mobile_world.sample_upper.copy()
+    lo[robot.n_base:], hi[robot.n_base:] = -np.pi, np.pi  # one winding of every arm joint
+    start = np.array([3.6, 0.0, 0.0, *robot.stow_arm])
+    query = make_query(mobile_world, start=start, target=Sphere(np.array([4.5, 1.0, 1.0]), 0.08))
+    boxed = query.from_start(start, node_ok=JointBox(lo, hi))
+    q = _sampler(boxed, 0.25, StowFolding(sample_share=0.3))(4000)
+    assert np.all(JointBox(lo, hi)(q))
+    stowed = np.all(q[:, robot.n_base:] == robot.stow_arm, axis=1)
+    assert 0.3 <= stowed.mean() <= 0.55  # 0.3 folded, plus the start's arm (the stow pose here) in 0.25 of the rest
+    free = _sampler(query, 0.0, None)(4000)
+    assert not np.all(JointBox(lo, hi)(free))  # without the box, samples cover the whole limits

@@ -21,6 +21,10 @@ Two further options, both ours:
   start, `base_reach.DrivableBases`) whenever fewer goal roots exist than half the goal trees' nodes (OMPL
   RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line of sight
   (a target in a container seen only from above its opening). None: goals from the start tree alone.
+* ``stow``: a mobile robot's trees fold the arm as FOV-PRM's roadmap does (`retract.py`): the start and every goal
+  root get their chain to the arm-folded twin (straight or staged; the start also a bounded arm RRT-Connect) as
+  tree nodes, and a share of the samples keeps the arm at the stow pose, so base motions through a door are grown
+  with the arm folded. From random starts (an arm stretched out anywhere) neither tree otherwise finds the door.
 * ``max_extension``: the step of both trees. Measured on the double room (docs/results/fov_rrt_connect): the goal
   trees must creep out of a container, and FOV-RRT's 1.5 makes most of their first steps collide.
 """
@@ -32,14 +36,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions, first_glance, start_arm_sampler
+from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions, first_glance
 from vistamp_ros.planning.algorithms.vis_ik import vis_ik
 from vistamp_ros.planning.base_reach import DrivableBases
 from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.query import Query
+from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.rrt_loop import SAMPLE_BATCH
 from vistamp_ros.planning.shell_goals import ShellGoals, shell_goal_attempt
 from vistamp_ros.planning.tree import SearchTree, extend
+
+
+@dataclass(frozen=True)
+class StowFolding:
+    sample_share: float = 0.25  # samples with the arm at the stow pose (FOV-PRM's stow slice takes half)
+    start_rrt_nodes: int = 300  # the start's arm RRT-Connect to its folded twin when no chain is free (retract.py)
 
 
 @dataclass(frozen=True)
@@ -50,6 +61,7 @@ class FOVRRTConnectOptions:
     max_nodes: int = 200_000  # both trees together
     shell_goals: ShellGoals | None = field(default_factory=ShellGoals)  # ours (module docstring)
     max_extension: float | None = 0.75  # ours; None would be FOV-RRT's (module docstring)
+    stow: StowFolding | None = field(default_factory=StowFolding)  # ours (module docstring); mobile robots only
 
 
 def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTConnectOptions()) -> SearchOutcome:
@@ -58,6 +70,9 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
     t0 = time.perf_counter()
     weights = query.robot.joint_weights
     start_tree = SearchTree(query.start, weights)
+    folding = options.stow is not None and query.robot.n_base > 0 and query.robot.stow_arm is not None
+    if folding and query.node_ok is not None:  # the stow pose must lie in the wound start's joint box
+        folding = bool(query.node_ok(query.world.retracted(query.start)[None])[0])
     goal_trees: SearchTree | None = None  # the forest, made with the first goal root
     counts = {"vis_ik_calls": 0, "goal_roots": 0, "shell_attempts": 0}
 
@@ -88,9 +103,12 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             return
         if goal_trees is None:
             goal_trees = SearchTree(t, weights)
+            root = 0
         else:
-            goal_trees.add(t, -1)
+            root = goal_trees.add(t, -1)
         counts["goal_roots"] += 1
+        if folding:
+            _add_chain(goal_trees, root, first_free_chain(query, t))
 
     def shell_goal_due() -> bool:
         if options.shell_goals is None or counts["goal_roots"] >= options.max_goal_roots:
@@ -115,7 +133,13 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
         return SearchOutcome.found(start_tree.path_to(0), **stats())
     if goal_step(0):
         return SearchOutcome.found(start_tree.path_to(start_tree.size - 1), **stats())
-    sample = start_arm_sampler(query, o.start_arm_share)
+    if folding:
+        twin = query.world.retracted(query.start)
+        chain = first_free_chain(query, query.start)
+        if chain is None and query.valid(twin):
+            chain = arm_connect(query, query.start, twin, options.stow.start_rrt_nodes)
+        _add_chain(start_tree, 0, chain)
+    sample = _sampler(query, o.start_arm_share, options.stow if folding else None)
     samples, used = np.zeros((0, len(query.start))), 0
     grow_start = True
     while not query.expired() and start_tree.size + (goal_trees.size if goal_trees else 0) < options.max_nodes:
@@ -153,6 +177,30 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
         f"FOV-RRT-Connect found no path to a state that sees the target in time ({start_tree.size} start-tree "
         f"nodes, {counts['goal_roots']} goal trees with {stats()['goal_tree_nodes']} nodes, "
         f"{counts['vis_ik_calls']} VisIK calls, {counts['shell_attempts']} shell goal attempts)", **stats())
+
+
+def _add_chain(tree: SearchTree, parent: int, chain) -> None:
+    """Append a via-state chain below node ``parent`` (nothing for None)."""
+    for v in chain or ():
+        parent = tree.add(np.asarray(v, dtype=np.float64), parent)
+
+
+def _sampler(query: Query, start_arm_share: float, stow: StowFolding | None):
+    """FOV-RRT's sampling (a share of a mobile robot's states at the start's arm joints) inside the query's joint
+    box (``query.node_ok``: a wound start's search is confined to the winding its path is shifted back from, so a
+    tree node outside it would shift out of the joint limits), with (``stow``) a share of the arms at the stow
+    pose."""
+    world, rng, nb = query.world, query.rng, query.robot.n_base
+    start_arm = np.array(query.start[nb:], dtype=np.float64) if nb else None
+    stow_arm = None if stow is None else np.asarray(query.robot.stow_arm, dtype=np.float64)
+
+    def sample(n: int) -> np.ndarray:
+        q = world.sample(rng, n, start_arm, start_arm_share, within=query.node_ok)
+        if stow_arm is not None:
+            q[rng.random(n) < stow.sample_share, nb:] = stow_arm
+        return q
+
+    return sample
 
 
 def _join(start_tree: SearchTree, i: int, goal_trees: SearchTree, j: int) -> np.ndarray:
