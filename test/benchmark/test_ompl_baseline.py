@@ -64,3 +64,20 @@ def test_plans_the_tiny_trials_verified_with_the_range_given(tmp_path):
         verdict = verify_plan(robot, scene, session.world.exact, result.path, trial.target, 0.75, session.fov)
         assert verdict.ok and result.visible_fraction >= 0.75
     assert solved >= 2
+
+
+def test_goals_are_wrapped_into_the_start_winding(double_room):
+    from vistamp_ros.benchmark.ompl_baseline import start_winding
+
+    robot = double_room.robot
+    wound = CORRIDOR.copy()
+    wound[3], wound[8] = -2 * np.pi + 0.3, 2 * np.pi - 0.2  # pan and wrist 3 a turn away from the stow pose
+    lo, hi = start_winding(robot, wound)
+    arm = wound[robot.n_base:]
+    assert np.all(lo <= arm) and np.all(arm <= hi) and np.all(lo >= np.asarray(robot.lower)[robot.n_base:])
+    assert np.all(hi <= np.asarray(robot.upper)[robot.n_base:] + 1e-12)
+    query = Query.make(double_room.world, wound, Sphere(np.array([4.5, 1.0, 1.0]), 0.08), 0.75,
+                       np.random.default_rng(0), time.perf_counter() + 30).from_start(wound, arm_window=(lo, hi))
+    sampler = RejectionGoalSampler(query)
+    goals = np.asarray([g for g in (sampler.attempt() for _ in range(200)) if g is not None])
+    assert len(goals) >= 3 and np.all((goals[:, robot.n_base:] >= lo - 1e-9) & (goals[:, robot.n_base:] <= hi + 1e-9))

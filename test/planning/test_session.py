@@ -370,3 +370,22 @@ def test_views_from_behind_the_base_are_found(planner, center, radius):
     _assert_verified(session, result, target, start)
     apex, _ = flashlight_ray(robot, result.goal)
     assert apex[0] < robot.mount[0, 3], apex  # behind the base (the arm faces +x, the table)
+
+
+def test_a_tree_plan_the_verifier_rejects_is_searched_again():
+    """Double room benchmark trial 35 of seed 7373 (a ball low in a west container), FOV-RRT-Connect with the arm
+    folded (``StowFolding``): its first path has an edge the fast checker passes and the exact meshes reject; the
+    session searches again with a new tree (the query's generator has moved on) instead of answering
+    INVALID_MOTION_PLAN after 0.08 s."""
+    from vistamp_ros.benchmark.problems import generate_sim_problems
+    from vistamp_ros.planning.algorithms.fov_rrt_connect import StowFolding
+
+    scene = load_scene("double_room")
+    base = SessionOptions()
+    options = dataclasses.replace(base, fov_rrt_connect=dataclasses.replace(base.fov_rrt_connect,
+                                                                            stow=StowFolding()))
+    session = PlanningSession(load_robot(scene.default_robot), scene, options=options)
+    trial = generate_sim_problems(session.robot, session.scene, 36, 7373).trials[35]
+    result = session.plan(trial.start_rrt, trial.target, "fov_rrt_connect", 0.75, time_limit=20.0, seed=7373 + 35)
+    _assert_verified(session, result, trial.target, np.asarray(trial.start_rrt))
+    assert result.stats["edges_blocked"] >= 1

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Callable
 
+from vistamp_ros.planning.algorithms.fov_rrt_connect import StowFolding
+
 COLD = "cold"
 
 
@@ -63,8 +65,8 @@ ABLATIONS: dict[str, Ablation] = {
     "fov_rrt/no_greedy": Ablation("fov_rrt", _fov_rrt(greedy=False), "one bounded step per sample"),
     "fov_rrt_connect/no_shell": Ablation("fov_rrt_connect", _fov_rrt_connect(shell_goals=None),
                                          "goals from the start tree's VisIK only (no distance-shell goals)"),
-    "fov_rrt_connect/no_stow": Ablation("fov_rrt_connect", _fov_rrt_connect(stow=None),
-                                        "without folding the arm (no stow chains, no stow-pose samples)"),
+    "fov_rrt_connect/stow": Ablation("fov_rrt_connect", _fov_rrt_connect(stow=StowFolding()),
+                                     "with the arm folded (stow chains, stow-pose samples; off by default)"),
     "fov_rrt_connect/step_1.5": Ablation("fov_rrt_connect", _fov_rrt_connect(max_extension=None),
                                          "FOV-RRT's extension 1.5 for both trees (instead of 0.75)"),
 }

@@ -12,7 +12,8 @@ verification), on the same checkers:
    alpha + 0.02 like our planners) is solved by ``ik_flashlight`` (12 sampled bases, 4 rolls); one valid
    solution at random becomes the goal. Mobile robot: only solutions whose base lies where the base can drive to
    from the start (`base_reach.DrivableBases`: a flood fill of the base's free cells, as a navigation costmap gives) - a
-   goal behind a wall the base cannot get around is never drawn. A failed attempt returns a state outside the
+   goal behind a wall the base cannot get around is never drawn. IK solutions are wrapped into the start's
+   winding (`start_winding`: each arm joint within pi of the start's). A failed attempt returns a state outside the
    bounds, which OMPL's ``PlannerInputStates`` discards; RRTConnect asks for a new goal whenever it has sampled
    fewer than half its goal tree's size, so sampling and growth interleave (no up-front sampling phase).
    (``GoalLazySamples`` cannot be used from these bindings: ``solve()`` holds the interpreter lock, so its
@@ -111,13 +112,26 @@ class RejectionGoalSampler:
         # the lift's IK budget (12 bases, 4 rolls, one 2 pi variant): every solution of an apex has the same cone,
         # and all variants (the default) cost ~10^4 state checks per call without adding a view
         sols = ik_flashlight(robot, apexes[k], axes[k], query.rng, n_base_samples=12, n_roll=4, variants="one",
-                             base_filter=self.base_ok)
+                             base_filter=self.base_ok, arm_limits=query.arm_window)
         if len(sols):
             sols = sols[query.valid_many(sols)]
         if len(sols) == 0:
             return None
         self.goals += 1
         return sols[query.rng.integers(len(sols))]
+
+
+def start_winding(robot, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A 2 pi window of arm angles about the start's, shifted to lie inside the limits (the limits themselves for a
+    joint with less than 2 pi of range): the goals' IK wraps into it, so every goal is in the start's winding and
+    no tree has to unwind a joint by whole turns (what a user of a continuous-joint arm does; our planners get it
+    from the session's unwinding)."""
+    nb = robot.n_base
+    arm = np.asarray(start, dtype=np.float64)[nb:]
+    lower, upper = np.asarray(robot.lower, dtype=np.float64)[nb:], np.asarray(robot.upper, dtype=np.float64)[nb:]
+    wide = upper - lower >= 2 * np.pi
+    lo = np.where(wide, np.clip(arm - np.pi, lower, upper - 2 * np.pi), lower)
+    return lo, np.where(wide, lo + 2 * np.pi, upper)
 
 
 class OMPLRRTConnect:
@@ -182,6 +196,7 @@ class OMPLRRTConnect:
         reserve = min(options.reserve_max, options.reserve_share * time_limit)
         deadline, hard = t0 + time_limit - reserve, t0 + time_limit
         query = Query.make(world, start, target, alpha, np.random.default_rng(seed), deadline)
+        query = query.from_start(start, arm_window=start_winding(self.robot, start))
         sampler = self.new_goal_sampler(query)
         outside = (w * world.sample_upper + 1.0).tolist()  # a state OMPL discards (out of bounds)
         sampled = []

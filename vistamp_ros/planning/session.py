@@ -63,7 +63,7 @@ class SessionOptions:
     # -1/3 in the cell, -15 % in the sim, for 0.3 % / 0.8 % longer paths)
     shortcut_min_gain: float = 0.001
     verify_resolution: float = 0.005  # exact-mesh check of every intermediate state (rad / m)
-    max_blocked_edges: int = 5  # roadmap edges the verifier may reject (and the search route around) per query
+    max_blocked_edges: int = 5  # rejected paths searched again per query (a roadmap routes around the edge)
     roadmap_cap: RoadmapCap = field(default_factory=RoadmapCap)  # the growth bound of every persistent roadmap
     world: WorldOptions = field(default_factory=WorldOptions)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
@@ -377,12 +377,14 @@ class PlanningSession:
                 result.planning_time = time.perf_counter() - t0
                 return result
             result, bad_segment = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)
-            # A roadmap edge that the exact verifier rejects (a contact between the fast checker's samples) is
-            # blocked and the query searched again, while time remains.
-            if (result.status != Status.INVALID_MOTION_PLAN or outcome.node_ids is None or bad_segment < 0
-                    or query.expired() or blocked >= self.options.max_blocked_edges):
+            # A path the exact verifier rejects (a contact between the fast checker's samples) is searched again
+            # while time remains: a roadmap with the offending edge blocked, a tree planner with a new tree (the
+            # query's generator has moved on). At most ``max_blocked_edges`` times.
+            if (result.status != Status.INVALID_MOTION_PLAN or bad_segment < 0 or query.expired()
+                    or blocked >= self.options.max_blocked_edges):
                 return result
-            self.roadmap(planner).block_edge(outcome.node_ids[bad_segment], outcome.node_ids[bad_segment + 1])
+            if outcome.node_ids is not None:
+                self.roadmap(planner).block_edge(outcome.node_ids[bad_segment], outcome.node_ids[bad_segment + 1])
             blocked += 1
 
     def _search_unwound(self, spec, query: Query) -> SearchOutcome:

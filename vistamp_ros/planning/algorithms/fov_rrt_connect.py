@@ -21,10 +21,11 @@ Two further options, both ours:
   start, `base_reach.DrivableBases`) whenever fewer goal roots exist than half the goal trees' nodes (OMPL
   RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line of sight
   (a target in a container seen only from above its opening). None: goals from the start tree alone.
-* ``stow``: a mobile robot's trees fold the arm as FOV-PRM's roadmap does (`retract.py`): the start and every goal
+* ``stow`` (off by default, measured no better): a mobile robot's trees fold the arm as FOV-PRM's roadmap does (`retract.py`): the start and every goal
   root get their chain to the arm-folded twin (straight or staged; the start also a bounded arm RRT-Connect) as
   tree nodes, and a share of the samples keeps the arm at the stow pose, so base motions through a door are grown
-  with the arm folded. From random starts (an arm stretched out anywhere) neither tree otherwise finds the door.
+  with the arm folded.
+* sampling inside a wound start's joint box (always): see ``_sampler``.
 * ``max_extension``: the step of both trees. Measured on the double room (docs/results/fov_rrt_connect): the goal
   trees must creep out of a container, and FOV-RRT's 1.5 makes most of their first steps collide.
 """
@@ -61,7 +62,9 @@ class FOVRRTConnectOptions:
     max_nodes: int = 200_000  # both trees together
     shell_goals: ShellGoals | None = field(default_factory=ShellGoals)  # ours (module docstring)
     max_extension: float | None = 0.75  # ours; None would be FOV-RRT's (module docstring)
-    stow: StowFolding | None = field(default_factory=StowFolding)  # ours (module docstring); mobile robots only
+    # ours (module docstring), mobile robots only; off: no gain measured (docs/results/ablations: 40 sim trials,
+    # 97.5 % with it, 100 % without; door room from random starts 19/20 either way on the tuning seed)
+    stow: StowFolding | None = None
 
 
 def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTConnectOptions()) -> SearchOutcome:
