@@ -66,18 +66,18 @@ def test_plans_the_tiny_trials_verified_with_the_range_given(tmp_path):
     assert solved >= 2
 
 
-def test_goals_are_wrapped_into_the_start_winding(double_room):
-    from vistamp_ros.benchmark.ompl_baseline import start_winding
-
+def test_a_wound_start_is_searched_unwound_and_the_path_shifted_back(double_room):
+    """Pan and wrist 3 a turn away from the stow pose's winding: the peer searches from the unwound copy (as the
+    session does for our planners) and returns a verified path from the start as given, within the limits."""
     robot = double_room.robot
     wound = CORRIDOR.copy()
-    wound[3], wound[8] = -2 * np.pi + 0.3, 2 * np.pi - 0.2  # pan and wrist 3 a turn away from the stow pose
-    lo, hi = start_winding(robot, wound)
-    arm = wound[robot.n_base:]
-    assert np.all(lo <= arm) and np.all(arm <= hi) and np.all(lo >= np.asarray(robot.lower)[robot.n_base:])
-    assert np.all(hi <= np.asarray(robot.upper)[robot.n_base:] + 1e-12)
-    query = Query.make(double_room.world, wound, Sphere(np.array([4.5, 1.0, 1.0]), 0.08), 0.75,
-                       np.random.default_rng(0), time.perf_counter() + 30).from_start(wound, arm_window=(lo, hi))
-    sampler = RejectionGoalSampler(query)
-    goals = np.asarray([g for g in (sampler.attempt() for _ in range(200)) if g is not None])
-    assert len(goals) >= 3 and np.all((goals[:, robot.n_base:] >= lo - 1e-9) & (goals[:, robot.n_base:] <= hi + 1e-9))
+    wound[3], wound[8] = wound[3] - 2 * np.pi, wound[8] + 2 * np.pi
+    target = Sphere(np.array([4.5, 1.0, 1.0]), 0.08)
+    result = OMPLRRTConnect(double_room, range_=1.5).plan(wound, target, 0.75, 20.0, seed=3)
+    assert result.status == Status.SUCCESS, result.message
+    assert result.stats["unwound_joints"] == 2
+    np.testing.assert_allclose(result.path[0], wound, atol=1e-9)
+    assert np.all(robot.within_limits(result.path))
+    verdict = verify_plan(robot, double_room.scene, double_room.world.exact, result.path, target, 0.75,
+                          double_room.fov)
+    assert verdict.ok

@@ -12,8 +12,10 @@ verification), on the same checkers:
    alpha + 0.02 like our planners) is solved by ``ik_flashlight`` (12 sampled bases, 4 rolls); one valid
    solution at random becomes the goal. Mobile robot: only solutions whose base lies where the base can drive to
    from the start (`base_reach.DrivableBases`: a flood fill of the base's free cells, as a navigation costmap gives) - a
-   goal behind a wall the base cannot get around is never drawn. IK solutions are wrapped into the start's
-   winding (`start_winding`: each arm joint within pi of the start's). A failed attempt returns a state outside the
+   goal behind a wall the base cannot get around is never drawn. A wound start is searched as the session
+   searches ours (`planning.unwinding`): from its copy in the stow pose's winding, inside the box whose shifted
+   states are within the limits (the OMPL space's bounds), goals' IK wrapped into its window, the path shifted
+   back. A failed attempt returns a state outside the
    bounds, which OMPL's ``PlannerInputStates`` discards; RRTConnect asks for a new goal whenever it has sampled
    fewer than half its goal tree's size, so sampling and growth interleave (no up-front sampling phase).
    (``GoalLazySamples`` cannot be used from these bindings: ``solve()`` holds the interpreter lock, so its
@@ -42,6 +44,7 @@ from vistamp_ros.planning.problem import PlanResult
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.shortcut import path_length
 from vistamp_ros.planning.status import Status
+from vistamp_ros.planning.unwinding import unwinding
 from vistamp_ros.planning.verify import verify_plan
 from vistamp_ros.robot.ik import ik_flashlight
 
@@ -121,19 +124,6 @@ class RejectionGoalSampler:
         return sols[query.rng.integers(len(sols))]
 
 
-def start_winding(robot, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A 2 pi window of arm angles about the start's, shifted to lie inside the limits (the limits themselves for a
-    joint with less than 2 pi of range): the goals' IK wraps into it, so every goal is in the start's winding and
-    no tree has to unwind a joint by whole turns (what a user of a continuous-joint arm does; our planners get it
-    from the session's unwinding)."""
-    nb = robot.n_base
-    arm = np.asarray(start, dtype=np.float64)[nb:]
-    lower, upper = np.asarray(robot.lower, dtype=np.float64)[nb:], np.asarray(robot.upper, dtype=np.float64)[nb:]
-    wide = upper - lower >= 2 * np.pi
-    lo = np.where(wide, np.clip(arm - np.pi, lower, upper - 2 * np.pi), lower)
-    return lo, np.where(wide, lo + 2 * np.pi, upper)
-
-
 class OMPLRRTConnect:
     """RRTConnect on the checkers of a ``PlanningSession`` with lazily drawn goals (``plan`` mirrors the session's);
     ``new_goal_sampler`` is the one thing the peers differ in."""
@@ -151,8 +141,11 @@ class OMPLRRTConnect:
         return RejectionGoalSampler(query)
 
     # ----- OMPL --------------------------------------------------------------------------------------------------
-    def _space(self, ob):
-        lo, hi = self.w * self.world.sample_lower, self.w * self.world.sample_upper
+    def _space(self, ob, box=None):
+        lo, hi = self.world.sample_lower, self.world.sample_upper
+        if box is not None:
+            lo, hi = np.maximum(lo, box.lo), np.minimum(hi, box.hi)
+        lo, hi = self.w * lo, self.w * hi
         space = ob.RealVectorStateSpace(self.robot.dof)
         bounds = ob.RealVectorBounds(self.robot.dof)
         for i in range(self.robot.dof):
@@ -175,7 +168,7 @@ class OMPLRRTConnect:
             def checkMotion(self, s1, s2):  # noqa: N802 (OMPL's name)
                 return query.edge_valid(np.asarray(s1[0:dof]) / w, np.asarray(s2[0:dof]) / w)
 
-        si = ob.SpaceInformation(self._space(ob))
+        si = ob.SpaceInformation(self._space(ob, query.node_ok))
         si.setStateValidityChecker(state_ok)
         mv = EdgeValidator(si)
         si.setMotionValidator(mv)
@@ -195,8 +188,11 @@ class OMPLRRTConnect:
         start = self.robot.clamp(np.asarray(start_q, dtype=np.float64))
         reserve = min(options.reserve_max, options.reserve_share * time_limit)
         deadline, hard = t0 + time_limit - reserve, t0 + time_limit
-        query = Query.make(world, start, target, alpha, np.random.default_rng(seed), deadline)
-        query = query.from_start(start, arm_window=start_winding(self.robot, start))
+        unwind = unwinding(self.robot, start)
+        offset = np.zeros(dof) if unwind is None else unwind.offset
+        query = Query.make(world, start - offset, target, alpha, np.random.default_rng(seed), deadline)
+        if unwind is not None:
+            query = query.from_start(start - offset, arm_window=unwind.arm_window, node_ok=unwind.box)
         sampler = self.new_goal_sampler(query)
         outside = (w * world.sample_upper + 1.0).tolist()  # a state OMPL discards (out of bounds)
         sampled = []
@@ -220,7 +216,7 @@ class OMPLRRTConnect:
 
         pdef = ob.ProblemDefinition(si)
         s0 = si.allocState()
-        s0[0:dof] = (w * start).tolist()
+        s0[0:dof] = (w * (start - offset)).tolist()
         pdef.addStartState(s0)
         pdef.setGoal(Goals(si))
         planner = og.RRTConnect(si)
@@ -250,12 +246,13 @@ class OMPLRRTConnect:
             return done(Status.TIMED_OUT, f"RRTConnect found no path to any of {sampler.goals} goals "
                                           f"({sampler.calls} goal attempts)")
         path = pdef.getSolutionPath()
-        raw = self._to_array(path)
+        raw = self._to_array(path) + offset
         ts = time.perf_counter()
         og.PathSimplifier(si).simplify(path, max(0.0, min(1.0, 0.5 * (hard - ts))), False)
         stats["time_shortcut"] = time.perf_counter() - ts
-        q = self._to_array(path)
+        q = self._to_array(path) + offset
         q[0] = raw[0] = start
+        stats["unwound_joints"] = int(np.count_nonzero(offset))
         tv = time.perf_counter()
         verdict = verify_plan(self.robot, world.scene, world.exact, q, target, alpha, world.fov,
                               options.verify_resolution)

@@ -36,11 +36,12 @@ from vistamp_ros.planning.problem import (PlanResult, Problem, time_limit_proble
                                           validate_start)
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.registry import PLANNERS
-from vistamp_ros.planning.roadmap import JointBox, Roadmap, roadmap_key
+from vistamp_ros.planning.roadmap import Roadmap, roadmap_key
 from vistamp_ros.planning.roadmap_cap import RoadmapCap, enforce_cap
 from vistamp_ros.planning.shortcut import path_length, shortcut
 from vistamp_ros.planning.status import Status
 from vistamp_ros.planning.verify import verify_plan
+from vistamp_ros.planning.unwinding import unwinding
 from vistamp_ros.planning.world import World, WorldOptions
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
@@ -393,17 +394,11 @@ class PlanningSession:
         RRT's shifted path leaves them, it searches again from the start as it is."""
         options = getattr(self.options, spec.options_field)
         robot, start = self.robot, query.start
-        offset = robot.winding_offset(start)
-        sheet = robot.sheet_window(start - offset)  # joints that cannot reach the stow pose's sheet keep to theirs
-        if not np.any(offset) and sheet is None:
+        unwind = unwinding(robot, start)  # (joints that cannot reach the stow pose's sheet keep to theirs)
+        if unwind is None:
             return spec.search(query, self, options)
-        nb = robot.n_base
-        lo, hi = np.maximum(robot.lower, robot.lower - offset), np.minimum(robot.upper, robot.upper - offset)
-        node_lo, node_hi = robot.lower - offset, robot.upper - offset
-        if sheet is not None:
-            lo, hi = np.maximum(lo, sheet[0]), np.minimum(hi, sheet[1])
-            node_lo, node_hi = np.maximum(node_lo, sheet[0]), np.minimum(node_hi, sheet[1])
-        unwound = query.from_start(start - offset, arm_window=(lo[nb:], hi[nb:]), node_ok=JointBox(node_lo, node_hi))
+        offset, sheet = unwind.offset, robot.sheet_window(start - unwind.offset)
+        unwound = query.from_start(start - offset, arm_window=unwind.arm_window, node_ok=unwind.box)
         outcome = spec.search(unwound, self, options)
         if outcome.status != Status.SUCCESS:
             return outcome
