@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("ompl")
 
 from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect, RejectionGoalSampler
+from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
 from vistamp_ros.benchmark.problems import generate_sim_problems
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.query import Query
@@ -46,15 +47,17 @@ def test_goals_see_the_target_at_our_threshold_from_reachable_bases(double_room)
         assert query.fraction(g) >= 0.75 and query.sees(g)  # query.sees: alpha + the planners' margin
 
 
-def test_plans_the_tiny_trials_verified_with_the_range_given(tmp_path):
+@pytest.mark.parametrize("peer_class", [OMPLRRTConnect, OMPLWithOurSamplers])
+def test_plans_the_tiny_trials_verified_with_the_range_given(tmp_path, peer_class):
     scene = load_scene("tiny")
     robot = load_robot(scene.default_robot)
     session = PlanningSession(robot, scene, cache_dir=tmp_path)
-    peer = OMPLRRTConnect(session, range_=0.9)
+    peer = peer_class(session, range_=0.9)
     solved = 0
     for trial in generate_sim_problems(robot, scene, 3, 0).trials:
         result = peer.plan(trial.start_rrt, trial.target, 0.75, 10.0, seed=trial.index)
         assert result.stats["range"] == pytest.approx(0.9) and result.stats["goal_attempts"] >= 1
+        assert result.stats["goals_found"] <= result.stats["goal_attempts"]
         assert 0.0 <= result.stats["time_goal_sampling"] <= result.planning_time
         if result.status != Status.SUCCESS:
             assert result.status == Status.TIMED_OUT, result.message

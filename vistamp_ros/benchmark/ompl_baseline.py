@@ -70,16 +70,14 @@ def seed_ompl(seed: int) -> int:
 
 
 class RejectionGoalSampler:
-    """One bounded goal attempt per call (see the module docstring); counts attempts, goals and its time."""
+    """One bounded goal attempt per call (see the module docstring); counts attempts and goals."""
 
     def __init__(self, query: Query, apex_batch: int = 8):
         self.query, self.apex_batch = query, apex_batch
         world, target = query.world, query.target
         self.d_lo = min(world.fov.range, max(target.radius + 0.05, 0.7 * target.radius / np.tan(world.fov.half_angle)))
-        t = time.perf_counter()
         self.base_ok = DrivableBases(query) if world.robot.n_base else None
         self.calls = self.goals = 0
-        self.time = time.perf_counter() - t
 
     def _apexes(self) -> np.ndarray:
         query, world = self.query, self.query.world
@@ -93,13 +91,6 @@ class RejectionGoalSampler:
         return apexes[(d >= self.d_lo) & (d <= world.fov.range)]
 
     def attempt(self) -> np.ndarray | None:
-        t = time.perf_counter()
-        try:
-            return self._attempt()
-        finally:
-            self.time += time.perf_counter() - t
-
-    def _attempt(self) -> np.ndarray | None:
         query, robot = self.query, self.query.robot
         self.calls += 1
         apexes = self._apexes()
@@ -193,14 +184,18 @@ class OMPLRRTConnect:
         query = Query.make(world, start - offset, target, alpha, np.random.default_rng(seed), deadline)
         if unwind is not None:
             query = query.from_start(start - offset, arm_window=unwind.arm_window, node_ok=unwind.box)
+        ts = time.perf_counter()
         sampler = self.new_goal_sampler(query)
+        sampling = [time.perf_counter() - ts]  # goal-sampling time: the sampler's set-up and every attempt
         outside = (w * world.sample_upper + 1.0).tolist()  # a state OMPL discards (out of bounds)
         sampled = []
         si, _validator = self.space_information(query)
 
         class Goals(ob.GoalSampleableRegion):
             def sampleGoal(self, state):  # noqa: N802
-                goal = None if time.perf_counter() > deadline else sampler.attempt()
+                ta = time.perf_counter()
+                goal = None if ta > deadline else sampler.attempt()
+                sampling[0] += time.perf_counter() - ta
                 values = outside if goal is None else (w * goal).tolist()
                 if goal is not None:
                     sampled.append(goal)
@@ -226,9 +221,8 @@ class OMPLRRTConnect:
         planner.setup()
 
         def done(status, message, path=None, fraction=float("nan")) -> PlanResult:
-            stats.update(goal_attempts=sampler.calls, goals_found=sampler.goals, range=planner.getRange())
-            if hasattr(sampler, "time"):
-                stats["time_goal_sampling"] = sampler.time
+            stats.update(goal_attempts=sampler.calls, goals_found=sampler.goals, range=planner.getRange(),
+                         time_goal_sampling=sampling[0])
             stats.update({k: v for k, v in query.counters.as_dict().items() if k not in stats})
             if path is None:
                 res = PlanResult.failure(status, message, dof, **stats)

@@ -19,8 +19,6 @@ Range: OMPL's default (0.2 x the extent of the weighted space) unless given (``o
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect
@@ -42,18 +40,9 @@ class OurGoalSampler:
         self.tree = session.vi_tree()
         self.tree_query = vi_query(self.tree, query.target)
         self.calls = self.goals = 0
-        t = time.perf_counter()
         self.base_ok = DrivableBases(query) if query.robot.n_base else None  # as ompl_rrtconnect's goals
-        self.time = time.perf_counter() - t
 
     def attempt(self) -> np.ndarray | None:
-        t = time.perf_counter()
-        try:
-            return self._attempt()
-        finally:
-            self.time += time.perf_counter() - t
-
-    def _attempt(self) -> np.ndarray | None:
         query, world = self.query, self.query.world
         self.calls += 1
         if self.calls == 1 and self.options.start_goal is not None:
