@@ -3,55 +3,72 @@
 A goal whose base stands where the base cannot get to (inside a room without a door, behind a wall) can never be
 joined; goal samplers of the tree planners (and the OMPL peer) mask such bases out before IK's solutions are kept.
 The roadmap planners use `roadmap_steps.reachable_bases` (the start component's own nodes) instead.
+
+The grid's free cells depend only on the world (the base at each cell centre with the arm stowed, any of a few
+headings, collision-free): ``World`` computes them once (`BaseCells`); a query only labels the 4-connected region
+of its start (scipy.ndimage).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from vistamp_ros.planning.query import Query
+import numpy as np
+from scipy import ndimage
+
+if TYPE_CHECKING:
+    from vistamp_ros.planning.query import Query
+
+CELL = 0.25  # m
+N_YAW = 4
+
+
+@dataclass(frozen=True)
+class BaseCells:
+    """A ``cell`` grid over the base's x, y sampling box; ``free``: a base at the cell's centre (the given arm, one
+    of ``N_YAW`` headings) is collision-free."""
+
+    lo: np.ndarray
+    cell: float
+    free: np.ndarray  # (nx, ny) bool
+
+    @staticmethod
+    def compute(world, arm: np.ndarray, cell: float = CELL) -> "BaseCells":
+        lo, hi = world.sample_lower[:2], world.sample_upper[:2]
+        shape = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64))
+        ix, iy = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+        centres = lo + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell
+        free = np.zeros(len(centres), dtype=bool)
+        for yaw in np.linspace(-np.pi, np.pi, N_YAW, endpoint=False):
+            states = np.concatenate([centres, np.full((len(centres), 1), yaw),
+                                     np.broadcast_to(arm, (len(centres), len(arm)))], axis=1)
+            free |= world.fast.states_valid(states)
+        return BaseCells(np.array(lo, dtype=np.float64), float(cell), free.reshape(shape))
+
+    def cells(self, xy: np.ndarray) -> np.ndarray:
+        return np.clip(np.floor((np.asarray(xy) - self.lo) / self.cell).astype(np.int64), 0,
+                       np.array(self.free.shape) - 1)
 
 
 class DrivableBases:
-    """Where a mobile base can drive from a start: 4-connected free cells of a ``cell`` grid over the sampling box,
-    a cell free when the base stands there (stowed arm, one of ``n_yaw`` headings) without collision; a mask over
-    base placements, their cell or a neighbour reachable."""
+    """A mask over base placements (m, 3): True where the base's cell, or a neighbour of it, is in the 4-connected
+    free region of the start's cell (the start's own cell counts as free, whatever its centre)."""
 
-    def __init__(self, query: Query, cell: float = 0.25, n_yaw: int = 4):
+    def __init__(self, query: Query):
         world = query.world
-        self.lo, hi, self.cell = world.sample_lower[:2], world.sample_upper[:2], cell
-        self.shape = np.maximum(1, np.ceil((hi - self.lo) / cell).astype(np.int64))
-        ix, iy = np.meshgrid(np.arange(self.shape[0]), np.arange(self.shape[1]), indexing="ij")
-        centres = self.lo + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell
-        arm = world.robot.stow_arm if world.robot.stow_arm is not None else query.start[world.robot.n_base:]
-        free = np.zeros(len(centres), dtype=bool)
-        for yaw in np.linspace(-np.pi, np.pi, n_yaw, endpoint=False):
-            states = np.concatenate([centres, np.full((len(centres), 1), yaw),
-                                     np.broadcast_to(arm, (len(centres), len(arm)))], axis=1)
-            free |= query.valid_many(states)
-        free = free.reshape(self.shape)
-        reach = np.zeros_like(free)
-        start = self._cells(query.start[None, :2])[0]
-        stack = [tuple(start)]
-        free[tuple(start)] = True  # the start's own cell, whatever its centre
-        while stack:
-            i, j = stack.pop()
-            if reach[i, j]:
-                continue
-            reach[i, j] = True
-            for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-                if 0 <= a < self.shape[0] and 0 <= b < self.shape[1] and free[a, b] and not reach[a, b]:
-                    stack.append((a, b))
-        grown = reach.copy()  # a base may stand next to a free cell (cells are coarser than the base)
-        grown[1:] |= reach[:-1]
-        grown[:-1] |= reach[1:]
-        grown[:, 1:] |= reach[:, :-1]
-        grown[:, :-1] |= reach[:, 1:]
-        self.reach = grown
-
-    def _cells(self, xy: np.ndarray) -> np.ndarray:
-        return np.clip(np.floor((np.asarray(xy) - self.lo) / self.cell).astype(np.int64), 0, self.shape - 1)
+        grid = world.base_cells
+        if grid is None:  # no stow pose: the grid with the start's arm, for this query only
+            grid = BaseCells.compute(world, np.asarray(query.start[world.robot.n_base:], dtype=np.float64))
+        self.grid = grid
+        start = tuple(grid.cells(query.start[None, :2])[0])
+        free = grid.free.copy()
+        free[start] = True
+        labels, _ = ndimage.label(free)  # 4-connectivity
+        reach = labels == labels[start]
+        # a base may stand next to a free cell (cells are coarser than the base)
+        self.reach = ndimage.binary_dilation(reach, structure=ndimage.generate_binary_structure(2, 1))
 
     def __call__(self, bases: np.ndarray) -> np.ndarray:
-        cells = self._cells(np.asarray(bases)[:, :2])
+        cells = self.grid.cells(np.asarray(bases)[:, :2])
         return self.reach[cells[:, 0], cells[:, 1]]

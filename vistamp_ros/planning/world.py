@@ -15,6 +15,7 @@ import numpy as np
 from vistamp_ros.collision.exact import ExactChecker
 from vistamp_ros.collision.fast import FastChecker
 from vistamp_ros.geometry.primitives import Cone, FieldOfView
+from vistamp_ros.planning.base_reach import BaseCells
 from vistamp_ros.robot.kinematics import flashlight_ray, flashlight_rays, frame_poses_batch
 from vistamp_ros.robot.model import RobotModel
 from vistamp_ros.scene.model import Scene
@@ -72,6 +73,9 @@ class World:
         self.upper = np.asarray(robot.upper, dtype=np.float64)
         self.sample_lower, self.sample_upper = self._sampling_box()
         self.reach = self._apex_reach()
+        # where a mobile base stands free with the arm stowed (base_reach.DrivableBases; ~6k fast checks, once)
+        self.base_cells = (BaseCells.compute(self, np.asarray(robot.stow_arm, dtype=np.float64))
+                           if robot.n_base and robot.stow_arm is not None else None)
 
     def _sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint limits, with the planar base's x, y narrowed to the scene's workspace."""

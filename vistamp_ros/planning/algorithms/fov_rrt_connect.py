@@ -118,15 +118,13 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             return False
         return goal_trees is None or counts["goal_roots"] < goal_trees.size / 2
 
-    drivable: list = []  # the base's reach, made with the first shell attempt (mobile robot)
+    shell = options.shell_goals
+    drivable = DrivableBases(query) if shell is not None and shell.drivable_bases and query.robot.n_base else None
 
     def try_shell_goal() -> int | None:
         """A shell goal as a new goal root; its index, or None."""
         counts["shell_attempts"] += 1
-        if not drivable:
-            use = options.shell_goals.drivable_bases and query.robot.n_base
-            drivable.append(DrivableBases(query) if use else None)
-        t = shell_goal_attempt(query, options.shell_goals, drivable[0])
+        t = shell_goal_attempt(query, shell, drivable)
         if t is None:
             return None
         add_goal_root(t)
