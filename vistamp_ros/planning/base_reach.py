@@ -12,13 +12,9 @@ of its start (scipy.ndimage).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
-
-if TYPE_CHECKING:
-    from vistamp_ros.planning.query import Query
 
 CELL = 0.25  # m
 N_YAW = 4
@@ -55,7 +51,7 @@ class DrivableBases:
     """A mask over base placements (m, 3): True where the base's cell, or a neighbour of it, is in the 4-connected
     free region of the start's cell (the start's own cell counts as free, whatever its centre)."""
 
-    def __init__(self, query: Query):
+    def __init__(self, query):  # a planning.query.Query (not imported: World imports this module)
         world = query.world
         grid = world.base_cells
         if grid is None:  # no stow pose: the grid with the start's arm, for this query only
