@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("ompl")
 
 from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect, RejectionGoalSampler
-from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
+from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers, OMPLWithShellGoals
 from vistamp_ros.benchmark.problems import generate_sim_problems
 from vistamp_ros.geometry.primitives import Sphere
 from vistamp_ros.planning.query import Query
@@ -47,7 +47,7 @@ def test_goals_see_the_target_at_our_threshold_from_reachable_bases(double_room)
         assert query.fraction(g) >= 0.75 and query.sees(g)  # query.sees: alpha + the planners' margin
 
 
-@pytest.mark.parametrize("peer_class", [OMPLRRTConnect, OMPLWithOurSamplers])
+@pytest.mark.parametrize("peer_class", [OMPLRRTConnect, OMPLWithOurSamplers, OMPLWithShellGoals])
 def test_plans_the_tiny_trials_verified_with_the_range_given(tmp_path, peer_class):
     scene = load_scene("tiny")
     robot = load_robot(scene.default_robot)

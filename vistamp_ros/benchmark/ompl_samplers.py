@@ -14,7 +14,12 @@ whenever fewer goals were sampled than half its goal tree's size, so sampling an
 ``GoalLazySamples`` cannot be used from these bindings: ``solve()`` holds the interpreter lock, so its sampling
 thread never runs.)
 
-Range: OMPL's default (0.2 x the extent of the weighted space) unless given (``ompl_ours~R``).
+``ompl_shell`` (`OMPLWithShellGoals`): the same search fed by FOV-RRT-Connect's goal samplers instead, without the
+VI-tree: the start's goal step, then one `shell_goals.shell_goal_attempt` per call (distance-shell positions,
+drivable bases). Beside ``fov_rrt_connect`` it isolates the search: the two planners differ only in how the trees
+grow (ours also runs FOV-RRT's VisIK step at new start-tree nodes).
+
+Range: OMPL's default (0.2 x the extent of the weighted space) unless given (``ompl_ours~R``, ``ompl_shell~R``).
 """
 
 from __future__ import annotations
@@ -27,9 +32,11 @@ from vistamp_ros.planning.algorithms.vi_tree import query as vi_query, sample_go
 from vistamp_ros.planning.base_reach import DrivableBases
 from vistamp_ros.planning.lift import LiftOptions, lift_positions
 from vistamp_ros.planning.query import Query
+from vistamp_ros.planning.shell_goals import ShellGoals, shell_goal_attempt
 from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 NAME = "ompl_ours"
+SHELL_NAME = "ompl_shell"
 
 
 class OurGoalSampler:
@@ -69,3 +76,33 @@ class OMPLWithOurSamplers(OMPLRRTConnect):
 
     def new_goal_sampler(self, query: Query):
         return OurGoalSampler(query, self.session)
+
+
+class ShellGoalsAsOMPLSampler:
+    """FOV-RRT-Connect's goals, one bounded attempt per call: the start's goal step first (as its
+    ``goal_step(0)``), then `shell_goal_attempt` with its default options (drivable bases)."""
+
+    def __init__(self, query: Query, options: FOVPRMOptions = FOVPRMOptions(), shell: ShellGoals = ShellGoals()):
+        self.query, self.options, self.shell = query, options, shell
+        self.base_ok = DrivableBases(query) if shell.drivable_bases and query.robot.n_base else None
+        self.calls = self.goals = 0
+
+    def attempt(self) -> np.ndarray | None:
+        self.calls += 1
+        if self.calls == 1:
+            goal = start_goal(self.query, self.options.start_goal)
+        else:
+            goal = shell_goal_attempt(self.query, self.shell, self.base_ok)
+        if goal is not None and self.calls == 1 and not self.query.valid(goal):
+            goal = None
+        self.goals += goal is not None
+        return goal
+
+
+class OMPLWithShellGoals(OMPLRRTConnect):
+    """`OMPLRRTConnect`, the goals drawn lazily from FOV-RRT-Connect's samplers (`ShellGoalsAsOMPLSampler`)."""
+
+    name = SHELL_NAME
+
+    def new_goal_sampler(self, query: Query):
+        return ShellGoalsAsOMPLSampler(query)

@@ -30,7 +30,8 @@ from vistamp_ros.planning.registry import is_roadmap_planner
 
 OMPL = "ompl_rrtconnect"  # ompl_baseline: OMPL RRTConnect with rejection-sampled goals (without the paper)
 OMPL_OURS = "ompl_ours"  # ompl_samplers: the same search fed by our goal samplers, drawn while the trees grow
-OMPL_PEERS = (OMPL, OMPL_OURS)
+OMPL_SHELL = "ompl_shell"  # ompl_samplers: the same search fed by FOV-RRT-Connect's goal samplers
+OMPL_PEERS = (OMPL, OMPL_OURS, OMPL_SHELL)
 
 
 @dataclass
@@ -135,6 +136,10 @@ def run_task(task: Task, emit) -> None:
         from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
 
         ompl = OMPLWithOurSamplers(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
+    elif ompl_peer(split_planner(task.planner)[0])[0] == OMPL_SHELL:
+        from vistamp_ros.benchmark.ompl_samplers import OMPLWithShellGoals
+
+        ompl = OMPLWithShellGoals(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
     base = split_variant(task.planner)[0]
     saved_once = False

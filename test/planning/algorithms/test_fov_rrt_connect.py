@@ -67,7 +67,10 @@ def test_shell_goals_root_goal_trees_where_the_start_tree_has_no_line_of_sight(m
     outcome = plan_fov_rrt_connect(query)
     assert outcome.status == Status.SUCCESS
     assert_checked_path(query, outcome.path, DOOR_START)
-    assert outcome.stats["shell_attempts"] >= 1
+    st = outcome.stats
+    assert st["shell_attempts"] >= 1
+    # OMPL RRTConnect's rule once a goal tree exists: a new attempt only while fewer were made than half its nodes
+    assert st["shell_attempts"] <= max(st["shell_attempts_first_root"], st["goal_tree_nodes"] // 2 + 1)
     off = replace(FOVRRTConnectOptions(), shell_goals=None)
     quick = make_query(mobile_world, start=DOOR_START, target=target, seed=3, deadline=time.perf_counter() + 0.5)
     assert plan_fov_rrt_connect(quick, off).stats["shell_attempts"] == 0

@@ -17,10 +17,11 @@ is not used (as FOV-RRT).
 Two further options, both ours:
 
 * ``shell_goals``: goals also come from one bounded attempt of `shell_goals.shell_goal_attempt` (apex positions
-  drawn in the target's distance shell, lifted by IK; a mobile robot's bases only where it can drive from the
-  start, `base_reach.DrivableBases`) whenever fewer goal roots exist than half the goal trees' nodes (OMPL
-  RRTConnect's rule for drawing its next goal), so goals appear even when no start-tree node has a line of sight
-  (a target in a container seen only from above its opening). None: goals from the start tree alone.
+  drawn in the target's distance shell, lifted by IK; a mobile robot's
+  bases only where it can drive from the start, `base_reach.DrivableBases`) while no goal tree exists and then
+  whenever fewer attempts were made than half the goal trees' nodes (OMPL RRTConnect's rule for drawing its next
+  goal: it counts every ``sampleGoal`` call, failed or not), so goals appear even when no start-tree node has a
+  line of sight (a target in a container seen only from above its opening). None: goals from the start tree alone.
 * ``stow`` (off by default, measured no better): a mobile robot's trees fold the arm as FOV-PRM's roadmap does (`retract.py`): the start and every goal
   root get their chain to the arm-folded twin (straight or staged; the start also a bounded arm RRT-Connect) as
   tree nodes, and a share of the samples keeps the arm at the stow pose, so base motions through a door are grown
@@ -62,6 +63,10 @@ class FOVRRTConnectOptions:
     max_nodes: int = 200_000  # both trees together
     shell_goals: ShellGoals | None = field(default_factory=ShellGoals)  # ours (module docstring)
     max_extension: float | None = 0.75  # ours; None would be FOV-RRT's (module docstring)
+    # ours: until the first goal root exists, shell attempts per start-tree step (OMPL's RRTConnect grows nothing
+    # until its first goal). An attempt and a step cost about the same (~0.3 ms, double room), so 3 gives the
+    # attempts ~3/4 of the time; measured 1 / 3 / 9 on 40 door trials of the tuning seed 7373 (docs/results)
+    first_goal_attempts: int = 3
     # ours (module docstring), mobile robots only; off: no gain measured (docs/results/ablations: 40 sim trials,
     # 97.5 % with it, 100 % without; door room from random starts 19/20 either way on the tuning seed)
     stow: StowFolding | None = None
@@ -77,7 +82,7 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
     if folding and query.node_ok is not None:  # the stow pose must lie in the wound start's joint box
         folding = bool(query.node_ok(query.world.retracted(query.start)[None])[0])
     goal_trees: SearchTree | None = None  # the forest, made with the first goal root
-    counts = {"vis_ik_calls": 0, "goal_roots": 0, "shell_attempts": 0}
+    counts = {"vis_ik_calls": 0, "goal_roots": 0, "shell_attempts": 0, "shell_attempts_first_root": 0}
 
     def stats() -> dict:
         return {"tree_nodes": start_tree.size, "goal_tree_nodes": 0 if goal_trees is None else goal_trees.size,
@@ -106,6 +111,7 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             return
         if goal_trees is None:
             goal_trees = SearchTree(t, weights)
+            counts["shell_attempts_first_root"] = counts["shell_attempts"]
             root = 0
         else:
             root = goal_trees.add(t, -1)
@@ -116,7 +122,7 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
     def shell_goal_due() -> bool:
         if options.shell_goals is None or counts["goal_roots"] >= options.max_goal_roots:
             return False
-        return goal_trees is None or counts["goal_roots"] < goal_trees.size / 2
+        return goal_trees is None or counts["shell_attempts"] < goal_trees.size / 2
 
     shell = options.shell_goals
     drivable = DrivableBases(query) if shell is not None and shell.drivable_bases and query.robot.n_base else None
@@ -129,6 +135,14 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
             return None
         add_goal_root(t)
         return goal_trees.size - 1
+
+    def shell_root() -> int | None:
+        """One attempt; until the first goal root, up to ``first_goal_attempts`` (counts, not time: same seed, same
+        plan)."""
+        root, tries = try_shell_goal(), 1
+        while root is None and goal_trees is None and tries < options.first_goal_attempts and not query.expired():
+            root, tries = try_shell_goal(), tries + 1
+        return root
 
     if query.sees(query.start):
         return SearchOutcome.found(start_tree.path_to(0), **stats())
@@ -149,7 +163,7 @@ def plan_fov_rrt_connect(query: Query, options: FOVRRTConnectOptions = FOVRRTCon
         q_rand = samples[used]
         used += 1
         if shell_goal_due():
-            root = try_shell_goal()
+            root = shell_root()
             if root is not None:  # try to connect the start tree to the new goal at once (RRT-Connect's CONNECT)
                 met = extend(query, start_tree, goal_trees.node(root), step, greedy=True, on_new=goal_step)
                 if met is True:
