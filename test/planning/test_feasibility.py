@@ -28,6 +28,9 @@ def test_every_apex_the_robot_reaches_is_within_the_bound(name):
     assert max(reach.min_distance(a) for a in apexes) == 0.0  # reached apexes are never "out of reach"
     far = [reach.min_distance(a + 3.0 * rng.normal(size=3)) for a in apexes[:200]]
     assert max(far) > 0.0  # and the bound is not vacuous
+    points = apexes[:50] + rng.normal(size=(50, 3))
+    for p in points:  # max_distance bounds the distance to every reached apex, and not by far for a fixed arm
+        assert np.linalg.norm(apexes - p, axis=1).max() <= reach.max_distance(p)
     if not robot.is_mobile:  # the fixed arm: a ball around the shoulder; the link offsets that partly cancel make
         pivot = np.array([reach.xy_lo[0], reach.xy_lo[1], reach.z])  # it ~0.3 m wider than the farthest apex
         assert 0.0 < reach.length - np.linalg.norm(apexes - pivot, axis=1).max() < 0.4
@@ -76,6 +79,38 @@ def test_a_target_beyond_reach_and_range_is_refused_with_its_distance():
     far = Sphere(pivot + [reach.length + fov.range + 0.3, 0, 0], 0.1)
     verdict = check_feasible(robot, far, 0.75, 0.77, fov, nothing)
     assert verdict.status == Status.TARGET_OUT_OF_REACH and "nearest point is at least 3.20 m" in verdict.message
+
+
+def test_a_narrow_beam_target_the_arm_cannot_stand_off_from_is_refused_and_no_configuration_sees_it():
+    """UR3e, 10 deg beam, a ball of r = 0.15 m beside its shoulder: a beam holds 0.77 of it only from ~1.4 m, and no
+    apex of the arm gets that far. Refused with the numbers; 4000 random configurations (occlusion ignored) confirm
+    that none lights it, aimed at the ball or not. The same ball with a 40 deg beam is allowed (and lit)."""
+    from vistamp_ros.geometry.primitives import Cone
+    from vistamp_ros.visibility.fov import visible_fraction_exact
+    from vistamp_ros.visibility.raycast import Occluder
+
+    robot = load_robot("ur3e_fixed")
+    reach = apex_reach(robot)
+    empty = Scene(name="empty", workspace_lo=np.full(3, -9.0), workspace_hi=np.full(3, 9.0))
+    nothing, occluder = SolidTester(empty), Occluder(empty)
+    pivot = np.array([reach.xy_lo[0], reach.xy_lo[1], reach.z])
+    target = Sphere(pivot + [0.2, 0.0, 0.2], 0.15)
+    narrow, wide = FieldOfView.from_aperture_deg(10.0, 3.0), FieldOfView.from_aperture_deg(40.0, 3.0)
+    t0 = time.perf_counter()
+    verdict = check_feasible(robot, target, 0.75, 0.77, narrow, nothing)
+    assert time.perf_counter() - t0 < 1.0
+    assert verdict.status == Status.TARGET_OUT_OF_REACH and "10 deg beam lights 0.77" in verdict.message
+    assert "only from 1.3" in verdict.message or "only from 1.4" in verdict.message
+    assert check_feasible(robot, target, 0.75, 0.77, wide, nothing) is None
+    rng = np.random.default_rng(1)
+    best = {"narrow": 0.0, "wide": 0.0}
+    for q in robot.sample(rng, 4000):
+        apex, axis = flashlight_ray(robot, q)
+        to_centre = (target.center - apex) / np.linalg.norm(target.center - apex)
+        for name, fov in (("narrow", narrow), ("wide", wide)):
+            for a in (axis, to_centre):  # the arm's own beam, and the best-aimed beam from its apex
+                best[name] = max(best[name], visible_fraction_exact(Cone(apex, a, fov), target, occluder))
+    assert best["narrow"] < 0.77 <= best["wide"]
 
 
 @pytest.mark.parametrize("scene_name,n", [("double_room", 60), ("ur5_cell", 40)])

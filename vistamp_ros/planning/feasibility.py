@@ -15,9 +15,19 @@ range, and the segment from the apex is clear), so a request they refuse has no 
    joint's rotation keeps its own origin), and that origin is fixed (fixed arm) or moves with the base inside its
    x / y limits at a fixed height and distance from the base axis (mobile). When even the nearest such apex is
    farther than ``range + r`` from the target's centre, no point of the ball is in range.
+3. **Standoff** (``TARGET_OUT_OF_REACH``). A narrow beam holds alpha of a ball only from afar: from an apex at
+   distance d, the share of the ball inside a cone is largest when the cone is aimed at the centre (on every
+   sphere about the apex the ball and the cone cut two caps, and the overlap of two caps of fixed sizes is largest
+   when they are centred on each other), and that share grows with d. So no beam lights ``threshold`` of the ball
+   from closer than ``d_lo`` of `visibility.fov.aimed_distance_bounds` (computed on the verifier's sample, 0.01
+   below the threshold because the discrete sample is not exactly rotation-invariant). When even the farthest
+   apex of the reach bound above is closer than ``d_lo``, the request is impossible (a 10 deg beam needs ~9 r for 0.77:
+   a ball of r = 0.15 m from 1.35 m, beyond a UR3e's reach round a target near its base).
 
-Not done here (they would be heuristics): "no VI-tree region sees alpha of it" (the tree's visibility is sampled),
-and a lower bound on the apex distance (the cone must be wide enough to hold alpha of the ball).
+Not done here (it would be a heuristic): "no VI-tree region sees alpha of it" (the tree's visibility is sampled).
+Nor occlusion by the arm's own surroundings: a target that every reachable, collision-free apex sees only partly
+(ur5_cell, seed 7373, trial 3: the best beam found lit 0.72 of 0.77) is not refused; the search runs to its
+limit and its message gives the best fraction found.
 """
 
 from __future__ import annotations
@@ -29,7 +39,7 @@ import numpy as np
 from vistamp_ros.geometry.primitives import FieldOfView, Sphere
 from vistamp_ros.robot.kinematics import PRISMATIC
 from vistamp_ros.planning.status import Status
-from vistamp_ros.visibility.fov import exact_samples
+from vistamp_ros.visibility.fov import aimed_distance_bounds, exact_samples
 
 EXACT_POINTS = 4096  # the dense sample of the goal test and the verifier (visibility.fov.visible_fraction_exact)
 
@@ -58,6 +68,13 @@ class ApexReach:
         horizontal = max(0.0, horizontal - self.radius)
         pivot = float(np.hypot(horizontal, p[2] - self.z))
         return max(0.0, pivot - self.length)
+
+    def max_distance(self, point: np.ndarray) -> float:
+        """An upper bound of the distance from ``point`` to every reachable apex."""
+        p = np.asarray(point, dtype=np.float64)
+        corners = np.array([[x, y] for x in (self.xy_lo[0], self.xy_hi[0]) for y in (self.xy_lo[1], self.xy_hi[1])])
+        horizontal = float(np.max(np.linalg.norm(corners - p[:2], axis=1))) + self.radius
+        return float(np.hypot(horizontal, p[2] - self.z)) + self.length
 
 
 def apex_reach(robot) -> ApexReach | None:
@@ -105,4 +122,11 @@ def check_feasible(robot, target: Sphere, alpha: float, threshold: float, fov: F
                               f"the target's nearest point is at least {gap:.2f} m from every beam apex the robot can reach (arm "
                               f"reach {reach.length:.2f} m from its first joint); the beam's range is "
                               f"{fov.range:g} m")
+        d_lo, _ = aimed_distance_bounds(target.radius, fov, threshold)
+        far = reach.max_distance(target.center)
+        if far < d_lo:
+            return Infeasible(Status.TARGET_OUT_OF_REACH,
+                              f"every beam apex the robot can reach is within {far:.2f} m of the target's centre, and a "
+                              f"{np.degrees(2 * fov.half_angle):g} deg beam lights {threshold:.2f} of a ball of radius "
+                              f"{target.radius:.3f} m only from {d_lo:.2f} m or farther")
     return None
