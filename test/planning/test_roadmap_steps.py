@@ -119,3 +119,42 @@ def test_direct_connection_respects_its_budget_and_the_base(cell_world, mobile_w
     s, g = (int(i) for i in add_states(mq, roadmap, np.stack([q_s, q_g])))
     tried: set[int] = set()
     assert not connect_start_to_goal(mq, roadmap, s, [g], tried, DirectConnect()) and not tried
+
+
+def test_a_wound_start_escapes_by_a_tree_inside_its_joint_box(mobile_world):
+    """A shoulder lift near -2 pi: the start's box is a thin slab. StartEscape grows a tree from the start inside
+    the box; every tree node is a valid state in the box, every tree edge a checked motion, and the start's
+    component grows with it; off (escape_nodes=0) or for a start in the stow pose's winding nothing is added."""
+    from vistamp_ros.benchmark.problems import shoulder_wound_start
+    from vistamp_ros.planning.roadmap_steps import StartEscape
+    from vistamp_ros.planning.unwinding import unwinding
+
+    robot = mobile_world.robot
+    corridor = np.array(next(iter(mobile_world.scene.start_states.values())).q, dtype=float)
+    wound = shoulder_wound_start(robot, corridor, mobile_world.exact, np.random.default_rng(4))
+    unwind = unwinding(robot, wound)
+    start = wound - unwind.offset
+    query = make_query(mobile_world, start=start, seed=3).from_start(start, arm_window=unwind.arm_window,
+                                                                       node_ok=unwind.box)
+    rm = Roadmap(robot.dof, robot.joint_weights)
+    s = int(add_states(query, rm, start[None])[0])
+    escape = StartEscape(query, rm, s)
+    for _ in range(3):
+        escape.grow(query, rm, s, DirectConnect(escape_nodes=60), ConnectOptions())
+    tree_ids = np.asarray(escape.ids)
+    assert query.valid(start) and len(tree_ids) > 20 and rm.n_nodes == len(tree_ids)  # only the tree's nodes
+    nodes = rm.nodes[tree_ids]
+    assert np.all(unwind.box(nodes)) and np.all(query.valid_many(nodes[1:]))
+    assert len({int(x) for x in rm.component_labels()[tree_ids]}) == 1  # one component, the start's
+    u, v, _ = rm.edges
+    assert len(u) >= len(tree_ids) - 1
+    for a, b in zip(u[:40], v[:40]):
+        assert query.edge_valid(rm.nodes[a], rm.nodes[b])
+    off = StartEscape(query, rm, s)
+    off.grow(query, rm, s, DirectConnect(escape_nodes=0), ConnectOptions())
+    assert off.ids == [s]
+    plain = make_query(mobile_world, start=corridor)
+    rm2 = Roadmap(robot.dof, robot.joint_weights)
+    s2 = int(add_states(plain, rm2, corridor[None])[0])
+    StartEscape(plain, rm2, s2).grow(plain, rm2, s2, DirectConnect(), ConnectOptions())
+    assert rm2.n_nodes == 1  # no joint box: the start is joined by the roadmap's own means

@@ -31,7 +31,7 @@ from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_connect import (ConnectOptions, accepted, add_states, connect_nodes,
                                                   connected_to_any, path_to_goals)
-from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, StowSlice,
+from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, StartEscape, StowSlice,
                                                 connect_retracted, connect_start_to_goal, join_start_in_box,
                                                 join_stow_slice, reachable_bases, stow_arm, stow_joined)
 
@@ -76,6 +76,7 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
     retract_tried: set[int] = {s}
     direct_tried: set[int] = set()
     box_tried: set[int] = set()
+    escape = StartEscape(query, roadmap, s) if o.direct_connect and node_ok is not None else None
     while (found := path_to_goals(query, roadmap, s, goals)) is None:
         if query.expired():
             return _timed_out(query, roadmap, s, goals, n_before, m_before, iterations)
@@ -94,6 +95,8 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
             connect_nodes(query, roadmap, np.array([s]), o.connect)
             if o.direct_connect:  # a start confined to its winding: retraction cannot join it
                 join_start_in_box(query, roadmap, s, box_tried, o.direct_connect, o.connect)
+        if escape is not None:
+            escape.grow(query, roadmap, s, o.direct_connect, o.connect, goals)
         if o.retraction:
             join_stow_slice(query, roadmap, s, retract_tried, o.retraction, o.connect)
         if o.check_batch_fovs:

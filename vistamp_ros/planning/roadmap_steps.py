@@ -14,7 +14,10 @@ off (``RoadmapOptions()``), ``roadmap_search.search_roadmap`` is the paper's loo
   the start's component (a grid of ``cell`` cells, dilated by one). A goal whose base stands where the start's
   component never reached (a room without a door) cannot be connected, however many are found.
 * ``DirectConnect``: when the new goals leave the start cut off, a bounded arm-only RRT-Connect from the start to
-  the nearest goal standing on the start's base (FOV-RRT's direct extension to its VisIK goal).
+  the nearest goal standing on the start's base (FOV-RRT's direct extension to its VisIK goal). For a start wound
+  where the stow pose is out of reach (``query.node_ok``), also ``StartEscape``: an RRT grown from the start inside
+  its joint box, every joint moving, while the start's component holds nothing but that tree (a shoulder lift near
+  -2 pi leaves a thin slab of the box free: k-nearest edges from uniform samples rarely land in it, a tree does).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_connect import ConnectOptions, add_chain, add_states, connect_nodes, node_at
+from vistamp_ros.planning.tree import SearchTree, extend
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,13 @@ class ReachableBases:
 class DirectConnect:
     rrt_nodes: int = 300  # node budget per attempt
     goals: int = 3  # goals tried per query
+    # StartEscape, per iteration (0: off); FOV-RRT-Connect's step (docs/results/fov_rrt_connect). Measured on the
+    # stuck-shoulder starts (docs/results/trapped_starts).
+    escape_nodes: int = 100
+    escape_step: float = 0.75
+    escape_arm_share: float = 0.5
+    escape_component: int = 500
+    escape_goals: int = 2  # goals the tree is extended towards per call
 
 
 def stow_arm(query: Query) -> np.ndarray | None:
@@ -206,3 +217,72 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
     connect_nodes(query, roadmap, np.array([end]), connect)
     return True
 
+
+
+class StartEscape:
+    """One query's tree from a wound start (module docstring). It is active when the start's component is smaller
+    than ``escape_component`` nodes at the first call (a start joined to a grown roadmap never activates it). While
+    active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each with the edge to its parent and k-nearest
+    edges to the roadmap) while the component is still that small, and extends the tree greedily towards the
+    ``escape_goals`` goals nearest to it that the start cannot reach yet (RRT-Connect's CONNECT), joining a goal it
+    reaches."""
+
+    def __init__(self, query: Query, roadmap: Roadmap, s: int):
+        self.tree = SearchTree(roadmap.nodes[s].copy(), query.robot.joint_weights)
+        self.ids = [s]  # roadmap id of each tree node
+        self.active: bool | None = None
+
+    @staticmethod
+    def component_size(roadmap: Roadmap, s: int) -> int:
+        labels = roadmap.component_labels()
+        return int(np.count_nonzero(labels == labels[s]))
+
+    def grow(self, query: Query, roadmap: Roadmap, s: int, options: DirectConnect, connect: ConnectOptions,
+             goals: list[int] = ()) -> None:
+        if options.escape_nodes <= 0 or query.node_ok is None:
+            return
+        small = self.component_size(roadmap, s) < options.escape_component
+        if self.active is None:
+            self.active = small
+        if not self.active:
+            return
+        first = self.tree.size
+        if small:
+            nb = query.robot.n_base
+            arm = self.tree.node(0)[nb:] if nb else None  # a share drives the base with the start's arm (FOV-RRT's)
+            samples = query.world.sample(query.rng, options.escape_nodes, arm, options.escape_arm_share,
+                                         within=query.node_ok)
+            for q in samples:
+                if query.expired():
+                    break
+                extend(query, self.tree, q, options.escape_step, greedy=False)
+        reached = self._towards_goals(query, roadmap, s, options, goals)
+        self._add_new(query, roadmap, first, connect)
+        for tree_index, goal in reached:
+            roadmap.add_edge(self.ids[tree_index], goal, 0.0)  # the tree node is the goal's state
+
+    def _towards_goals(self, query: Query, roadmap: Roadmap, s: int, options: DirectConnect,
+                       goals) -> list[tuple[int, int]]:
+        open_goals = [g for g in goals if not roadmap.connected(s, g)]
+        if not open_goals or options.escape_goals <= 0:
+            return []
+        nearest = [(self.tree.distance_to(self.tree.nearest(roadmap.nodes[g]), roadmap.nodes[g]), g) for g in open_goals]
+        reached = []
+        for _, g in sorted(nearest)[: options.escape_goals]:
+            if query.expired():
+                break
+            end = extend(query, self.tree, roadmap.nodes[g].copy(), options.escape_step, greedy=True)
+            if end is not None and np.array_equal(self.tree.node(end), roadmap.nodes[g]):
+                reached.append((int(end), int(g)))
+        return reached
+
+    def _add_new(self, query: Query, roadmap: Roadmap, first: int, connect: ConnectOptions) -> None:
+        new = self.tree.nodes[first:]
+        if not len(new):
+            return
+        ids = add_states(query, roadmap, new)
+        self.ids.extend(int(i) for i in ids)
+        for k, parent in enumerate(self.tree.parents[first:]):
+            a, b = self.ids[int(parent)], int(ids[k])
+            roadmap.add_edge(a, b, float(roadmap.distance(roadmap.nodes[a][None], roadmap.nodes[b])[0]))
+        connect_nodes(query, roadmap, ids, connect)

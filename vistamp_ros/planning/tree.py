@@ -43,6 +43,11 @@ class SearchTree:
     def nodes(self) -> np.ndarray:
         return self._q[: self.size]
 
+    @property
+    def parents(self) -> np.ndarray:
+        """Parent index of each node (-1 for a root)."""
+        return self._parent[: self.size]
+
     def nearest(self, q: np.ndarray) -> int:
         return int(_nearest_row(self._scaled, self.size, np.ascontiguousarray(q * self._sqrt_w, dtype=np.float64)))
 
