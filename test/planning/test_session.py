@@ -372,20 +372,22 @@ def test_views_from_behind_the_base_are_found(planner, center, radius):
     assert apex[0] < robot.mount[0, 3], apex  # behind the base (the arm faces +x, the table)
 
 
-def test_a_tree_plan_the_verifier_rejects_is_searched_again():
-    """Double room benchmark trial 35 of seed 7373 (a ball low in a west container), FOV-RRT-Connect with the arm
-    folded (``StowFolding``): its first path has an edge the fast checker passes and the exact meshes reject; the
-    session searches again with a new tree (the query's generator has moved on) instead of answering
-    INVALID_MOTION_PLAN after 0.08 s."""
+def test_a_tree_plan_the_verifier_rejects_is_searched_again_up_to_the_bound():
+    """FOV-RRT-Connect with a fast checker blind to the double room's walls (the exact checker and the verifier
+    see them): from the corridor to a ball in a west container every tree it grows runs through a wall, the
+    verifier rejects each plan, and the session searches again with a new tree ``max_blocked_edges`` times
+    before answering INVALID_MOTION_PLAN. (Verifier rejections of real plans are rare: none in 600 plans of
+    three seeds at commit 5aca291; seed 7373 trial 35 had one before e8662cd.)"""
     from vistamp_ros.benchmark.problems import generate_sim_problems
-    from vistamp_ros.planning.algorithms.fov_rrt_connect import StowFolding
+    from vistamp_ros.collision.fast import FastChecker
+    from vistamp_ros.scene.model import Scene
 
     scene = load_scene("double_room")
-    base = SessionOptions()
-    options = dataclasses.replace(base, fov_rrt_connect=dataclasses.replace(base.fov_rrt_connect,
-                                                                            stow=StowFolding()))
-    session = PlanningSession(load_robot(scene.default_robot), scene, options=options)
+    session = PlanningSession(load_robot(scene.default_robot), scene)
+    session.world.fast = FastChecker(session.robot, Scene(name="empty", workspace_lo=scene.workspace_lo,
+                                                          workspace_hi=scene.workspace_hi))
     trial = generate_sim_problems(session.robot, session.scene, 36, 7373).trials[35]
-    result = session.plan(trial.start_rrt, trial.target, "fov_rrt_connect", 0.75, time_limit=20.0, seed=7373 + 35)
-    _assert_verified(session, result, trial.target, np.asarray(trial.start_rrt))
-    assert result.stats["edges_blocked"] >= 1
+    result = session.plan(trial.start_rrt, trial.target, "fov_rrt_connect", 0.75, time_limit=30.0, seed=7373 + 35)
+    assert result.status == Status.INVALID_MOTION_PLAN, result.message
+    assert "failed independent verification" in result.message
+    assert result.stats["edges_blocked"] == session.options.max_blocked_edges

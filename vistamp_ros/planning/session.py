@@ -380,11 +380,13 @@ class PlanningSession:
             result, bad_segment = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)
             # A path the exact verifier rejects (a contact between the fast checker's samples) is searched again
             # while time remains: a roadmap with the offending edge blocked, a tree planner with a new tree (the
-            # query's generator has moved on). At most ``max_blocked_edges`` times.
-            if (result.status != Status.INVALID_MOTION_PLAN or bad_segment < 0 or query.expired()
+            # query's generator has moved on; whatever was rejected, a waypoint or the goal's view too). At most
+            # ``max_blocked_edges`` times.
+            tree = outcome.node_ids is None
+            if (result.status != Status.INVALID_MOTION_PLAN or (bad_segment < 0 and not tree) or query.expired()
                     or blocked >= self.options.max_blocked_edges):
                 return result
-            if outcome.node_ids is not None:
+            if not tree:
                 self.roadmap(planner).block_edge(outcome.node_ids[bad_segment], outcome.node_ids[bad_segment + 1])
             blocked += 1
 
