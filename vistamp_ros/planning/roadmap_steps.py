@@ -220,9 +220,9 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
 
 
 class StartEscape:
-    """One query's tree from a wound start (module docstring). It is active when the start's component is smaller
-    than ``escape_component`` nodes at the first call (a start joined to a grown roadmap never activates it). While
-    active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each with the edge to its parent and k-nearest
+    """One query's tree from a wound start (module docstring). It is active when the start's stow twin lies outside
+    the query's joint box (retraction cannot join the start; a start wound by whole turns only is joined as any
+    other and never activates it). While active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each with the edge to its parent and k-nearest
     edges to the roadmap) while the component is still that small, and extends the tree greedily towards the
     ``escape_goals`` goals nearest to it that the start cannot reach yet (RRT-Connect's CONNECT), joining a goal it
     reaches."""
@@ -241,11 +241,12 @@ class StartEscape:
              goals: list[int] = ()) -> None:
         if options.escape_nodes <= 0 or query.node_ok is None:
             return
-        small = self.component_size(roadmap, s) < options.escape_component
-        if self.active is None:
-            self.active = small
+        if self.active is None:  # only a start whose stow twin lies outside its box: retraction cannot join it
+            twin = query.world.retracted(self.tree.node(0))
+            self.active = twin is None or not bool(query.node_ok(twin[None])[0])
         if not self.active:
             return
+        small = self.component_size(roadmap, s) < options.escape_component
         first = self.tree.size
         if small:
             nb = query.robot.n_base
