@@ -54,7 +54,7 @@ ABLATIONS: dict[str, Ablation] = {
                                      "VI-tree min_side 0.1 m (paper, authors' code) instead of 0.2 m"),
     "fov_prm/no_start_goal": Ablation("fov_prm", _fov_prm(start_goal=None), "without the start's VisIK goal"),
     "fov_prm/no_direct": Ablation("fov_prm", _fov_prm_roadmap(direct_connect=None),
-                                  "without the direct arm RRT-Connect to goals"),
+                                  "without the direct arm RRT-Connect to goals (and StartEscape)"),
     "fov_prm/no_roadmap_ext": Ablation("fov_prm", _fov_prm_roadmap(stow_slice=None, retraction=None,
                                                                    reachable_bases=None, direct_connect=None),
                                        "without the roadmap extensions (stow slice, retraction, reachable "
