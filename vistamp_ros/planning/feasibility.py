@@ -126,7 +126,7 @@ def check_feasible(robot, target: Sphere, alpha: float, threshold: float, fov: F
         far = reach.max_distance(target.center)
         if far < d_lo:
             return Infeasible(Status.TARGET_OUT_OF_REACH,
-                              f"every beam apex the robot can reach is within {far:.2f} m of the target's centre, and a "
-                              f"{np.degrees(2 * fov.half_angle):g} deg beam lights {threshold:.2f} of a ball of radius "
+                              f"every beam apex the robot can reach is within {far:.2f} m of the target's centre, "
+                              f"and a {np.degrees(2 * fov.half_angle):g} deg beam lights {threshold:.2f} of a ball of radius "
                               f"{target.radius:.3f} m only from {d_lo:.2f} m or farther")
     return None

@@ -222,10 +222,10 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
 class StartEscape:
     """One query's tree from a wound start (module docstring). It is active when the start's stow twin lies outside
     the query's joint box (retraction cannot join the start; a start wound by whole turns only is joined as any
-    other and never activates it). While active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each with the edge to its parent and k-nearest
-    edges to the roadmap) while the component is still that small, and extends the tree greedily towards the
-    ``escape_goals`` goals nearest to it that the start cannot reach yet (RRT-Connect's CONNECT), joining a goal it
-    reaches."""
+    other and never activates it). While active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each
+    with the edge to its parent and k-nearest edges to the roadmap) while the start's component has fewer than
+    ``escape_component`` nodes, and extends the tree greedily towards the ``escape_goals`` goals nearest to it that
+    the start cannot reach yet (RRT-Connect's CONNECT), joining a goal it reaches."""
 
     def __init__(self, query: Query, roadmap: Roadmap, s: int):
         self.tree = SearchTree(roadmap.nodes[s].copy(), query.robot.joint_weights)
@@ -267,13 +267,13 @@ class StartEscape:
         open_goals = [g for g in goals if not roadmap.connected(s, g)]
         if not open_goals or options.escape_goals <= 0:
             return []
-        nearest = [(self.tree.distance_to(self.tree.nearest(roadmap.nodes[g]), roadmap.nodes[g]), g) for g in open_goals]
+        gap = [self.tree.distance_to(self.tree.nearest(roadmap.nodes[g]), roadmap.nodes[g]) for g in open_goals]
         reached = []
-        for _, g in sorted(nearest)[: options.escape_goals]:
+        for g in np.asarray(open_goals)[np.argsort(gap, kind="stable")][: options.escape_goals]:
             if query.expired():
                 break
-            end = extend(query, self.tree, roadmap.nodes[g].copy(), options.escape_step, greedy=True)
-            if end is not None and np.array_equal(self.tree.node(end), roadmap.nodes[g]):
+            end = extend(query, self.tree, roadmap.nodes[int(g)].copy(), options.escape_step, greedy=True)
+            if end is not None and np.array_equal(self.tree.node(end), roadmap.nodes[int(g)]):
                 reached.append((int(end), int(g)))
         return reached
 

@@ -56,7 +56,8 @@ class Status(IntEnum):
     TARGET_OUTSIDE_WORKSPACE = -61
     TARGET_IN_COLLISION = -62  # the target's centre lies inside an obstacle
     TARGET_NOT_VISIBLE = -63  # proven before searching: too little of the target lies outside obstacles
-    TARGET_OUT_OF_REACH = -64  # proven before searching: no apex the robot can reach has the target in range, or is far enough for the beam to hold alpha of it
+    # proven before searching: no apex the robot can reach has the target in range, or is far enough to hold alpha
+    TARGET_OUT_OF_REACH = -64
     INTERNAL_ERROR = -99
 
 
