@@ -65,6 +65,7 @@ def test_a_target_mostly_inside_an_obstacle_is_refused_at_once_by_every_planner(
         assert time.perf_counter() - t0 < 5.0, planner  # not the 60 s limit: nothing is searched or built
         assert result.status == Status.TARGET_NOT_VISIBLE, (planner, result.message)
         assert f"only {free:.2f} of the target lies outside obstacles" in result.message
+        assert not result.stats.get("state_checks") and not result.stats.get("tree_nodes")  # nothing searched
     assert session._vi_tree is None and session._vir is None  # refused before anything was built
 
 
