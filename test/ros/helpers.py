@@ -183,7 +183,9 @@ def start_and_connect(ros: ModuleRos, log_path: Path, params: dict, peer_name: s
     """(process, peer) once the service is visible; fails with the node's output otherwise."""
     proc = PlannerProcess(ros.env, log_path, params, **kw)
     peer = Peer(ros.domain_id, peer_name)
-    if not peer.wait_for_service(DISCOVERY + 30.0):  # + start-up: imports, robot model, numba caches
+    # + start-up: imports, robot model, numba caches (a fresh clone compiles them; under CI's two busy workers a
+    # calibrated UR10e node took over 45 s, 25 s alone)
+    if not peer.wait_for_service(DISCOVERY + 90.0):
         out = proc.output()
         peer.close()
         proc.kill()

@@ -177,30 +177,37 @@ def test_protective_stop_midway_times_out_and_cancels(cell, models):
 
 
 def test_cancel_during_execution(cell, models):
+    """A cancel while the plan executes ends it PREEMPTED. Under load a short motion can end before the first
+    cancel call is answered; then the next unseen target is tried (at most three)."""
     from vistamp_ros.planning.status import Status
     from std_srvs.srv import Trigger
 
-    answer = {}
-
-    target = unseen_targets(cell, models)[0]
-
-    def run():
-        answer["resp"] = cell.plan(start=cell.robot_state(), seed=7, center=target)
-
-    thread = threading.Thread(target=run)
-    thread.start()
     assert cell.cancel.wait_for_service(timeout_sec=H.DISCOVERY)
-    canceled = None
-    deadline = time.monotonic() + 60.0
-    while thread.is_alive() and time.monotonic() < deadline:
-        out = cell.peer.call(Trigger.Request(), client=cell.cancel, timeout=10.0)
-        if out.success:
-            canceled = out
-            break
-        time.sleep(0.05)
-    thread.join(timeout=60.0)
-    assert canceled is not None, "the execution ended before it could be canceled"
-    assert answer["resp"].result_code == Status.PREEMPTED, answer["resp"].message
+    ended = []
+    for attempt in range(3):
+        answer = {}
+        target = unseen_targets(cell, models)[0]
+
+        def run():
+            answer["resp"] = cell.plan(start=cell.robot_state(), seed=7 + attempt, center=target)
+
+        thread = threading.Thread(target=run)
+        thread.start()
+        canceled = None
+        deadline = time.monotonic() + 60.0
+        while thread.is_alive() and time.monotonic() < deadline:
+            out = cell.peer.call(Trigger.Request(), client=cell.cancel, timeout=10.0)
+            if out.success:
+                canceled = out
+                break
+            time.sleep(0.05)
+        thread.join(timeout=60.0)
+        resp = answer.get("resp")
+        if canceled is not None:
+            assert resp is not None and resp.result_code == Status.PREEMPTED, resp and resp.message
+            return
+        ended.append(resp and (resp.result_code, resp.message))
+    pytest.fail(f"every execution ended before it could be canceled: {ended}")
 
 
 def test_the_illuminate_action_reports_phase_and_progress_and_can_be_canceled(cell, models):
