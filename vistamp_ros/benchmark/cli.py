@@ -41,7 +41,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         "trajectory: blended vs stop-at-waypoint durations (benchmark/trajectory_timing.py; --trials "
                         "default 20, --time-limit default 10)")
     p.add_argument("--planners", default=PLANNERS, help="comma list; name@deg overrides the beam aperture; "
-                   "ompl_rrtconnect~R, ompl_ours~R, ompl_shell~R set that OMPL peer's RRTConnect range (weighted joint units)")
+                   "ompl_rrtconnect~R, ompl_ours~R, ompl_shell~R set that OMPL peer's RRTConnect range "
+                   "(weighted joint units)")
     p.add_argument("--cell-planners", default=None, help="default: --planners plus prm@30 when prm is listed")
     p.add_argument("--trials", type=int, default=None)
     p.add_argument("--cell-trials", type=int, default=None)

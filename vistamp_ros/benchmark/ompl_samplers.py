@@ -89,12 +89,11 @@ class ShellGoalsAsOMPLSampler:
 
     def attempt(self) -> np.ndarray | None:
         self.calls += 1
-        if self.calls == 1:
+        if self.calls == 1:  # as goal_step(0): a VisIK goal becomes a root only when valid
             goal = start_goal(self.query, self.options.start_goal)
+            goal = goal if goal is not None and self.query.valid(goal) else None
         else:
             goal = shell_goal_attempt(self.query, self.shell, self.base_ok)
-        if goal is not None and self.calls == 1 and not self.query.valid(goal):
-            goal = None
         self.goals += goal is not None
         return goal
 

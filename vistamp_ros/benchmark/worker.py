@@ -117,6 +117,20 @@ def _plan_one(task: Task, session, ompl, trial, start):
     return session.plan(start, trial.target, planner, task.alpha, task.time_limit, seed)
 
 
+def _ompl_peer(task: Task, session):
+    """The OMPL peer object a peer task plans with (imported only then: ompl is optional), else None."""
+    peer, range_ = ompl_peer(split_planner(task.planner)[0])
+    if peer == OMPL:
+        from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect as peer_class
+    elif peer == OMPL_OURS:
+        from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers as peer_class
+    elif peer == OMPL_SHELL:
+        from vistamp_ros.benchmark.ompl_samplers import OMPLWithShellGoals as peer_class
+    else:
+        return None
+    return peer_class(session, range_=range_)
+
+
 def run_task(task: Task, emit) -> None:
     """Plan every trial of ``task`` in order; ``emit(kind, payload)`` receives "ready", "trial" and "done"."""
     from vistamp_ros.planning.problem import PlanResult
@@ -127,19 +141,7 @@ def run_task(task: Task, emit) -> None:
     problems = ProblemSet.load(task.problems_path)
     by_index = {t.index: t for t in problems.trials}
     session = _session(task)
-    ompl = None
-    if ompl_peer(split_planner(task.planner)[0])[0] == OMPL:
-        from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect
-
-        ompl = OMPLRRTConnect(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
-    elif ompl_peer(split_planner(task.planner)[0])[0] == OMPL_OURS:
-        from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers
-
-        ompl = OMPLWithOurSamplers(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
-    elif ompl_peer(split_planner(task.planner)[0])[0] == OMPL_SHELL:
-        from vistamp_ros.benchmark.ompl_samplers import OMPLWithShellGoals
-
-        ompl = OMPLWithShellGoals(session, range_=ompl_peer(split_planner(task.planner)[0])[1])
+    ompl = _ompl_peer(task, session)
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
     base = split_variant(task.planner)[0]
     saved_once = False

@@ -218,7 +218,6 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
     return True
 
 
-
 class StartEscape:
     """One query's tree from a wound start (module docstring). It is active when the start's stow twin lies outside
     the query's joint box (retraction cannot join the start; a start wound by whole turns only is joined as any

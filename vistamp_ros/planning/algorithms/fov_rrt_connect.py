@@ -17,11 +17,11 @@ is not used (as FOV-RRT).
 Two further options, both ours:
 
 * ``shell_goals``: goals also come from one bounded attempt of `shell_goals.shell_goal_attempt` (apex positions
-  drawn in the target's distance shell, lifted by IK; a mobile robot's
-  bases only where it can drive from the start, `base_reach.DrivableBases`) while no goal tree exists and then
-  whenever fewer attempts were made than half the goal trees' nodes (OMPL RRTConnect's rule for drawing its next
-  goal: it counts every ``sampleGoal`` call, failed or not), so goals appear even when no start-tree node has a
-  line of sight (a target in a container seen only from above its opening). None: goals from the start tree alone.
+  drawn in the target's distance shell, lifted by IK; a mobile robot's bases only where it can drive from the
+  start, `base_reach.DrivableBases`) while no goal tree exists and then whenever fewer attempts were made than
+  half the goal trees' nodes (OMPL RRTConnect's rule for drawing its next goal: it counts every ``sampleGoal``
+  call, failed or not), so goals appear even when no start-tree node has a line of sight (a target in a container
+  seen only from above its opening). None: goals from the start tree alone.
 * ``stow`` (off by default, measured no better): a mobile robot's trees fold the arm as FOV-PRM's roadmap does (`retract.py`): the start and every goal
   root get their chain to the arm-folded twin (straight or staged; the start also a bounded arm RRT-Connect) as
   tree nodes, and a share of the samples keeps the arm at the stow pose, so base motions through a door are grown
