@@ -251,6 +251,24 @@ def test_shortest_path_stays_in_the_joint_box():
     assert path[0] == 0 and path[-1] == 2
 
 
+def test_reachable_within_a_box_is_not_the_union_find_component():
+    """Nodes 0 and 2 are in one component only through node 1, outside the box: reachable() within the box says
+    no until an edge inside the box joins them; without a box it is the component."""
+    from vistamp_ros.planning.roadmap import JointBox
+
+    rm = Roadmap(2, np.ones(2))
+    rm.add_nodes(np.array([[0.0, 0.0], [5.0, 0.0], [1.0, 0.0], [9.0, 9.0]]))
+    rm.add_edge(0, 1)
+    rm.add_edge(1, 2)
+    box = JointBox(np.array([-1.0, -1.0]), np.array([2.0, 1.0]))
+    assert rm.connected(0, 2)
+    np.testing.assert_array_equal(rm.reachable(0), [True, True, True, False])
+    np.testing.assert_array_equal(rm.reachable(0, box), [True, False, False, False])
+    rm.add_edge(0, 2)
+    np.testing.assert_array_equal(rm.reachable(0, box), [True, False, True, False])
+    np.testing.assert_array_equal(rm.reachable(1, box), [True, True, True, False])  # the start is always in
+
+
 def test_counting_sort_csr_matches_a_stable_argsort():
     from vistamp_ros.planning.roadmap import _csr
 

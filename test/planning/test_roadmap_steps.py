@@ -158,3 +158,49 @@ def test_a_wound_start_escapes_by_a_tree_inside_its_joint_box(mobile_world):
     s2 = int(add_states(plain, rm2, corridor[None])[0])
     StartEscape(plain, rm2, s2).grow(plain, rm2, s2, DirectConnect(), ConnectOptions())
     assert rm2.n_nodes == 1  # no joint box: the start is joined by the roadmap's own means
+
+
+def test_a_wound_start_escapes_even_when_a_warm_roadmap_joins_it_outside_its_box(mobile_world):
+    """A warm roadmap: the wound start has an edge to a large component that lies outside its joint box, so the
+    union-find component is big and holds the goal. Inside the box the start reaches nothing, so StartEscape still
+    grows its tree and the direct connection still tries that goal; k-nearest edges between two nodes of the box
+    are not skipped for being in one component."""
+    from vistamp_ros.benchmark.problems import shoulder_wound_start
+    from vistamp_ros.planning.roadmap_steps import StartEscape
+    from vistamp_ros.planning.unwinding import unwinding
+
+    robot = mobile_world.robot
+    corridor = np.array(next(iter(mobile_world.scene.start_states.values())).q, dtype=float)
+    wound = shoulder_wound_start(robot, corridor, mobile_world.exact, np.random.default_rng(4))
+    unwind = unwinding(robot, wound)
+    start = wound - unwind.offset
+    query = make_query(mobile_world, start=start, seed=3).from_start(start, arm_window=unwind.arm_window,
+                                                                       node_ok=unwind.box)
+    assert query.confined and not make_query(mobile_world, start=corridor).confined
+    rm = Roadmap(robot.dof, robot.joint_weights)
+    s = int(add_states(query, rm, start[None])[0])
+    outside = np.repeat(mobile_world.retracted(start)[None], 600, axis=0)
+    outside[:, 0] += np.linspace(0.0, 0.5, 600)  # a chain of stow-pose states: outside the box
+    assert not np.any(unwind.box(outside))
+    chain = rm.add_nodes(outside)
+    rm.add_edge(s, int(chain[0]))
+    for a, b in zip(chain[:-1], chain[1:]):
+        rm.add_edge(int(a), int(b))
+    goal = start.copy()
+    goal[robot.n_base + 5] += 0.3 if goal[robot.n_base + 5] < 0 else -0.3  # the last wrist joint turned
+    assert query.valid(goal) and unwind.box(goal[None])[0]  # in the box, on the start's base
+    g = int(add_states(query, rm, goal[None])[0])
+    rm.add_edge(int(chain[-1]), g)  # joined to the chain's far end only
+    assert rm.connected(s, g) and not rm.reachable(s, unwind.box)[g]
+    escape = StartEscape(query, rm, s)
+    escape.grow(query, rm, s, DirectConnect(escape_nodes=30, escape_goals=0), ConnectOptions())
+    assert len(escape.ids) > 5  # the 601-node component did not stop it
+    n_tree = rm.n_nodes
+    tried: set[int] = set()
+    if not rm.reachable(s, unwind.box)[g]:
+        assert connect_start_to_goal(query, rm, s, [g], tried, DirectConnect()) and tried == {g}
+        assert rm.reachable(s, unwind.box)[g] and rm.n_nodes >= n_tree
+    box_nodes = np.flatnonzero(unwind.box(rm.nodes))
+    u, v, _ = rm.edges
+    in_box_edges = np.isin(u, box_nodes) & np.isin(v, box_nodes)
+    assert np.count_nonzero(in_box_edges) > len(escape.ids)  # tree edges plus k-nearest ones inside the box

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -84,6 +85,16 @@ class Query:
         start = np.asarray(start, dtype=np.float64)
         return Query(self.world, self.goal, start, self.rng, self.deadline, self.counters, _trusted(self.world, start),
                      arm_window, node_ok, self.abandon)
+
+    @cached_property
+    def confined(self) -> bool:
+        """True when ``node_ok`` excludes the start's stow twin (a shoulder lift near -2 pi): the start's sheet is
+        cut off from the stow pose's, where most of a roadmap lives, so the roadmap's components (joined through
+        nodes outside the box) say little about what the start can reach."""
+        if self.node_ok is None:
+            return False
+        twin = self.world.retracted(self.start)
+        return twin is None or not bool(self.node_ok(twin[None])[0])
 
     # ----- shortcuts to the world and the goal ------------------------------------------------------------------
     @property

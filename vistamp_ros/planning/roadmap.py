@@ -556,6 +556,15 @@ class Roadmap:
             path.append(int(to_goal[path[-1]]))
         return path, float(cost)
 
+    def reachable(self, start: int, box: "JointBox | None" = None) -> np.ndarray:
+        """(n,) True for the nodes a path from ``start`` can reach. Without a box: the start's component (union-find).
+        With one: only through valid nodes inside it (Dijkstra from the start, not entering the others), since the
+        union-find components also join nodes through edges that leave the box."""
+        if box is None:
+            labels = self.component_labels()
+            return labels == labels[int(start)]
+        return np.isfinite(self._run_dijkstra(int(start), np.zeros(0, np.int64), None, box)[4])
+
     def distances_from(self, start: int) -> np.ndarray:
         """(n,) shortest-path costs from ``start`` (inf where unreachable)."""
         return self._run_dijkstra(int(start), np.zeros(0, np.int64), None, None)[4]

@@ -34,17 +34,20 @@ def connect_nodes(query: Query, roadmap: Roadmap, ids: np.ndarray, options: Conn
     k = min(options.k_nearest + 1, roadmap.n_nodes)
     nbrs, dists = roadmap.nearest(roadmap.nodes[ids], k)
     nbrs, dists = np.atleast_2d(nbrs), np.atleast_2d(dists)
-    node_ok = roadmap.node_ok
+    node_ok, box = roadmap.node_ok, (query.node_ok if query.confined else None)
     for row, i in enumerate(ids):
         if row and query.expired():
             break
         node_edges = 0
-        for j, d in zip(nbrs[row], dists[row]):
+        # An edge inside one component adds no connectivity, only path quality (which shortcutting restores): once
+        # a node has one edge, skip candidates already in its component. Not between two nodes of a confined
+        # query's joint box (``Query.confined``): the components do not know which of their paths stay inside it.
+        both_in_box = box(roadmap.nodes[np.maximum(nbrs[row], 0)]) & box(roadmap.nodes[i]) if box is not None \
+            else np.zeros(len(nbrs[row]), dtype=bool)
+        for j, d, keep in zip(nbrs[row], dists[row], both_in_box):
             if j < 0 or j == i or d > options.max_edge_length or not node_ok[j] or roadmap.has_edge(i, j):
                 continue
-            # An edge inside one component adds no connectivity, only path quality (which shortcutting restores):
-            # once a node has one edge, skip candidates already in its component.
-            if node_edges and roadmap.connected(i, j):
+            if node_edges and not keep and roadmap.connected(i, j):
                 continue
             if query.edge_valid(roadmap.nodes[j], roadmap.nodes[i]):
                 roadmap.add_edge(i, j, float(d))
@@ -98,6 +101,13 @@ def path_to_goals(query: Query, roadmap: Roadmap, s: int, goals: list[int]):
         else:
             return found
     return None
+
+
+def has_usable_edge(query: Query, roadmap: Roadmap, s: int) -> bool:
+    """Does node s have an edge to a valid node that ``query.node_ok`` accepts (any edge, without a box)?"""
+    nbrs = roadmap.neighbors(s)[0]
+    nbrs = nbrs[roadmap.node_ok[nbrs]]
+    return bool(len(nbrs)) if query.node_ok is None else bool(np.any(query.node_ok(roadmap.nodes[nbrs])))
 
 
 def connected_to_any(roadmap: Roadmap, s: int, goals: list[int]) -> bool:

@@ -30,7 +30,7 @@ from vistamp_ros.planning.outcome import SearchOutcome
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_connect import (ConnectOptions, accepted, add_states, connect_nodes,
-                                                  connected_to_any, path_to_goals)
+                                                  connected_to_any, has_usable_edge, path_to_goals)
 from vistamp_ros.planning.roadmap_steps import (DirectConnect, ReachableBases, Retraction, StartEscape, StowSlice,
                                                 connect_retracted, connect_start_to_goal, join_start_in_box,
                                                 join_stow_slice, reachable_bases, stow_arm, stow_joined)
@@ -91,7 +91,7 @@ def search_roadmap(query: Query, roadmap: Roadmap, options: RoadmapOptions,
                 break
         tg = time.perf_counter()
         new_ids = grow(query, roadmap, o)  # H <- sample_c_space(n_batch); connect(H, G)
-        if len(roadmap.neighbors(s)[0]) == 0:  # connect(s, G) while s has no edge
+        if not has_usable_edge(query, roadmap, s):  # connect(s, G) while s has no edge it may use
             connect_nodes(query, roadmap, np.array([s]), o.connect)
             if o.direct_connect:  # a start confined to its winding: retraction cannot join it
                 join_start_in_box(query, roadmap, s, box_tried, o.direct_connect, o.connect)
@@ -209,10 +209,15 @@ def _timed(counters, phase: str, fn, *args):
 def _timed_out(query: Query, roadmap: Roadmap, s: int, goals: list[int], n_before: int, m_before: int,
                iterations: int) -> SearchOutcome:
     start_joined, goals_joined = stow_joined(query, roadmap, s, goals)
+    if query.confined:  # the stow slice is out of this start's reach: say what confines it instead
+        found = (f"{len(goals)} goal states found in the start's joint sheet, none reachable yet; the start is "
+                 f"wound where its stow pose lies beyond a joint limit, so it keeps to that sheet")
+    else:
+        found = (f"{len(goals)} goal states found, {goals_joined} of them joined to the stow slice, the start "
+                 f"{'joined' if start_joined else 'not joined'}")
     return SearchOutcome.timed_out(
-        f"no roadmap path from the start to a state that sees the target in time "
-        f"({len(goals)} goal states found, {goals_joined} of them joined to the stow slice, the start "
-        f"{'joined' if start_joined else 'not joined'}; roadmap {roadmap.n_nodes} nodes)",
+        f"no roadmap path from the start to a state that sees the target in time ({found}; "
+        f"roadmap {roadmap.n_nodes} nodes)",
         **_stats(roadmap, n_before, m_before, iterations, len(goals)), start_joined=int(start_joined),
         goals_joined=goals_joined)
 

@@ -16,8 +16,10 @@ off (``RoadmapOptions()``), ``roadmap_search.search_roadmap`` is the paper's loo
 * ``DirectConnect``: when the new goals leave the start cut off, a bounded arm-only RRT-Connect from the start to
   the nearest goal standing on the start's base (FOV-RRT's direct extension to its VisIK goal). For a start wound
   where the stow pose is out of reach (``query.node_ok``), also ``StartEscape``: an RRT grown from the start inside
-  its joint box, every joint moving, while the start's component holds nothing but that tree (a shoulder lift near
-  -2 pi leaves a thin slab of the box free: k-nearest edges from uniform samples rarely land in it, a tree does).
+  its joint box, every joint moving, while few nodes are reachable from the start inside the box (a shoulder lift
+  near -2 pi leaves a thin slab of the box free: k-nearest edges from uniform samples rarely land in it, a tree
+  does). Reachable means through nodes of the box (``Roadmap.reachable``): in a warm roadmap the start's union-find
+  component also holds everything joined to it through nodes outside the box.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ import numpy as np
 from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.retract import arm_connect, first_free_chain
 from vistamp_ros.planning.roadmap import Roadmap
-from vistamp_ros.planning.roadmap_connect import ConnectOptions, add_chain, add_states, connect_nodes, node_at
+from vistamp_ros.planning.roadmap_connect import (ConnectOptions, add_chain, add_states, connect_nodes,
+                                                  has_usable_edge, node_at)
 from vistamp_ros.planning.tree import SearchTree, extend
 
 
@@ -175,7 +178,8 @@ def connect_start_to_goal(query: Query, roadmap: Roadmap, s: int, goals: list[in
         return False
     nb = query.robot.n_base
     q_s = roadmap.nodes[s]
-    fresh = np.asarray([g for g in goals if g not in tried and not roadmap.connected(s, g)], dtype=np.int64)
+    reach = roadmap.reachable(s, query.node_ok)
+    fresh = np.asarray([g for g in goals if g not in tried and not reach[g]], dtype=np.int64)
     if nb and len(fresh):
         fresh = fresh[np.all(roadmap.nodes[fresh, :nb] == q_s[:nb], axis=1)]
     if len(fresh) == 0:
@@ -196,7 +200,7 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
     from s to the arm of the box's roadmap node nearest in arm space, on s's base, then that state's k-nearest
     edges. Each node is tried once (``tried``), ``options.goals`` times per query. True when s got an edge."""
     box, nb = query.node_ok, query.robot.n_base
-    if box is None or options.rrt_nodes <= 0 or len(tried) >= options.goals or len(roadmap.neighbors(s)[0]):
+    if box is None or options.rrt_nodes <= 0 or len(tried) >= options.goals or has_usable_edge(query, roadmap, s):
         return False
     q_s = roadmap.nodes[s]
     inside = np.flatnonzero(box(roadmap.nodes[:roadmap.n_nodes]))
@@ -219,33 +223,27 @@ def join_start_in_box(query: Query, roadmap: Roadmap, s: int, tried: set[int], o
 
 
 class StartEscape:
-    """One query's tree from a wound start (module docstring). It is active when the start's stow twin lies outside
-    the query's joint box (retraction cannot join the start; a start wound by whole turns only is joined as any
-    other and never activates it). While active, ``grow`` adds up to ``escape_nodes`` tree nodes per call (each
-    with the edge to its parent and k-nearest edges to the roadmap) while the start's component has fewer than
-    ``escape_component`` nodes, and extends the tree greedily towards the ``escape_goals`` goals nearest to it that
-    the start cannot reach yet (RRT-Connect's CONNECT), joining a goal it reaches."""
+    """One query's tree from a wound start (module docstring). It is active for a confined query
+    (``Query.confined``: the start's stow twin lies outside the joint box, so retraction cannot join the start; a
+    start wound by whole turns only is joined as any other). While active, ``grow`` adds up to ``escape_nodes``
+    tree nodes per call (each with the edge to its parent and k-nearest edges to the roadmap) while fewer than
+    ``escape_component`` nodes are reachable from the start inside the box, and extends the tree greedily towards
+    the ``escape_goals`` goals nearest to it that the start cannot reach yet (RRT-Connect's CONNECT), joining a
+    goal it reaches."""
 
     def __init__(self, query: Query, roadmap: Roadmap, s: int):
         self.tree = SearchTree(roadmap.nodes[s].copy(), query.robot.joint_weights)
         self.ids = [s]  # roadmap id of each tree node
-        self.active: bool | None = None
 
-    @staticmethod
-    def component_size(roadmap: Roadmap, s: int) -> int:
-        labels = roadmap.component_labels()
-        return int(np.count_nonzero(labels == labels[s]))
 
     def grow(self, query: Query, roadmap: Roadmap, s: int, options: DirectConnect, connect: ConnectOptions,
              goals: list[int] = ()) -> None:
         if options.escape_nodes <= 0 or query.node_ok is None:
             return
-        if self.active is None:  # only a start whose stow twin lies outside its box: retraction cannot join it
-            twin = query.world.retracted(self.tree.node(0))
-            self.active = twin is None or not bool(query.node_ok(twin[None])[0])
-        if not self.active:
+        if not query.confined:  # only a start whose stow twin lies outside its box: retraction cannot join it
             return
-        small = self.component_size(roadmap, s) < options.escape_component
+        reach = roadmap.reachable(s, query.node_ok)  # (the union-find component also counts nodes outside the box)
+        small = np.count_nonzero(reach) < options.escape_component
         first = self.tree.size
         if small:
             nb = query.robot.n_base
@@ -256,14 +254,13 @@ class StartEscape:
                 if query.expired():
                     break
                 extend(query, self.tree, q, options.escape_step, greedy=False)
-        reached = self._towards_goals(query, roadmap, s, options, goals)
+        reached = self._towards_goals(query, roadmap, options, [g for g in goals if not reach[g]])
         self._add_new(query, roadmap, first, connect)
         for tree_index, goal in reached:
             roadmap.add_edge(self.ids[tree_index], goal, 0.0)  # the tree node is the goal's state
 
-    def _towards_goals(self, query: Query, roadmap: Roadmap, s: int, options: DirectConnect,
-                       goals) -> list[tuple[int, int]]:
-        open_goals = [g for g in goals if not roadmap.connected(s, g)]
+    def _towards_goals(self, query: Query, roadmap: Roadmap, options: DirectConnect,
+                       open_goals: list[int]) -> list[tuple[int, int]]:
         if not open_goals or options.escape_goals <= 0:
             return []
         gap = [self.tree.distance_to(self.tree.nearest(roadmap.nodes[g]), roadmap.nodes[g]) for g in open_goals]
