@@ -62,7 +62,7 @@ def test_cold_gives_a_fresh_roadmap_per_trial_and_warm_keeps_it():
         session = _session(task)
         seen = []
         for trial in trials:
-            _plan_one(task, session, None, trial, trial.start_for(name))
+            _plan_one(task, session, trial, trial.start_for(name))
             seen.append(session.roadmaps["prm"])
         assert (seen[0] is not seen[1]) == fresh, name
 

@@ -71,6 +71,18 @@ def test_verified_plan_double_room(planner, models):
     assert proc.alive()
 
 
+def test_the_ompl_peers_are_planners_of_the_node(planner, models):
+    """An operator may pick OMPL's RRTConnect (without the paper, or fed by FOV-RRT-Connect's goal samplers): the
+    same service, a verified trajectory to a view of the target."""
+    proc, peer = planner
+    robot, scene = models
+    for name in ("ompl_rrtconnect", "ompl_shell"):
+        resp = peer.call(make_request(start=START, planner=name, seed=1, time_limit=30.0))
+        check_trajectory(resp, robot, scene, START, SIDE_TARGET, 0.1)
+        assert resp.planner == name
+    assert proc.alive()
+
+
 def test_every_bad_input_gets_its_code_and_the_node_keeps_serving(planner, models):
     """All the bad inputs against the same node, then good requests; nothing published to /joint_states before."""
     from sensor_msgs.msg import JointState

@@ -26,10 +26,9 @@ import sys
 import time
 from pathlib import Path
 
-from vistamp_ros.benchmark.worker import OMPL
 from vistamp_ros.planning.registry import planner_names
 
-PLANNERS = ",".join((*planner_names(), OMPL))  # every registered planner and the OMPL peer
+PLANNERS = ",".join(planner_names())  # every registered planner (the OMPL peers included)
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -42,7 +41,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         "default 20, --time-limit default 10)")
     p.add_argument("--planners", default=PLANNERS, help="comma list; name@deg overrides the beam aperture; "
                    "ompl_rrtconnect~R, ompl_ours~R, ompl_shell~R set that OMPL peer's RRTConnect range "
-                   "(weighted joint units)")
+                   "(weighted joint units; default: SessionOptions')")
     p.add_argument("--cell-planners", default=None, help="default: --planners plus prm@30 when prm is listed")
     p.add_argument("--trials", type=int, default=None)
     p.add_argument("--cell-trials", type=int, default=None)
@@ -79,11 +78,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 def _check_planner_name(name: str) -> None:
     """An unknown planner or variant ends the run before anything is generated, with the known names."""
     from vistamp_ros.benchmark.ablations import session_options, split_variant
-    from vistamp_ros.benchmark.worker import OMPL_PEERS, ompl_peer
+    from vistamp_ros.benchmark.worker import ompl_peer
 
-    base = name.split("@")[0]
-    if ompl_peer(base)[0] in OMPL_PEERS:
-        return
+    base = ompl_peer(name.split("@")[0])[0]
     if split_variant(base)[0] not in planner_names():
         raise SystemExit(f"unknown planner '{name}' (known: {PLANNERS}, and planner/variant ablations)")
     try:

@@ -2,7 +2,7 @@
 
 PRM variants (``fov_prm``, ``prm``, ``vir``) keep their roadmap across the task's trials, in trial order (paper:
 "maintained the aggregated roadmap throughout the entire experiment"); the VI-tree / VIR build happens inside the
-first trial's ``plan`` call and is counted in its time. RRT variants and the OMPL baseline hold no state between
+first trial's ``plan`` call and is counted in its time. RRT variants and the OMPL peers hold no state between
 trials. Trial i is planned with seed ``seed + i``.
 
 A planner name may carry a beam override ``name@deg`` (full aperture in degrees), e.g. ``prm@30`` for Table III's
@@ -19,7 +19,7 @@ import math
 import os
 import time
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,12 +27,6 @@ import numpy as np
 from vistamp_ros.benchmark.ablations import is_cold, session_options, split_variant
 from vistamp_ros.benchmark.problems import ProblemSet
 from vistamp_ros.planning.registry import is_roadmap_planner
-
-OMPL = "ompl_rrtconnect"  # ompl_baseline: OMPL RRTConnect with rejection-sampled goals (without the paper)
-OMPL_OURS = "ompl_ours"  # ompl_samplers: the same search fed by our goal samplers, drawn while the trees grow
-OMPL_SHELL = "ompl_shell"  # ompl_samplers: the same search fed by FOV-RRT-Connect's goal samplers
-OMPL_PEERS = (OMPL, OMPL_OURS, OMPL_SHELL)
-
 
 @dataclass
 class Task:
@@ -55,7 +49,8 @@ class Task:
 
 
 def ompl_peer(base: str) -> tuple[str, float | None]:
-    """``"ompl_ours~1.5"`` -> ("ompl_ours", 1.5): an OMPL peer with RRTConnect's range set; no "~": OMPL's default."""
+    """``"ompl_ours~1.5"`` -> ("ompl_ours", 1.5): an OMPL peer with RRTConnect's range set; no "~": (base, None),
+    the range of ``SessionOptions``."""
     peer, _, value = base.partition("~")
     return peer, (float(value) if value else None)
 
@@ -80,7 +75,11 @@ def _session(task: Task):
     _base, deg = split_planner(task.planner)
     fov = FieldOfView.from_aperture_deg(deg, robot.fov.range) if deg else None
     cache = task.state_dir if task.state_dir and is_roadmap_planner(task.planner) else None
-    return PlanningSession(robot, scene, fov, cache_dir=cache, options=session_options(task.planner))
+    options = session_options(task.planner)
+    peer, range_ = ompl_peer(_base)
+    if range_ is not None:
+        options = replace(options, **{peer: replace(getattr(options, peer), range=range_)})
+    return PlanningSession(robot, scene, fov, cache_dir=cache, options=options)
 
 
 def _record(task: Task, trial, start, result, wall: float, new_builds: dict, verdict, roadmap) -> dict:
@@ -106,29 +105,13 @@ def _record(task: Task, trial, start, result, wall: float, new_builds: dict, ver
     }
 
 
-def _plan_one(task: Task, session, ompl, trial, start):
-    base, _deg = split_planner(task.planner)
+def _plan_one(task: Task, session, trial, start):
+    base = ompl_peer(split_planner(task.planner)[0])[0]
     seed = task.seed + trial.index
-    if ompl_peer(base)[0] in OMPL_PEERS:
-        return ompl.plan(start, trial.target, task.alpha, task.time_limit, seed)
     planner = split_variant(base)[0]
     if is_cold(base):  # a fresh roadmap for every trial (the structures, e.g. the VI-tree, are kept)
         session.roadmaps.pop(planner, None)
     return session.plan(start, trial.target, planner, task.alpha, task.time_limit, seed)
-
-
-def _ompl_peer(task: Task, session):
-    """The OMPL peer object a peer task plans with (imported only then: ompl is optional), else None."""
-    peer, range_ = ompl_peer(split_planner(task.planner)[0])
-    if peer == OMPL:
-        from vistamp_ros.benchmark.ompl_baseline import OMPLRRTConnect as peer_class
-    elif peer == OMPL_OURS:
-        from vistamp_ros.benchmark.ompl_samplers import OMPLWithOurSamplers as peer_class
-    elif peer == OMPL_SHELL:
-        from vistamp_ros.benchmark.ompl_samplers import OMPLWithShellGoals as peer_class
-    else:
-        return None
-    return peer_class(session, range_=range_)
 
 
 def run_task(task: Task, emit) -> None:
@@ -141,7 +124,6 @@ def run_task(task: Task, emit) -> None:
     problems = ProblemSet.load(task.problems_path)
     by_index = {t.index: t for t in problems.trials}
     session = _session(task)
-    ompl = _ompl_peer(task, session)
     emit("ready", {"task": task.key, "setup_time": time.perf_counter() - t0, "events": list(session.events)})
     base = split_variant(task.planner)[0]
     saved_once = False
@@ -151,7 +133,7 @@ def run_task(task: Task, emit) -> None:
         builds_before = dict(session.build_times)
         tw = time.perf_counter()
         try:
-            result = _plan_one(task, session, ompl, trial, start)
+            result = _plan_one(task, session, trial, start)
         except Exception as exc:  # a planner crash is a result to report, not the end of the benchmark
             result = PlanResult.failure(Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}\n"
                                         f"{traceback.format_exc(limit=8)}", session.robot.dof)

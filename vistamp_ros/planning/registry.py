@@ -13,6 +13,8 @@ from typing import Callable
 from vistamp_ros.planning.algorithms.fov_prm import plan_fov_prm
 from vistamp_ros.planning.algorithms.fov_rrt import plan_fov_rrt
 from vistamp_ros.planning.algorithms.fov_rrt_connect import plan_fov_rrt_connect
+from vistamp_ros.planning.baselines.ompl_goals import RejectionGoalSampler, ShellGoalSampler, VITreeGoalSampler
+from vistamp_ros.planning.baselines.ompl_rrtconnect import plan_ompl_rrtconnect
 from vistamp_ros.planning.baselines.prm import plan_prm
 from vistamp_ros.planning.baselines.rrt import plan_rrt
 from vistamp_ros.planning.baselines.vir import plan_vir
@@ -25,7 +27,9 @@ class PlannerSpec:
     options_field: str  # the SessionOptions attribute holding this planner's options
     roadmap: bool  # keeps an aggregated roadmap across queries (saved with the caches)
     prebuild: tuple[str, ...]  # structures built before the first query: "vi_tree", "vir_clusters"
-    family: str  # "paper" (the paper's algorithms), "extension" (ours, beyond the paper) or "baseline"
+    # "paper" (the paper's algorithms), "extension" (ours, beyond the paper), "baseline" (the paper's baselines) or
+    # "peer" (OMPL's RRTConnect with one goal sampler each: issue 22's reference planners)
+    family: str
     summary: str
 
 
@@ -42,6 +46,15 @@ PLANNERS: dict[str, PlannerSpec] = {spec.name: spec for spec in (
                 "RRT: the FOV of every new node checked"),
     PlannerSpec("vir", lambda q, s, o: plan_vir(q, s.roadmap("vir"), s.vir_clusters(), o), "vir", True,
                 ("vir_clusters",), "baseline", "VIR: aggregated roadmap, goals from visibility clusters"),
+    PlannerSpec("ompl_rrtconnect", lambda q, s, o: plan_ompl_rrtconnect(q, RejectionGoalSampler(q), o),
+                "ompl_rrtconnect", False, (), "peer",
+                "OMPL RRTConnect without the paper: aimed random beams, IK, drawn while the trees grow"),
+    PlannerSpec("ompl_ours", lambda q, s, o: plan_ompl_rrtconnect(q, VITreeGoalSampler(q, s.vi_tree()), o),
+                "ompl_ours", False, ("vi_tree",), "peer",
+                "OMPL RRTConnect with our goal samplers: the start's VisIK goal, then VI-tree positions"),
+    PlannerSpec("ompl_shell", lambda q, s, o: plan_ompl_rrtconnect(q, ShellGoalSampler(q), o), "ompl_shell",
+                False, (), "peer",
+                "OMPL RRTConnect with FOV-RRT-Connect's goal samplers: the start's VisIK goal, then the shell"),
 )}
 
 DEFAULT_PLANNER = "fov_prm"

@@ -23,6 +23,7 @@ from vistamp_ros.planning.algorithms.fov_rrt import FOVRRTOptions
 from vistamp_ros.planning.algorithms.fov_rrt_connect import FOVRRTConnectOptions
 from vistamp_ros.planning.algorithms.vi_tree import (VITree, VITreeOptions, build_vi_tree, load_vi_tree,
                                                      save_vi_tree, vi_tree_key)
+from vistamp_ros.planning.baselines.ompl_rrtconnect import OMPLOptions
 from vistamp_ros.planning.baselines.prm import PRMOptions
 from vistamp_ros.planning.baselines.rrt import RRTOptions
 from vistamp_ros.planning.baselines.vir import VIRPlannerOptions
@@ -73,6 +74,10 @@ class SessionOptions:
     prm: PRMOptions = field(default_factory=PRMOptions)
     rrt: RRTOptions = field(default_factory=RRTOptions)
     vir: VIRPlannerOptions = field(default_factory=VIRPlannerOptions)
+    # The OMPL peers' RRTConnect ranges: the best of 4 measured (docs/results/ompl_peers, ompl_ours/range_study)
+    ompl_rrtconnect: OMPLOptions = field(default_factory=lambda: OMPLOptions(range=1.5))
+    ompl_ours: OMPLOptions = field(default_factory=lambda: OMPLOptions(range=0.75))
+    ompl_shell: OMPLOptions = field(default_factory=lambda: OMPLOptions(range=0.75))
     vi_tree: VITreeOptions = field(default_factory=VITreeOptions)
 
 

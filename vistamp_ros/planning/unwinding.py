@@ -2,7 +2,7 @@
 shift the path back. Collision and the beam depend on the arm's angles only modulo 2 pi, so a path from
 ``start - offset`` shifted by ``offset`` is a path from ``start``; the search keeps to the box of states whose
 shifted copy is within the limits, and (``RobotModel.sheet_window``) to the start's sheet where a joint cannot
-turn back to the stow pose's. Used by ``PlanningSession`` for our planners and by the benchmark's OMPL peers.
+turn back to the stow pose's. Used by ``PlanningSession`` for every planner.
 """
 
 from __future__ import annotations
