@@ -77,7 +77,7 @@ def test_the_session_holds_each_roadmap_to_its_cap():
 
     scene = load_scene("tiny")
     session = PlanningSession(load_robot(scene.default_robot), scene,
-                              options=SessionOptions(roadmap_cap=RoadmapCap(max_nodes=40, prune_to=0.5)))
+                              options=SessionOptions(roadmap_cap=RoadmapCap(max_nodes=12, prune_to=0.5)))
     start = next(iter(scene.start_states.values())).q
     apex, axis = flashlight_ray(session.robot, start)
     side = np.cross(axis, [0.0, 0.0, 1.0]) / np.linalg.norm(np.cross(axis, [0.0, 0.0, 1.0]))
@@ -85,5 +85,5 @@ def test_the_session_holds_each_roadmap_to_its_cap():
         target = Sphere(apex + (1.0 + 0.3 * i) * axis + (0.8 - 0.4 * i) * side, 0.08)
         result = session.plan(start, target, "fov_prm", 0.75, time_limit=30.0, seed=i)
         assert result.status == Status.SUCCESS, result.message
-        assert session.roadmap("fov_prm").n_nodes <= 40
+        assert session.roadmap("fov_prm").n_nodes <= 12
     assert any(e.startswith("fov_prm roadmap over its cap") for e in session.events), session.events

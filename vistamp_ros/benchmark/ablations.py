@@ -42,17 +42,19 @@ def _fov_rrt_connect(**kw):
 def _paper_fov_prm(o):
     """Algorithm 4 alone: no start-goal step, none of the roadmap extensions (the VI-tree's min_side stays 0.2 m:
     ``fov_prm/min_side_0.1`` is the paper's, a ~530 s build in the double room)."""
-    o = _fov_prm(start_goal=None)(o)
+    o = _fov_prm(start_goal=None, shell_goals=None)(o)
     return _fov_prm_roadmap(stow_slice=None, retraction=None, reachable_bases=None, direct_connect=None)(o)
 
 
 ABLATIONS: dict[str, Ablation] = {
     "fov_prm/paper": Ablation("fov_prm", _paper_fov_prm,
-                              "Alg. 4 alone: no start-goal step, no stow slice / retraction / reachable bases / "
-                              "direct RRT-Connect (VI-tree min_side still 0.2 m)"),
+                              "Alg. 4 alone: no start-goal step, no shell goals, no stow slice / retraction / "
+                              "reachable bases / direct RRT-Connect (VI-tree min_side still 0.2 m)"),
     "fov_prm/min_side_0.1": Ablation("fov_prm", lambda o: replace(o, vi_tree=replace(o.vi_tree, min_side=0.1)),
                                      "VI-tree min_side 0.1 m (paper, authors' code) instead of 0.2 m"),
     "fov_prm/no_start_goal": Ablation("fov_prm", _fov_prm(start_goal=None), "without the start's VisIK goal"),
+    "fov_prm/no_shell": Ablation("fov_prm", _fov_prm(shell_goals=None),
+                                 "without the distance-shell goals where the VI-tree's positions give none"),
     "fov_prm/no_direct": Ablation("fov_prm", _fov_prm_roadmap(direct_connect=None),
                                   "without the direct arm RRT-Connect to goals (and StartEscape)"),
     "fov_prm/no_roadmap_ext": Ablation("fov_prm", _fov_prm_roadmap(stow_slice=None, retraction=None,

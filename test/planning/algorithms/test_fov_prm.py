@@ -62,6 +62,28 @@ def test_sampled_goals_see_the_target_and_are_free(cell_world, tree):
     assert n >= 5
 
 
+def test_a_call_without_vi_tree_goals_makes_a_shell_attempt(cell_world, tree):
+    """``shell_goals``: where the VI-tree's positions lift to no goal (here none are drawn), the call still returns
+    distance-shell goals that see the target; with ``shell_goals=None`` it returns none."""
+    rng = np.random.default_rng(15)
+    with_shell = FOVPRMOptions(start_goal=None, n_goal_positions=0)
+    without = FOVPRMOptions(start_goal=None, n_goal_positions=0, shell_goals=None)
+    found = 0
+    for k in range(8):
+        target = Sphere(np.array([rng.uniform(-0.5, 0.5), rng.uniform(0.4, 0.8), rng.uniform(0.2, 0.9)]), 0.06)
+        start = valid_states(cell_world, rng, 1)[0]
+        assert len(vi_tree_goal_sampler(tree, without)(make_query(cell_world, start=start, target=target), None)) == 0
+        query = make_query(cell_world, start=start, target=target, seed=k)
+        sample = vi_tree_goal_sampler(tree, with_shell)
+        for _ in range(4):
+            goals = sample(query, None)
+            assert len(goals) <= 1
+            for q in goals:
+                assert query.valid(q) and query.sees(q)
+                found += 1
+    assert found >= 3
+
+
 def test_fov_prm_plans_a_checked_path_to_a_seeing_state(cell_world, tree):
     start = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
     solved = 0

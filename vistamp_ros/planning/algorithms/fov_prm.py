@@ -15,6 +15,13 @@ Extensions beyond the paper, each declared in ``FOVPRMOptions``:
   on the start's beam apex and glance points, then VisIK seeded by the start), its goal put ahead of the VI-tree's.
   The VI-tree's goals are spread over the whole visibility region, so none of them need be near the start in
   C-space; VisIK's is the nearest it finds, and ``direct_connect`` usually joins it at once. None: off.
+* ``shell_goals``: a call whose VI-tree positions lift to no goal also makes bounded attempts (until one
+  succeeds, at most ``shell_attempts``) of FOV-RRT-Connect's distance-shell sampler
+  (``shell_goals.shell_goal_attempt``: apex positions uniform in the shell, aimed at the centre, lifted by IK).
+  The VI-tree's leaves (min_side 0.2 m) carry visibility estimated from samples, so for a target whose best views
+  light barely alpha + the margin the regions it returns can hold no goal at all (double room, seed 6464, trial
+  44: 0 goal states in 12 s, while the shell samplers found one); the shell's support is every apex placement
+  within reach. None: off.
 * the roadmap extensions of ``roadmap_steps`` (stow slice, retraction, reachable bases, direct connection).
 """
 
@@ -33,6 +40,7 @@ from vistamp_ros.planning.query import Query
 from vistamp_ros.planning.roadmap import Roadmap
 from vistamp_ros.planning.roadmap_search import RoadmapOptions, search_roadmap
 from vistamp_ros.planning.roadmap_steps import DirectConnect, ReachableBases, Retraction, StowSlice
+from vistamp_ros.planning.shell_goals import ShellGoals, shell_goal_attempt
 from vistamp_ros.visibility.fov import aimed_distance_bounds
 
 
@@ -45,6 +53,11 @@ class FOVPRMOptions:
     lift: LiftOptions = field(default_factory=LiftOptions)
     # The start's VisIK goal (see the module docstring), with FOV-RRT's oracle and VisIK settings; None: off.
     start_goal: FOVRRTOptions | None = field(default_factory=FOVRRTOptions)
+    # Distance-shell attempts when the VI-tree's positions give no goal (see the module docstring); None: off.
+    # Up to ``shell_attempts`` per call, until one gives a goal: an attempt costs ~1 ms, an iteration ~0.1 s, and
+    # a borderline target took FOV-RRT-Connect ~150 attempts to its first goal (seed 6464, trial 44).
+    shell_goals: ShellGoals | None = field(default_factory=ShellGoals)
+    shell_attempts: int = 32
 
 
 def plan_fov_prm(query: Query, roadmap: Roadmap, tree: VITree,
@@ -60,7 +73,7 @@ def start_goal(query: Query, options: FOVRRTOptions) -> np.ndarray | None:
 
 def vi_tree_goal_sampler(tree: VITree, options: FOVPRMOptions):
     """The goal sampler of one query: VI-tree positions lifted by IK, plus (first call, with ``start_goal``) the
-    start's VisIK goal ahead of them."""
+    start's VisIK goal ahead of them, and (with ``shell_goals``) a shell goal when the VI-tree's gave none."""
     tree_query: dict = {}  # the VI-tree query depends only on the target: once per query
 
     def sample(query: Query, base_ok=None) -> np.ndarray:
@@ -79,7 +92,13 @@ def vi_tree_goal_sampler(tree: VITree, options: FOVPRMOptions):
             tree, target, options.n_goal_positions, query.rng, world.fov.range, solids=world.solids,
             z_range=(reach.z_min, reach.z_max), min_distance=d_lo, max_distance=d_hi, result=tree_query["result"])
         positions = positions[reach.contains(positions)] if len(positions) else positions
-        goals = lift_positions(query, positions, options.lift, base_ok)
-        return goals if near is None else np.concatenate([near[None], goals.reshape(-1, len(near))])
+        goals = lift_positions(query, positions, options.lift, base_ok).reshape(-1, world.robot.dof)
+        if len(goals) == 0 and options.shell_goals is not None:
+            for _ in range(options.shell_attempts):
+                shell = shell_goal_attempt(query, options.shell_goals, base_ok)
+                if shell is not None or query.expired():
+                    goals = goals if shell is None else shell[None]
+                    break
+        return goals if near is None else np.concatenate([near[None], goals])
 
     return sample
