@@ -95,3 +95,10 @@ def test_near_misses_are_kept_and_scored_exactly(cell_world):
     assert 0 < len(misses) <= NEAR_MISSES_KEPT
     kept = [visible_fraction_exact(Cone(a, x, fov), target, cell_world.occluder) for a, x in misses]
     assert query.best_near_miss() == max(kept) < query.goal.threshold
+    assert query.counters.seeing_beams == 0
+    # a beam that does see it is counted (a failed query says how many views it placed beside "0 goal states")
+    lit = [d for d in np.linspace(1.2, 2.8, 17) if visible_fraction_exact(
+        Cone(target.center - [d, 0.0, 0.0], np.array([1.0, 0.0, 0.0]), fov), target, cell_world.occluder) >= 0.99]
+    assert lit
+    seen = query.seeing_beams(target.center - [[lit[0], 0.0, 0.0]], np.array([[1.0, 0.0, 0.0]]), limit=1)
+    assert len(seen) == 1 and query.counters.seeing_beams == 1 and query.counters.as_dict()["seeing_beams"] == 1

@@ -37,6 +37,7 @@ class Counters:
     fov_checks: int = 0
     ik_calls: int = 0
     goals_found: int = 0
+    seeing_beams: int = 0  # placed beams (aimed positions or states' beams) that passed the goal test
     phase_times: dict = field(default_factory=dict)
     # beams that passed the cheap 100-point filter but not the exact test (apex, axis), the latest
     # NEAR_MISSES_KEPT of them: a failed query reports how close they came (``best_near_miss``)
@@ -52,6 +53,7 @@ class Counters:
             "fov_checks": self.fov_checks,
             "ik_calls": self.ik_calls,
             "goals_found": self.goals_found,
+            "seeing_beams": self.seeing_beams,
             **{f"time_{k}": v for k, v in self.phase_times.items()},
         }
 
@@ -140,6 +142,7 @@ class Query:
         misses = self.counters.near_misses
         found = self.goal.seeing_beams(apexes, axes, limit, prefilter_margin, near_misses=misses)
         del misses[:-NEAR_MISSES_KEPT]
+        self.counters.seeing_beams += len(found)
         return found
 
     def best_near_miss(self) -> float | None:

@@ -82,15 +82,20 @@ class SessionOptions:
 
 
 def _closest_view(query: Query, stats: dict) -> str:
-    """How near a search that found no goal came: the best exact fraction among the beams that passed the cheap
-    pre-test (recorded in ``stats["best_visible_fraction"]``), so an operator can tell "more time" from "move"."""
+    """How near a search that found no goal came, so an operator can tell "more time" from "move the robot": how
+    many placed beams saw the target (beside "0 goal states": views exist, but IK, the limits, collisions or the
+    start's joint sheet ruled out every state holding one), and the best exact fraction among the beams that passed
+    the cheap pre-test but fell short (``stats["best_visible_fraction"]``; below the threshold by construction)."""
     goal = query.goal
+    seen = query.counters.seeing_beams
+    held = f"{seen} placed beams saw the target" if seen else ""
     best = query.best_near_miss()
     if best is None:
-        return (f"no beam tried lit even {max(0.0, goal.alpha - goal.goal_prefilter_margin):.2f} of the target on "
-                "the 100-point pre-test")
+        return held or (f"no beam tried lit even {max(0.0, goal.alpha - goal.goal_prefilter_margin):.2f} of the "
+                        "target on the 100-point pre-test")
     stats["best_visible_fraction"] = best
-    return f"the best beam tried lit {best:.3f} of the target (a goal needs {goal.threshold:.3f})"
+    short = f"the best beam that fell short lit {best:.3f} of the target (a goal needs {goal.threshold:.3f})"
+    return f"{held}; {short}" if held else short
 
 
 def seed_key(seed: int) -> int:
