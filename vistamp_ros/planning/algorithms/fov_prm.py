@@ -18,10 +18,9 @@ Extensions beyond the paper, each declared in ``FOVPRMOptions``:
 * ``shell_goals``: a call whose VI-tree positions lift to no goal also makes bounded attempts (until one
   succeeds, at most ``shell_attempts``) of FOV-RRT-Connect's distance-shell sampler
   (``shell_goals.shell_goal_attempt``: apex positions uniform in the shell, aimed at the centre, lifted by IK).
-  The VI-tree's leaves (min_side 0.2 m) carry visibility estimated from samples, so for a target whose best views
-  light barely alpha + the margin the regions it returns can hold no goal at all (double room, seed 6464, trial
-  44: 0 goal states in 12 s, while the shell samplers found one); the shell's support is every apex placement
-  within reach. None: off.
+  The VI-tree's leaves (min_side 0.2 m) carry visibility estimated from samples, so the regions it returns can
+  hold no goal for a target at all (double room, seed 6464, trial 44: 0 goal states in 12 s, while the shell
+  samplers found goals from the same start); the shell's support is every apex placement within reach. None: off.
 * the roadmap extensions of ``roadmap_steps`` (stow slice, retraction, reachable bases, direct connection).
 """
 
@@ -55,7 +54,7 @@ class FOVPRMOptions:
     start_goal: FOVRRTOptions | None = field(default_factory=FOVRRTOptions)
     # Distance-shell attempts when the VI-tree's positions give no goal (see the module docstring); None: off.
     # Up to ``shell_attempts`` per call, until one gives a goal: an attempt costs ~1 ms, an iteration ~0.1 s, and
-    # a borderline target took FOV-RRT-Connect ~150 attempts to its first goal (seed 6464, trial 44).
+    # that target took FOV-RRT-Connect ~150 attempts to its first goal (seed 6464, trial 44).
     shell_goals: ShellGoals | None = field(default_factory=ShellGoals)
     shell_attempts: int = 32
 
