@@ -121,21 +121,29 @@ def test_direct_connection_respects_its_budget_and_the_base(cell_world, mobile_w
     assert not connect_start_to_goal(mq, roadmap, s, [g], tried, DirectConnect()) and not tried
 
 
+def _shoulder_wound_query(mobile_world):
+    """A start with the shoulder lift near -2 pi, unwound as the session does: (corridor start, unwinding, start,
+    the query confined to the start's joint box)."""
+    from vistamp_ros.benchmark.problems import shoulder_wound_start
+    from vistamp_ros.planning.unwinding import unwinding
+
+    corridor = np.array(next(iter(mobile_world.scene.start_states.values())).q, dtype=float)
+    wound = shoulder_wound_start(mobile_world.robot, corridor, mobile_world.exact, np.random.default_rng(4))
+    unwind = unwinding(mobile_world.robot, wound)
+    start = wound - unwind.offset
+    query = make_query(mobile_world, start=start, seed=3).from_start(start, arm_window=unwind.arm_window,
+                                                                       node_ok=unwind.box)
+    return corridor, unwind, start, query
+
+
 def test_a_wound_start_escapes_by_a_tree_inside_its_joint_box(mobile_world):
     """A shoulder lift near -2 pi: the start's box is a thin slab. StartEscape grows a tree from the start inside
     the box; every tree node is a valid state in the box, every tree edge a checked motion, and the start's
     component grows with it; off (escape_nodes=0) or for a start in the stow pose's winding nothing is added."""
-    from vistamp_ros.benchmark.problems import shoulder_wound_start
     from vistamp_ros.planning.roadmap_steps import StartEscape
-    from vistamp_ros.planning.unwinding import unwinding
 
     robot = mobile_world.robot
-    corridor = np.array(next(iter(mobile_world.scene.start_states.values())).q, dtype=float)
-    wound = shoulder_wound_start(robot, corridor, mobile_world.exact, np.random.default_rng(4))
-    unwind = unwinding(robot, wound)
-    start = wound - unwind.offset
-    query = make_query(mobile_world, start=start, seed=3).from_start(start, arm_window=unwind.arm_window,
-                                                                       node_ok=unwind.box)
+    corridor, unwind, start, query = _shoulder_wound_query(mobile_world)
     rm = Roadmap(robot.dof, robot.joint_weights)
     s = int(add_states(query, rm, start[None])[0])
     escape = StartEscape(query, rm, s)
@@ -165,17 +173,10 @@ def test_a_wound_start_escapes_even_when_a_warm_roadmap_joins_it_outside_its_box
     union-find component is big and holds the goal. Inside the box the start reaches nothing, so StartEscape still
     grows its tree and the direct connection still tries that goal; k-nearest edges between two nodes of the box
     are not skipped for being in one component."""
-    from vistamp_ros.benchmark.problems import shoulder_wound_start
     from vistamp_ros.planning.roadmap_steps import StartEscape
-    from vistamp_ros.planning.unwinding import unwinding
 
     robot = mobile_world.robot
-    corridor = np.array(next(iter(mobile_world.scene.start_states.values())).q, dtype=float)
-    wound = shoulder_wound_start(robot, corridor, mobile_world.exact, np.random.default_rng(4))
-    unwind = unwinding(robot, wound)
-    start = wound - unwind.offset
-    query = make_query(mobile_world, start=start, seed=3).from_start(start, arm_window=unwind.arm_window,
-                                                                       node_ok=unwind.box)
+    corridor, unwind, start, query = _shoulder_wound_query(mobile_world)
     assert query.confined and not make_query(mobile_world, start=corridor).confined
     rm = Roadmap(robot.dof, robot.joint_weights)
     s = int(add_states(query, rm, start[None])[0])
