@@ -391,3 +391,38 @@ def test_a_tree_plan_the_verifier_rejects_is_searched_again_up_to_the_bound():
     assert result.status == Status.INVALID_MOTION_PLAN, result.message
     assert "failed independent verification" in result.message
     assert result.stats["edges_blocked"] == session.options.max_blocked_edges
+
+
+def _cage(center: np.ndarray, half: float = 0.09, wall: float = 0.01) -> dict:
+    """Six thin boards boxing a ball in: no beam from outside sees any of it."""
+    from vistamp_ros.scene.objects import CollisionObject, Shape
+
+    shapes = []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            size = np.full(3, 2.0 * half + wall)
+            size[axis] = wall
+            pose = np.eye(4)
+            pose[:3, 3] = center
+            pose[axis, 3] += side * half
+            shapes.append(Shape("box", tuple(size), pose))
+    return {"cage": CollisionObject("cage", tuple(shapes))}
+
+
+def test_a_roadmap_goal_whose_view_the_verifier_rejects_is_dropped_and_searched_again():
+    """FOV-PRM whose goal test is blind to a cage around the ball (the query's occluder is the loaded cell's; the
+    verifier sees the cage): each plan ends at a roadmap node whose view the verifier rejects, and the session
+    searches again without that node, ``max_blocked_edges`` times, each time to another goal, before answering
+    INVALID_MOTION_PLAN. (Seed 9191 trial 79 at 300ab13: a goal the goal test put at >= 0.77 that the verifier's
+    denser sample put at 0.749, and the roadmap answered at once.)"""
+    scene = load_scene("ur5_cell")
+    session = PlanningSession(load_robot("ur5_fixed"), scene, options=SessionOptions(vi_tree=FAST_TREE))
+    centre = np.array([0.55, 0.0, 0.84])
+    session.set_objects(_cage(centre))
+    session.world.occluder = session.base_occluder()  # blind to the cage; collisions and the verifier see it
+    start = scene.start_states["home"].q
+    result = session.plan(start, Sphere(centre, 0.04), "fov_prm", 0.75, time_limit=60.0, seed=5)
+    assert result.status == Status.INVALID_MOTION_PLAN, result.message
+    assert "the goal sees 0.000 of the target" in result.message
+    assert result.stats["edges_blocked"] == session.options.max_blocked_edges
+    assert result.stats["goals_rejected"] == session.options.max_blocked_edges

@@ -57,16 +57,20 @@ def test_verdicts_name_the_first_colliding_segment_and_the_limits():
     step = home.copy()
     step[0] += 0.3
     ok = verify.verify_plan(robot, scene, exact, np.array([step, home]), target, 0.5, robot.fov)
-    assert ok.ok, ok.message
+    assert ok.ok and not ok.goal_unseen, ok.message
+    behind = Sphere(apex - 1.0 * axis, 0.05)  # the same distance behind the flashlight
+    unseen = verify.verify_plan(robot, scene, exact, np.array([step, home]), behind, 0.5, robot.fov)
+    assert not unseen.ok and unseen.goal_unseen and unseen.failed_segment == -1, unseen.message
     wall = home.copy()
     wall[1] = -1.5  # the base driven into the corridor's side wall
     assert not exact.state_valid(wall)
     bad = verify.verify_plan(robot, scene, exact, np.array([step, home, wall, home]), target, 0.5, robot.fov)
-    assert not bad.ok and bad.failed_segment == 1 and "segment 1->2" in bad.message
+    assert not bad.ok and bad.failed_segment == 1 and "segment 1->2" in bad.message and not bad.goal_unseen
     for plan, part in ((np.array([wall, home]), "start"), (np.array([home, step, wall]), "goal"),
                        (wall[None], "start")):
         end = verify.verify_plan(robot, scene, exact, plan, target, 0.5, robot.fov)
         assert not end.ok and f"the {part} state collides" in end.message and end.failed_segment == -1
+        assert not end.goal_unseen
     far = home.copy()
     far[3] = 7.0
     limits = verify.verify_plan(robot, scene, exact, np.array([home, far]), target, 0.5, robot.fov)

@@ -8,6 +8,10 @@ alpha), the random generator, the deadline, the work counters, and two per-query
 * ``arm_window`` / ``node_ok``: when the session plans from the start's copy in the stow pose's winding, IK goals'
   arm angles are wrapped into the limits shifted by that offset, and roadmap paths keep to nodes inside them.
 
+and ``rejected_goals``: roadmap nodes whose view the session's exact verifier rejected (the planners' goal test
+passed them, the verifier's denser sample did not); when the session searches again, roadmap paths avoid ending
+there.
+
 The planners call the world through the query (``query.valid``, ``query.edge_valid``, ``query.sees``), which counts
 the work and applies these relaxations; the world itself never changes during a query.
 """
@@ -70,6 +74,7 @@ class Query:
     arm_window: tuple[np.ndarray, np.ndarray] | None = None
     node_ok: object | None = None  # roadmap.JointBox the returned roadmap path must keep to (None: any node)
     abandon: object | None = None  # a threading.Event: set, the query is expired at once (the node shuts down)
+    rejected_goals: set = field(default_factory=set)  # roadmap node ids whose view the exact verifier rejected
 
     @staticmethod
     def make(world: World, start: np.ndarray, target: Sphere, alpha: float, rng: np.random.Generator,
@@ -83,10 +88,10 @@ class Query:
         return Query(world, goal, start, rng, deadline, trusted_start=_trusted(world, start), abandon=abandon)
 
     def from_start(self, start: np.ndarray, arm_window=None, node_ok=None) -> "Query":
-        """The same query (goal, generator, deadline, counters) from another start."""
+        """The same query (goal, generator, deadline, counters, rejected goals) from another start."""
         start = np.asarray(start, dtype=np.float64)
         return Query(self.world, self.goal, start, self.rng, self.deadline, self.counters, _trusted(self.world, start),
-                     arm_window, node_ok, self.abandon)
+                     arm_window, node_ok, self.abandon, self.rejected_goals)
 
     @cached_property
     def confined(self) -> bool:

@@ -176,8 +176,8 @@ def scan_stored_fovs(query: Query, roadmap: Roadmap, s: int, options: RoadmapOpt
     nearest to the start first, in chunks, until up to ``scan_goals`` of them see the target (one connected goal
     answers the query; a few give the shortest path a choice); if none does, up to ``max_goal_candidates`` nodes
     of other components are tested (goals to connect later, a chunk's worth at most). Only nodes valid in the
-    current world that ``query.node_ok`` accepts are candidates. The cheap cone filter (numba, all nodes at once)
-    runs first; occlusion and the exact test only on survivors."""
+    current world that ``query.node_ok`` accepts, and not in ``query.rejected_goals``, are candidates. The cheap
+    cone filter (numba, all nodes at once) runs first; occlusion and the exact test only on survivors."""
     n = roadmap.n_nodes
     if n == 0:
         return []
@@ -185,6 +185,8 @@ def scan_stored_fovs(query: Query, roadmap: Roadmap, s: int, options: RoadmapOpt
     in_beam = np.flatnonzero(query.goal.in_beam(roadmap.apex[:n], roadmap.axis[:n]) & roadmap.node_ok)
     if query.node_ok is not None and len(in_beam):
         in_beam = in_beam[query.node_ok(roadmap.nodes[in_beam])]
+    if query.rejected_goals:  # the verifier's denser sample saw less than alpha from them (a search again)
+        in_beam = in_beam[~np.isin(in_beam, np.fromiter(query.rejected_goals, dtype=np.int64))]
     dist = roadmap.distance(roadmap.nodes[in_beam], roadmap.nodes[s])
     same = labels[in_beam] == labels[s]
     for group, limit, wanted in ((same, n, options.scan_goals), (~same, options.max_goal_candidates, chunk)):

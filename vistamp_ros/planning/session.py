@@ -41,7 +41,7 @@ from vistamp_ros.planning.roadmap import Roadmap, roadmap_key
 from vistamp_ros.planning.roadmap_cap import RoadmapCap, enforce_cap
 from vistamp_ros.planning.shortcut import path_length, shortcut
 from vistamp_ros.planning.status import Status
-from vistamp_ros.planning.verify import verify_plan
+from vistamp_ros.planning.verify import Verdict, verify_plan
 from vistamp_ros.planning.unwinding import unwinding
 from vistamp_ros.planning.world import World, WorldOptions
 from vistamp_ros.robot.model import RobotModel
@@ -65,7 +65,7 @@ class SessionOptions:
     # -1/3 in the cell, -15 % in the sim, for 0.3 % / 0.8 % longer paths)
     shortcut_min_gain: float = 0.001
     verify_resolution: float = 0.005  # exact-mesh check of every intermediate state (rad / m)
-    max_blocked_edges: int = 5  # rejected paths searched again per query (a roadmap routes around the edge)
+    max_blocked_edges: int = 5  # rejected paths searched again per query (a roadmap routes around the edge / goal)
     roadmap_cap: RoadmapCap = field(default_factory=RoadmapCap)  # the growth bound of every persistent roadmap
     world: WorldOptions = field(default_factory=WorldOptions)
     fov_prm: FOVPRMOptions = field(default_factory=FOVPRMOptions)
@@ -375,7 +375,8 @@ class PlanningSession:
                 return PlanResult.failure(Status.INTERNAL_ERROR, f"{planner} raised {type(exc).__name__}: {exc}",
                                           dof)
             stats = {**outcome.stats, **query.counters.as_dict(), "time_build": build_time, "target_objects": own,
-                     **{f"build_{k}": v for k, v in self.build_times.items()}, "edges_blocked": blocked}
+                     **{f"build_{k}": v for k, v in self.build_times.items()}, "edges_blocked": blocked,
+                     "goals_rejected": len(query.rejected_goals)}
             if abandon is not None and abandon.is_set():
                 result = PlanResult.failure(Status.PREEMPTED, "abandoned: the planner is shutting down", dof, **stats)
                 result.planning_time = time.perf_counter() - t0
@@ -387,17 +388,23 @@ class PlanningSession:
                 result = PlanResult.failure(outcome.status, message, dof, **stats)
                 result.planning_time = time.perf_counter() - t0
                 return result
-            result, bad_segment = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)
-            # A path the exact verifier rejects (a contact between the fast checker's samples) is searched again
-            # while time remains: a roadmap with the offending edge blocked, a tree planner with a new tree (the
-            # query's generator has moved on; whatever was rejected, a waypoint or the goal's view too). At most
-            # ``max_blocked_edges`` times.
+            result, verdict = self._finish(outcome, query, sight.scene, t0, t0 + time_limit, stats)
+            # A path the exact verifier rejects (a contact between the fast checker's samples, or a goal whose view
+            # its denser sample puts below alpha) is searched again while time remains: a roadmap with the offending
+            # edge blocked or without that goal, a tree planner with a new tree (the query's generator has moved
+            # on). At most ``max_blocked_edges`` times.
             tree = outcome.node_ids is None
-            if (result.status != Status.INVALID_MOTION_PLAN or (bad_segment < 0 and not tree) or query.expired()
+            if (result.status != Status.INVALID_MOTION_PLAN or query.expired()
                     or blocked >= self.options.max_blocked_edges):
                 return result
             if not tree:
-                self.roadmap(planner).block_edge(outcome.node_ids[bad_segment], outcome.node_ids[bad_segment + 1])
+                if verdict.failed_segment >= 0:
+                    self.roadmap(planner).block_edge(outcome.node_ids[verdict.failed_segment],
+                                                     outcome.node_ids[verdict.failed_segment + 1])
+                elif verdict.goal_unseen:
+                    query.rejected_goals.add(outcome.node_ids[-1])
+                else:
+                    return result
             blocked += 1
 
     def _search_unwound(self, spec, query: Query) -> SearchOutcome:
@@ -424,9 +431,10 @@ class PlanningSession:
         return outcome
 
     def _finish(self, outcome: SearchOutcome, query: Query, seen_scene: Scene, t0: float, hard_deadline: float,
-                stats: dict) -> tuple[PlanResult, int]:
+                stats: dict) -> tuple[PlanResult, Verdict]:
         """Shortcut, verify (collisions in the world, visibility against ``seen_scene``: ``sight``); returns the
-        result and the first colliding segment of the unshortened path (-1 if none was found)."""
+        result and the verdict on the unshortened path where the shortened one failed (its ``failed_segment``
+        indexes the search's path)."""
         o, world = self.options, self.world
         path = np.asarray(outcome.path, dtype=np.float64)
         path[0] = query.start
@@ -439,13 +447,12 @@ class PlanningSession:
         target, alpha = query.target, query.alpha
         verdict = verify_plan(world.robot, seen_scene, world.exact, short, target, alpha, world.fov,
                               o.verify_resolution)
-        bad_segment = verdict.failed_segment
+        search_verdict = verdict  # on the search's own path (its segments are the roadmap's edges)
         if not verdict.ok and not np.array_equal(short, path):
-            long_verdict = verify_plan(world.robot, seen_scene, world.exact, path, target, alpha, world.fov,
-                                       o.verify_resolution)
-            bad_segment = long_verdict.failed_segment
-            if long_verdict.ok:
-                short, verdict = path, long_verdict
+            search_verdict = verify_plan(world.robot, seen_scene, world.exact, path, target, alpha, world.fov,
+                                         o.verify_resolution)
+            if search_verdict.ok:
+                short, verdict = path, search_verdict
         stats["time_verify"] = time.perf_counter() - tv
         planning_time = time.perf_counter() - t0
         if not verdict.ok:
@@ -453,7 +460,7 @@ class PlanningSession:
                                         f"the plan failed independent verification: {verdict.message}",
                                         world.robot.dof, **stats)
             result.planning_time = planning_time
-            return result, bad_segment
+            return result, search_verdict
         stats["path_length"] = path_length(short, world.robot.joint_weights)
         return PlanResult(status=Status.SUCCESS, message=verdict.message, path=short, goal=short[-1].copy(),
-                          visible_fraction=verdict.visible_fraction, planning_time=planning_time, stats=stats), -1
+                          visible_fraction=verdict.visible_fraction, planning_time=planning_time, stats=stats), verdict

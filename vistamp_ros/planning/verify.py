@@ -30,6 +30,7 @@ class Verdict:
     message: str
     visible_fraction: float
     failed_segment: int = -1  # index k of the first segment k -> k+1 that collides (-1: none / another failure)
+    goal_unseen: bool = False  # the path is valid but its goal sees less than alpha of the target
 
 
 # The verifier's fixed point set is its own (not the planners' dense sample): one seed, the same points always.
@@ -172,5 +173,6 @@ def verify_plan(robot: RobotModel, scene: Scene, exact_checker, path: np.ndarray
     apex, axis = flashlight_ray(robot, path[-1])
     fraction = reference_visible_fraction(apex, axis, fov, target, scene)
     if fraction < alpha:
-        return Verdict(False, f"the goal sees {fraction:.3f} of the target, less than alpha = {alpha:.3f}", fraction)
+        return Verdict(False, f"the goal sees {fraction:.3f} of the target, less than alpha = {alpha:.3f}", fraction,
+                       goal_unseen=True)
     return Verdict(True, "verified: limits, exact-mesh collisions and goal visibility", fraction)
