@@ -40,6 +40,35 @@ def test_each_variant_changes_only_its_own_planners_options():
     assert session_options("fov_prm/cold") == base and session_options("fov_rrt") == base
 
 
+def _differing(a, b, fields) -> set[str]:
+    return {f for f in fields if getattr(a, f) != getattr(b, f)}
+
+
+def test_each_alone_variant_is_the_papers_algorithm_plus_one_extension_at_its_default():
+    base = SessionOptions()
+    prm_paper, rrt_paper = session_options("fov_prm/paper").fov_prm, session_options("fov_rrt/paper").fov_rrt
+    prm_top, roadmap_fields = ("start_goal", "shell_goals"), ("stow_slice", "retraction", "reachable_bases",
+                                                               "direct_connect")
+    alone = [n for n in ABLATIONS if "/only_" in n]
+    assert len(alone) == 9
+    for name in alone:
+        field = name.split("/only_")[1]
+        if name.startswith("fov_prm/"):
+            got = session_options(name).fov_prm
+            changed = _differing(got, prm_paper, prm_top) | _differing(got.roadmap, prm_paper.roadmap,
+                                                                         roadmap_fields)
+            (one,) = changed
+            assert field in one, name  # only_shell -> shell_goals, only_direct -> direct_connect
+            source = base.fov_prm if one in prm_top else base.fov_prm.roadmap
+            target = got if one in prm_top else got.roadmap
+            assert getattr(target, one) == getattr(source, one) is not None, name
+        else:
+            got = session_options(name).fov_rrt
+            (one,) = _differing(got, rrt_paper, ("glance", "greedy", "start_arm_share"))
+            assert one.startswith(field), name
+            assert getattr(got, one) == getattr(base.fov_rrt, one), name
+
+
 def test_an_unknown_variant_is_named_with_the_known_ones():
     with pytest.raises(ValueError, match="unknown benchmark variant 'fov_prm/nope'.*fov_prm/paper"):
         session_options("fov_prm/nope")

@@ -46,6 +46,44 @@ def _paper_fov_prm(o):
     return _fov_prm_roadmap(stow_slice=None, retraction=None, reachable_bases=None, direct_connect=None)(o)
 
 
+_FOV_PRM_TOP = ("start_goal", "shell_goals")  # FOVPRMOptions fields; the others are RoadmapOptions fields
+
+
+def _fov_prm_alone(field_name: str):
+    """Algorithm 4 (``fov_prm/paper``) with one extension back at its default."""
+    def change(o):
+        default, paper = o.fov_prm, _paper_fov_prm(o)
+        if field_name in _FOV_PRM_TOP:
+            return replace(paper, fov_prm=replace(paper.fov_prm, **{field_name: getattr(default, field_name)}))
+        roadmap = replace(paper.fov_prm.roadmap, **{field_name: getattr(default.roadmap, field_name)})
+        return replace(paper, fov_prm=replace(paper.fov_prm, roadmap=roadmap))
+    return change
+
+
+_FOV_RRT_PAPER = {"glance": None, "greedy": False, "start_arm_share": 0.0}
+
+
+def _fov_rrt_alone(field_name: str):
+    """Algorithm 5 (``fov_rrt/paper``) with one extension back at its default."""
+    paper = {k: v for k, v in _FOV_RRT_PAPER.items() if k != field_name}
+    return _fov_rrt(**paper)
+
+
+_ALONE = {
+    "fov_prm/only_start_goal": ("fov_prm", _fov_prm_alone("start_goal"), "Alg. 4 + the start's VisIK goal"),
+    "fov_prm/only_shell": ("fov_prm", _fov_prm_alone("shell_goals"), "Alg. 4 + distance-shell goals"),
+    "fov_prm/only_stow_slice": ("fov_prm", _fov_prm_alone("stow_slice"), "Alg. 4 + stow-slice samples"),
+    "fov_prm/only_retraction": ("fov_prm", _fov_prm_alone("retraction"), "Alg. 4 + retraction to the stow slice"),
+    "fov_prm/only_reachable_bases": ("fov_prm", _fov_prm_alone("reachable_bases"),
+                                     "Alg. 4 + goals only at bases the start can drive to"),
+    "fov_prm/only_direct": ("fov_prm", _fov_prm_alone("direct_connect"),
+                            "Alg. 4 + the direct arm RRT-Connect to goals (and StartEscape)"),
+    "fov_rrt/only_glance": ("fov_rrt", _fov_rrt_alone("glance"), "Alg. 5 + glance points"),
+    "fov_rrt/only_greedy": ("fov_rrt", _fov_rrt_alone("greedy"), "Alg. 5 + the greedy (CONNECT) extension"),
+    "fov_rrt/only_start_arm": ("fov_rrt", _fov_rrt_alone("start_arm_share"),
+                               "Alg. 5 + a quarter of mobile samples keeping the start's arm joints"),
+}
+
 ABLATIONS: dict[str, Ablation] = {
     "fov_prm/paper": Ablation("fov_prm", _paper_fov_prm,
                               "Alg. 4 alone: no start-goal step, no shell goals, no stow slice / retraction / "
@@ -61,7 +99,7 @@ ABLATIONS: dict[str, Ablation] = {
                                                                    reachable_bases=None, direct_connect=None),
                                        "without the roadmap extensions (stow slice, retraction, reachable "
                                        "bases, direct RRT-Connect); start-goal step kept"),
-    "fov_rrt/paper": Ablation("fov_rrt", _fov_rrt(glance=None, greedy=False, start_arm_share=0.0),
+    "fov_rrt/paper": Ablation("fov_rrt", _fov_rrt(**_FOV_RRT_PAPER),
                               "Alg. 5 alone: no glance points, one bounded step per sample, uniform sampling"),
     "fov_rrt/no_glance": Ablation("fov_rrt", _fov_rrt(glance=None), "without glance points"),
     "fov_rrt/no_greedy": Ablation("fov_rrt", _fov_rrt(greedy=False), "one bounded step per sample"),
@@ -71,6 +109,7 @@ ABLATIONS: dict[str, Ablation] = {
                                      "with the arm folded (stow chains, stow-pose samples; off by default)"),
     "fov_rrt_connect/step_1.5": Ablation("fov_rrt_connect", _fov_rrt_connect(max_extension=None),
                                          "FOV-RRT's extension 1.5 for both trees (instead of 0.75)"),
+    **{name: Ablation(*spec) for name, spec in _ALONE.items()},
 }
 
 
