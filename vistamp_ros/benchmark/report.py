@@ -150,6 +150,26 @@ def kernel_table(kernels: dict) -> list[str]:
     return lines
 
 
+# matplotlib's default cycle has 10 colours; past them the line style tells the series apart.
+COLOURS = 10
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def _legend(ax, n_series: int) -> None:
+    """Inside the axes for a few series; beside them (outside, right) for many, where it would hide the curves."""
+    if n_series <= 6:
+        ax.legend()
+    else:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
+
+
+def _figure(plt, n_experiments: int, n_series: int):
+    """One panel per experiment; wider and taller when the legend goes beside the axes (``_legend``)."""
+    width, height = (6, 4) if n_series <= 6 else (9.5, max(4.0, 0.21 * n_series + 0.6))
+    n = max(1, n_experiments)
+    return plt.subplots(1, n, figsize=(width * n, height), squeeze=False)
+
+
 def plot_amortized(records: list[dict], path: Path) -> None:
     import matplotlib
 
@@ -158,17 +178,20 @@ def plot_amortized(records: list[dict], path: Path) -> None:
     from matplotlib.ticker import MaxNLocator
 
     exps = experiments_in(records)
-    fig, axes = plt.subplots(1, max(1, len(exps)), figsize=(6 * max(1, len(exps)), 4), squeeze=False)
+    n_series = max([sum(map(is_roadmap_planner, S.by_planner(records, exp, ORDER.get(exp)))) for exp in exps] or [0])
+    fig, axes = _figure(plt, len(exps), n_series)
     for ax, exp in zip(axes[0], exps):
-        for p, recs in S.by_planner(records, exp, ORDER.get(exp)).items():
-            if is_roadmap_planner(p):
-                cum = S.cumulative_runtime(recs)
-                ax.plot(np.arange(1, len(cum) + 1), cum, marker=".", label=p)
+        roadmap_planners = [(p, recs) for p, recs in S.by_planner(records, exp, ORDER.get(exp)).items()
+                            if is_roadmap_planner(p)]
+        for i, (p, recs) in enumerate(roadmap_planners):
+            cum = S.cumulative_runtime(recs)
+            ax.plot(np.arange(1, len(cum) + 1), cum, marker=".", label=p,
+                    linestyle=LINE_STYLES[(i // COLOURS) % len(LINE_STYLES)])
         ax.set(title=f"{exp}: amortized runtime (PRM variants)", xlabel="queries", ylabel="cumulative runtime (s)")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend()
+            _legend(ax, len(ax.get_legend_handles_labels()[0]))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -181,17 +204,18 @@ def plot_success_vs_budget(records: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     exps = experiments_in(records)
-    fig, axes = plt.subplots(1, max(1, len(exps)), figsize=(6 * max(1, len(exps)), 4), squeeze=False)
+    fig, axes = _figure(plt, len(exps), max([len(S.by_planner(records, exp, ORDER.get(exp))) for exp in exps] or [0]))
     for ax, exp in zip(axes[0], exps):
         per = S.by_planner(records, exp, ORDER.get(exp))
         cap = max(r["time_limit"] for recs in per.values() for r in recs)
         budgets = np.linspace(0.0, cap, 400)
-        for p, recs in per.items():
-            ax.step(budgets, 100 * S.solved_within(recs, budgets), where="post", label=p)
+        for i, (p, recs) in enumerate(per.items()):
+            ax.step(budgets, 100 * S.solved_within(recs, budgets), where="post", label=p,
+                    linestyle=LINE_STYLES[(i // COLOURS) % len(LINE_STYLES)])
         ax.set(title=f"{exp}: solved within t", xlabel="time budget t (s)", ylabel="trials solved (%)",
                xlim=(0, cap), ylim=(0, 100))
         ax.grid(alpha=0.3)
-        ax.legend()
+        _legend(ax, len(per))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
