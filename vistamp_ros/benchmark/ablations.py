@@ -69,21 +69,6 @@ def _fov_rrt_alone(field_name: str):
     return _fov_rrt(**paper)
 
 
-_ALONE = {
-    "fov_prm/only_start_goal": ("fov_prm", _fov_prm_alone("start_goal"), "Alg. 4 + the start's VisIK goal"),
-    "fov_prm/only_shell": ("fov_prm", _fov_prm_alone("shell_goals"), "Alg. 4 + distance-shell goals"),
-    "fov_prm/only_stow_slice": ("fov_prm", _fov_prm_alone("stow_slice"), "Alg. 4 + stow-slice samples"),
-    "fov_prm/only_retraction": ("fov_prm", _fov_prm_alone("retraction"), "Alg. 4 + retraction to the stow slice"),
-    "fov_prm/only_reachable_bases": ("fov_prm", _fov_prm_alone("reachable_bases"),
-                                     "Alg. 4 + goals only at bases the start can drive to"),
-    "fov_prm/only_direct": ("fov_prm", _fov_prm_alone("direct_connect"),
-                            "Alg. 4 + the direct arm RRT-Connect to goals (and StartEscape)"),
-    "fov_rrt/only_glance": ("fov_rrt", _fov_rrt_alone("glance"), "Alg. 5 + glance points"),
-    "fov_rrt/only_greedy": ("fov_rrt", _fov_rrt_alone("greedy"), "Alg. 5 + the greedy (CONNECT) extension"),
-    "fov_rrt/only_start_arm": ("fov_rrt", _fov_rrt_alone("start_arm_share"),
-                               "Alg. 5 + a quarter of mobile samples keeping the start's arm joints"),
-}
-
 ABLATIONS: dict[str, Ablation] = {
     "fov_prm/paper": Ablation("fov_prm", _paper_fov_prm,
                               "Alg. 4 alone: no start-goal step, no shell goals, no stow slice / retraction / "
@@ -109,7 +94,20 @@ ABLATIONS: dict[str, Ablation] = {
                                      "with the arm folded (stow chains, stow-pose samples; off by default)"),
     "fov_rrt_connect/step_1.5": Ablation("fov_rrt_connect", _fov_rrt_connect(max_extension=None),
                                          "FOV-RRT's extension 1.5 for both trees (instead of 0.75)"),
-    **{name: Ablation(*spec) for name, spec in _ALONE.items()},
+    # each extension alone: the paper's algorithm with that one back at its default
+    "fov_prm/only_start_goal": Ablation("fov_prm", _fov_prm_alone("start_goal"), "Alg. 4 + the start's VisIK goal"),
+    "fov_prm/only_shell": Ablation("fov_prm", _fov_prm_alone("shell_goals"), "Alg. 4 + distance-shell goals"),
+    "fov_prm/only_stow_slice": Ablation("fov_prm", _fov_prm_alone("stow_slice"), "Alg. 4 + stow-slice samples"),
+    "fov_prm/only_retraction": Ablation("fov_prm", _fov_prm_alone("retraction"),
+                                        "Alg. 4 + retraction to the stow slice"),
+    "fov_prm/only_reachable_bases": Ablation("fov_prm", _fov_prm_alone("reachable_bases"),
+                                             "Alg. 4 + goals only at bases the start can drive to"),
+    "fov_prm/only_direct": Ablation("fov_prm", _fov_prm_alone("direct_connect"),
+                                    "Alg. 4 + the direct arm RRT-Connect to goals (and StartEscape)"),
+    "fov_rrt/only_glance": Ablation("fov_rrt", _fov_rrt_alone("glance"), "Alg. 5 + glance points"),
+    "fov_rrt/only_greedy": Ablation("fov_rrt", _fov_rrt_alone("greedy"), "Alg. 5 + the greedy (CONNECT) extension"),
+    "fov_rrt/only_start_arm": Ablation("fov_rrt", _fov_rrt_alone("start_arm_share"),
+                                       "Alg. 5 + a quarter of mobile samples keeping the start's arm joints"),
 }
 
 

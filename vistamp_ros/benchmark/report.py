@@ -163,10 +163,16 @@ def _legend(ax, n_series: int) -> None:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
 
 
-def _figure(plt, n_experiments: int, n_series: int):
-    """One panel per experiment; wider and taller when the legend goes beside the axes (``_legend``)."""
+def _line_style(i: int) -> str:
+    return LINE_STYLES[(i // COLOURS) % len(LINE_STYLES)]
+
+
+def _figure(plt, series: dict[str, dict]):
+    """One panel per experiment of ``series`` (experiment -> planner -> records); wider and taller when the legend
+    goes beside the axes (``_legend``)."""
+    n_series = max(map(len, series.values()), default=0)
     width, height = (6, 4) if n_series <= 6 else (9.5, max(4.0, 0.21 * n_series + 0.6))
-    n = max(1, n_experiments)
+    n = max(1, len(series))
     return plt.subplots(1, n, figsize=(width * n, height), squeeze=False)
 
 
@@ -177,21 +183,18 @@ def plot_amortized(records: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    exps = experiments_in(records)
-    n_series = max([sum(map(is_roadmap_planner, S.by_planner(records, exp, ORDER.get(exp)))) for exp in exps] or [0])
-    fig, axes = _figure(plt, len(exps), n_series)
-    for ax, exp in zip(axes[0], exps):
-        roadmap_planners = [(p, recs) for p, recs in S.by_planner(records, exp, ORDER.get(exp)).items()
-                            if is_roadmap_planner(p)]
-        for i, (p, recs) in enumerate(roadmap_planners):
+    series = {exp: {p: recs for p, recs in S.by_planner(records, exp, ORDER.get(exp)).items()
+                    if is_roadmap_planner(p)} for exp in experiments_in(records)}
+    fig, axes = _figure(plt, series)
+    for ax, (exp, per) in zip(axes[0], series.items()):
+        for i, (p, recs) in enumerate(per.items()):
             cum = S.cumulative_runtime(recs)
-            ax.plot(np.arange(1, len(cum) + 1), cum, marker=".", label=p,
-                    linestyle=LINE_STYLES[(i // COLOURS) % len(LINE_STYLES)])
+            ax.plot(np.arange(1, len(cum) + 1), cum, marker=".", label=p, linestyle=_line_style(i))
         ax.set(title=f"{exp}: amortized runtime (PRM variants)", xlabel="queries", ylabel="cumulative runtime (s)")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            _legend(ax, len(ax.get_legend_handles_labels()[0]))
+        if per:
+            _legend(ax, len(per))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -203,15 +206,13 @@ def plot_success_vs_budget(records: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    exps = experiments_in(records)
-    fig, axes = _figure(plt, len(exps), max([len(S.by_planner(records, exp, ORDER.get(exp))) for exp in exps] or [0]))
-    for ax, exp in zip(axes[0], exps):
-        per = S.by_planner(records, exp, ORDER.get(exp))
+    series = {exp: S.by_planner(records, exp, ORDER.get(exp)) for exp in experiments_in(records)}
+    fig, axes = _figure(plt, series)
+    for ax, (exp, per) in zip(axes[0], series.items()):
         cap = max(r["time_limit"] for recs in per.values() for r in recs)
         budgets = np.linspace(0.0, cap, 400)
         for i, (p, recs) in enumerate(per.items()):
-            ax.step(budgets, 100 * S.solved_within(recs, budgets), where="post", label=p,
-                    linestyle=LINE_STYLES[(i // COLOURS) % len(LINE_STYLES)])
+            ax.step(budgets, 100 * S.solved_within(recs, budgets), where="post", label=p, linestyle=_line_style(i))
         ax.set(title=f"{exp}: solved within t", xlabel="time budget t (s)", ylabel="trials solved (%)",
                xlim=(0, cap), ylim=(0, 100))
         ax.grid(alpha=0.3)

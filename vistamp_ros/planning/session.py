@@ -448,7 +448,8 @@ class PlanningSession:
         verdict = verify_plan(world.robot, seen_scene, world.exact, short, target, alpha, world.fov,
                               o.verify_resolution)
         search_verdict = verdict  # on the search's own path (its segments are the roadmap's edges)
-        if not verdict.ok and not np.array_equal(short, path):
+        # The search's path ends at the same goal: when that goal's view failed, it cannot pass either.
+        if not verdict.ok and not verdict.goal_unseen and not np.array_equal(short, path):
             search_verdict = verify_plan(world.robot, seen_scene, world.exact, path, target, alpha, world.fov,
                                          o.verify_resolution)
             if search_verdict.ok:
